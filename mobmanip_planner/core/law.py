@@ -1,0 +1,129 @@
+r"""The planning law of Sec. 3.1-3.2: transversality (11), error E (12)-(13), law (26).
+
+Everything is built symbolically from a :class:`~mobmanip_planner.core.robot_model.RobotModel`
+and differentiated exactly by CasADi; the numeric functions are generated C code
+(:mod:`.codegen`). The law knows nothing about a particular robot.
+
+With J = [j; A] split into J^R (columns not in ``model.free_columns``) and J^F, the
+transversality conditions (11) are
+
+.. math::  E^T(q) = \left[(J^{R\,-1} J^F)^T \;\; -1\right] I_q(q),
+
+(the negative reduced gradient of the index I on the directions allowed by the
+constraints), and the error is E^I = (f(q) - P, E^T(q)), E^II = A(q) q_dot. The law (26)
+
+.. math::
+
+    \ddot q = -\begin{bmatrix} E^I_q \\ A \end{bmatrix}^{-1}
+              \begin{bmatrix} \dot E^I_q \dot q + \Lambda_V \dot E^I + \Lambda_L E^I \\
+                              \dot A \dot q + \Lambda_{LL} A \dot q \end{bmatrix}
+              + (1 - A^\# A)\,\ddot q_o
+
+makes E^I obey (14): \ddot E^I + \Lambda_V \dot E^I + \Lambda_L E^I = 0, and
+\dot E^{II} + \Lambda_{LL} E^{II} = 0 (when q_o = 0).
+
+Beyond the paper, the target P may move (P, dP/dt, d2P/dt2 are inputs): the first m rows then
+use e = f(q) - P(t), and (14) holds for that error. The global layer uses this to hand over
+intermediate targets smoothly; for a fixed goal dP = d2P = 0 and the law is exactly (26).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .codegen import CompiledFunction
+from .index import JointLimitPenalty, performance_index
+from .robot_model import RobotModel
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Diagonal gains of (14): Lambda_V^I, Lambda_L^I (n - k values each), Lambda_L^II (k)."""
+
+    lambda_v: np.ndarray
+    lambda_l: np.ndarray
+    lambda_ll: np.ndarray
+
+    @classmethod
+    def uniform(cls, model: RobotModel, lambda_v: float, lambda_l: float, lambda_ll: float = 1.0) -> "Gains":
+        nk = model.n - model.k
+        return cls(np.full(nk, float(lambda_v)), np.full(nk, float(lambda_l)), np.full(model.k, float(lambda_ll)))
+
+
+class PlanningLaw:
+    """Compiled numeric functions of the law for one robot model.
+
+    Attributes (all :class:`CompiledFunction`):
+
+    ``acceleration(q, q_dot, P, P_dot, P_ddot, lambda_v, lambda_l, lambda_ll, q_ddot_o) -> (q_ddot,)``
+        law (26).
+    ``terms(q, q_dot, P, P_dot, P_ddot, lambda_ll, q_ddot_o) -> (q_ddot_free, G, E_dot, E)``
+        the law split as q_ddot = q_ddot_free - G (lambda_v * E_dot + lambda_l * E), which is
+        linear in the gains (used by the control scaling (31)); G = K^-1[:, :n-k].
+    ``errors(q, q_dot, P, P_dot) -> (E^I, dE^I/dt, A q_dot, f(q), w(q), K = [E^I_q; A], I(q))``
+        for monitoring: stop criterion, Lyapunov function (15), reports.
+    ``kinematics(q) -> (f(q), j(q), A(q), N(q), projector 1 - A#A)``
+    """
+
+    def __init__(self, model: RobotModel, penalty: JointLimitPenalty = JointLimitPenalty()):
+        self.model = model
+        n, m, k = model.n, model.m, model.k
+        nk = n - k
+        q, qd, qdd_o = ca.SX.sym("q", n), ca.SX.sym("q_dot", n), ca.SX.sym("q_ddot_o", n)
+        target, target_d, target_dd = ca.SX.sym("P", m), ca.SX.sym("P_dot", m), ca.SX.sym("P_ddot", m)
+        lam_v, lam_l, lam_ll = ca.SX.sym("lambda_v", nk), ca.SX.sym("lambda_l", nk), ca.SX.sym("lambda_ll", k)
+
+        f = model.end_effector(q)
+        j = ca.jacobian(f, q)
+        A = model.pfaffian(q)
+        J = ca.vertcat(j, A)
+        free = list(model.free_columns)
+        rest = [i for i in range(n) if i not in free]
+        if len(rest) != m + k:
+            raise ValueError(f"{type(model).__name__}: free_columns must leave m + k = {m + k} columns for J^R")
+        index = performance_index(model, q, penalty)
+        index_q = ca.gradient(index, q)
+        # transversality conditions (11)
+        transversality = ca.mtimes(ca.solve(J[:, rest], J[:, free]).T, index_q[rest]) - index_q[free]
+        e_task = f - target
+        E = ca.vertcat(e_task, transversality)                       # E^I of (12)-(13)
+        E_q = ca.jacobian(E, q)
+        E_dot = ca.jtimes(E, q, qd) - ca.vertcat(target_d, ca.SX.zeros(nk - m))
+        # (dE^I_q/dt) q_dot, plus the target's acceleration for the first m rows
+        E_q_dot_qd = ca.jtimes(ca.jtimes(E, q, qd), q, qd) - ca.vertcat(target_dd, ca.SX.zeros(nk - m))
+        A_qd = ca.mtimes(A, qd)                                      # E^II
+        A_dot_qd = ca.jtimes(A_qd, q, qd)
+        K = ca.vertcat(E_q, A)
+        projector = ca.SX.eye(n) - ca.mtimes(A.T, ca.solve(ca.mtimes(A, A.T), A))
+        qdd_o_projected = ca.mtimes(projector, qdd_o)
+
+        rhs = ca.vertcat(E_q_dot_qd + lam_v * E_dot + lam_l * E, A_dot_qd + lam_ll * A_qd)
+        qdd = -ca.solve(K, rhs) + qdd_o_projected
+        rhs_free = ca.vertcat(E_q_dot_qd, A_dot_qd + lam_ll * A_qd)
+        K_inv = ca.solve(K, ca.SX.eye(n))
+        qdd_free = -ca.mtimes(K_inv, rhs_free) + qdd_o_projected
+        G = K_inv[:, :nk]
+
+        args = [q, qd, target, target_d, target_dd]
+        self.acceleration = CompiledFunction(ca.Function(
+            "mm_law", args + [lam_v, lam_l, lam_ll, qdd_o], [qdd],
+            ["q", "q_dot", "P", "P_dot", "P_ddot", "lambda_v", "lambda_l", "lambda_ll", "q_ddot_o"], ["q_ddot"]))
+        self.terms = CompiledFunction(ca.Function(
+            "mm_law_terms", args + [lam_ll, qdd_o], [qdd_free, G, E_dot, E]))
+        self.errors = CompiledFunction(ca.Function(
+            "mm_errors", [q, qd, target, target_d],
+            [E, E_dot, A_qd, f, model.manipulability(q), K, index]))
+        self.kinematics = CompiledFunction(ca.Function("mm_kinematics", [q], [f, j, A, model.null_space(q), projector]))
+        geometry = model.collision_geometry(q)
+        self.collision_body = geometry.body
+        points = geometry.points
+        self.collision_points = CompiledFunction(ca.Function(
+            "mm_collision_points", [q], [points, ca.jacobian(ca.vec(points.T), q)]))
+        self.n_collision_points = points.shape[0]
+
+    def points_and_jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Collision points P_l(q) (L, 3) and their Jacobians dP_l/dq (L, 3, n)."""
+        points, jac = self.collision_points(q)
+        return points, jac.reshape(self.n_collision_points, 3, self.model.n)

@@ -1,0 +1,218 @@
+"""The planner: one step per control cycle (law (26) + controls (29) + status).
+
+``Planner.step(t_s, q_measured, q_dot_measured)`` returns a :class:`Command`: the controls u
+for the next control period (zero-order hold), the planned reference state and a status.
+Offline runs (``core/runner.py``) and the ROS planner node call the same step, so the two
+differ only in how measurements arrive and commands leave.
+
+The planned trajectory is the solution of (26) integrated with RK4 at the control rate from
+the state at which the goal arrived (the paper's method is a planner). The controls are the
+planned controls (29) of that trajectory plus a tracking feedback on the measured state
+("free room for on-line feedback control", Sec. 4), so the plant follows the plan under the
+friction and disturbances of simulation 3.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .integrator import rk4_step
+from .law import Gains, PlanningLaw
+
+
+class State:
+    """Planner states (contract: ``/planner/status`` message)."""
+
+    IDLE = "idle"
+    MOVING = "moving"
+    REACHED = "reached"
+    STUCK = "stuck"
+    REJECTED = "rejected"
+    FAULT = "fault"
+
+
+FINAL_STATES = (State.REACHED, State.STUCK, State.REJECTED, State.FAULT)
+
+
+@dataclass(frozen=True)
+class StopCriterion:
+    """The task is reached when the planned end-effector error and joint speed are below
+    these tolerances and the measured end-effector error is below ``tracking_tolerance_m``."""
+
+    position_tolerance_m: float = 1e-3
+    speed_tolerance: float = 1e-2          # |q_dot| (mixed units: m/s and rad/s)
+    tracking_tolerance_m: float = 5e-3
+
+
+@dataclass(frozen=True)
+class TrackingGains:
+    """PD feedback on the actuated coordinates, as accelerations: Kp (1/s^2), Kd (1/s)."""
+
+    kp: float = 100.0
+    kd: float = 20.0
+
+
+@dataclass
+class Command:
+    """What the planner asks for during the next control period."""
+
+    t_s: float
+    u: np.ndarray                 # controls (n - k), paper sign convention
+    q_ref: np.ndarray             # planned state at t_s
+    q_dot_ref: np.ndarray
+    q_ddot_ref: np.ndarray
+    state: str
+    reason: str = ""
+    error_norm: float = float("nan")          # |f(q_measured) - P_f|
+    manipulability: float = float("nan")      # w(q_measured)
+    min_clearance: float = float("inf")       # of the planned configuration
+    constraint_residual: float = 0.0          # |A(q_ref) q_dot_ref|
+    gains: tuple[float, float] = (float("nan"), float("nan"))
+    details: dict = field(default_factory=dict)
+
+
+class Planner:
+    """Planning law (26) with controls (29) for one robot model."""
+
+    def __init__(self, law: PlanningLaw, gains: Gains, dynamics=None, control_rate_hz: float = 100.0,
+                 stop: StopCriterion = StopCriterion(), tracking: TrackingGains = TrackingGains(),
+                 time_limit_s: float = 120.0, clip_controls: bool = True):
+        self.law = law
+        self.model = law.model
+        self.gains = gains
+        self.dynamics = dynamics
+        self.period_s = 1.0 / control_rate_hz
+        self.stop = stop
+        self.tracking = tracking
+        self.time_limit_s = time_limit_s
+        self.clip_controls = clip_controls
+        self.perturbation = None          # callable (q, q_dot) -> (q_ddot_o, min_clearance), set by obstacles
+        self.state = State.IDLE
+        self.reason = ""
+        self.goal = None
+        self._target = (np.zeros(self.model.m),) * 3
+        self._q_ref = None
+        self._q_dot_ref = None
+        self._start_t = 0.0
+        B = self.model.input_matrix()
+        self._actuated_rows = np.flatnonzero(np.any(B != 0, axis=1))
+
+    # --- inputs ---------------------------------------------------------------------------
+    def reset(self, q: np.ndarray, q_dot: np.ndarray | None = None) -> None:
+        """Start planning from (q, q_dot) (e.g. the first measurement)."""
+        self._q_ref = np.array(q, dtype=float)
+        self._q_dot_ref = np.zeros(self.model.n) if q_dot is None else np.array(q_dot, dtype=float)
+
+    def set_goal(self, goal, t_s: float) -> None:
+        """A new end-effector target P_f; pre-empts the active one (state ``moving``)."""
+        goal = np.asarray(goal, dtype=float)
+        if goal.shape != (self.model.m,) or not np.all(np.isfinite(goal)):
+            self._reject(f"goal must be {self.model.m} finite numbers, got {goal.tolist()}")
+            return
+        self.goal = goal
+        self._target = (goal, np.zeros(self.model.m), np.zeros(self.model.m))
+        self._start_t = t_s
+        self.state = State.MOVING
+        self.reason = ""
+
+    def _reject(self, reason: str) -> None:
+        self.state = State.REJECTED
+        self.reason = reason
+        self.goal = None
+
+    @property
+    def reference(self):
+        return self._q_ref, self._q_dot_ref
+
+    # --- the step -------------------------------------------------------------------------
+    def _acceleration(self, q: np.ndarray, q_dot: np.ndarray) -> np.ndarray:
+        target, target_dot, target_ddot = self._target
+        if self.perturbation is not None:
+            q_ddot_o = self.perturbation(q, q_dot)[0]
+        else:
+            q_ddot_o = np.zeros(self.model.n)
+        g = self.gains
+        return self.law.acceleration(q, q_dot, target, target_dot, target_ddot,
+                                     g.lambda_v, g.lambda_l, g.lambda_ll, q_ddot_o)[0]
+
+    def _controls(self, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas) -> np.ndarray:
+        if self.dynamics is None:
+            return np.zeros(self.model.n - self.model.k)
+        rows = self._actuated_rows
+        N = self.law.kinematics(q_ref)[3]
+        N_act = N[rows]
+        position_error = np.linalg.solve(N_act, q_ref[rows] - q_meas[rows])
+        speed_error = np.linalg.solve(N_act, q_dot_ref[rows] - q_dot_meas[rows])
+        q_ddot_fb = N @ (self.tracking.kp * position_error + self.tracking.kd * speed_error)
+        u = self.dynamics.controls(q_ref, q_dot_ref, q_ddot_ref + q_ddot_fb)[0]
+        if self.clip_controls:
+            u = np.clip(u, self.model.u_min, self.model.u_max)
+        return u
+
+    def step(self, t_s: float, q_meas: np.ndarray, q_dot_meas: np.ndarray) -> Command:
+        """Advance the plan by one control period and return the command for it."""
+        n = self.model.n
+        q_meas = np.asarray(q_meas, dtype=float)
+        q_dot_meas = np.asarray(q_dot_meas, dtype=float)
+        if q_meas.shape != (n,) or q_dot_meas.shape != (n,) or not (np.all(np.isfinite(q_meas)) and np.all(np.isfinite(q_dot_meas))):
+            self.state, self.reason = State.FAULT, "measured state is not a finite vector of the model's size"
+            return self._hold_command(t_s, q_meas if q_meas.shape == (n,) else None)
+        if self._q_ref is None:
+            self.reset(q_meas, q_dot_meas)
+        if self.state != State.MOVING:
+            return self._hold_command(t_s, q_meas, q_dot_meas)
+
+        q_ref, q_dot_ref = self._q_ref, self._q_dot_ref
+        q_next, q_dot_next, q_ddot_ref = rk4_step(self._acceleration, q_ref, q_dot_ref, self.period_s)
+        u = self._controls(q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas)
+        command = self._command(t_s, u, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas)
+        self._q_ref, self._q_dot_ref = q_next, q_dot_next
+        self._update_state(t_s, command)
+        command.state, command.reason = self.state, self.reason
+        return command
+
+    def _update_state(self, t_s: float, command: Command) -> None:
+        stop = self.stop
+        planned_error = np.linalg.norm(command.details["planned_error"])
+        if (planned_error <= stop.position_tolerance_m and np.linalg.norm(command.q_dot_ref) <= stop.speed_tolerance
+                and command.error_norm <= stop.tracking_tolerance_m):
+            self.state, self.reason = State.REACHED, ""
+        elif t_s - self._start_t >= self.time_limit_s:
+            self.state = State.STUCK
+            self.reason = f"time limit of {self.time_limit_s:g} s reached with end-effector error {command.error_norm:.3f} m"
+        elif not (np.all(np.isfinite(self._q_ref)) and np.all(np.isfinite(self._q_dot_ref))):
+            self.state, self.reason = State.FAULT, "planned state became non-finite"
+            self._q_ref, self._q_dot_ref = command.q_ref, np.zeros(self.model.n)
+
+    def _command(self, t_s, u, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas) -> Command:
+        target = self.goal if self.goal is not None else self._target[0]
+        E, _, A_qd, _, _, _, _ = self.law.errors(q_ref, q_dot_ref, target, np.zeros(self.model.m))
+        f_meas = self.law.kinematics(q_meas)[0]
+        w_meas = self.law.errors(q_meas, q_dot_meas, target, np.zeros(self.model.m))[4][0]
+        clearance = self.perturbation(q_ref, q_dot_ref)[1] if self.perturbation is not None else float("inf")
+        return Command(
+            t_s=t_s, u=u, q_ref=q_ref.copy(), q_dot_ref=q_dot_ref.copy(), q_ddot_ref=q_ddot_ref,
+            state=self.state, reason=self.reason,
+            error_norm=float(np.linalg.norm(f_meas - target)), manipulability=float(w_meas),
+            min_clearance=float(clearance), constraint_residual=float(np.linalg.norm(A_qd)),
+            gains=(float(self.gains.lambda_v[0]), float(self.gains.lambda_l[0])),
+            details={"planned_error": E[: self.model.m], "E": E},
+        )
+
+    def _hold_command(self, t_s: float, q_meas, q_dot_meas=None) -> Command:
+        """Hold the last planned configuration at rest (idle, final and fault states)."""
+        n = self.model.n
+        if self._q_ref is None:
+            q_hold = q_meas if q_meas is not None and np.all(np.isfinite(q_meas)) else np.zeros(n)
+            self.reset(q_hold)
+        self._q_dot_ref = np.zeros(n)
+        q_ref = self._q_ref
+        safe_meas = q_meas if q_meas is not None and np.all(np.isfinite(q_meas)) else q_ref
+        safe_dot = q_dot_meas if q_dot_meas is not None and np.all(np.isfinite(q_dot_meas)) else np.zeros(n)
+        if self.state == State.FAULT:
+            safe_meas, safe_dot = q_ref, np.zeros(n)   # no feedback on a state we cannot trust
+        u = self._controls(q_ref, self._q_dot_ref, np.zeros(n), safe_meas, safe_dot)
+        command = self._command(t_s, u, q_ref, self._q_dot_ref, np.zeros(n), safe_meas, safe_dot)
+        command.state, command.reason = self.state, self.reason
+        return command

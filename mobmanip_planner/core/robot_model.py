@@ -1,0 +1,109 @@
+"""The robot-model interface that the planning law, the control scaling and the plant use.
+
+A mobile manipulator is described once, symbolically (CasADi ``SX``), by a subclass of
+:class:`RobotModel`. The law never looks inside: it asks for f(q), A(q), N(q), B, the
+manipulability, limits and collision points, and differentiates them itself. A second robot
+is a new subclass in ``core/robots/``, nothing more.
+
+Notation (paper, Sec. 2): q in R^n are the generalised coordinates, m the task-space
+dimension, k the number of nonholonomic (Pfaffian) constraints, n - k the number of
+actuators.
+"""
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+
+@dataclass(frozen=True)
+class CollisionGeometry:
+    """Collision points of the robot as functions of q (paper Sec. 3.2, "discretisation").
+
+    ``points`` is an (L, 3) SX matrix of world-frame points, ``body`` names the body of each
+    point (``"platform"``, ``"link2"``...), used for reporting only.
+    """
+
+    points: ca.SX
+    body: tuple[str, ...]
+
+
+class RobotModel(abc.ABC):
+    """A mobile manipulator: holonomic arm on a nonholonomic platform (paper Sec. 2)."""
+
+    #: joint names in the order of q (length n)
+    joint_names: tuple[str, ...]
+    #: names of the actuated coordinates, in the order of u (length n - k)
+    actuator_names: tuple[str, ...]
+    #: task-space dimension m
+    m: int
+    #: number of Pfaffian constraints k
+    k: int
+    #: indices of q whose Jacobian columns form J^F in (11); the others form J^R
+    free_columns: tuple[int, ...]
+    #: joint limits, -inf/+inf where a coordinate is unlimited
+    q_min: np.ndarray
+    q_max: np.ndarray
+    #: control limits (7), in the paper's sign convention
+    u_min: np.ndarray
+    u_max: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return len(self.joint_names)
+
+    # --- kinematics -------------------------------------------------------------------
+    @abc.abstractmethod
+    def end_effector(self, q: ca.SX) -> ca.SX:
+        """Forward kinematics f(q), an (m,) SX vector (paper eq. for f in Sec. 4)."""
+
+    @abc.abstractmethod
+    def pfaffian(self, q: ca.SX) -> ca.SX:
+        """Pfaffian matrix A(q), (k, n): A(q) q_dot = 0 are the constraints (4)."""
+
+    @abc.abstractmethod
+    def null_space(self, q: ca.SX) -> ca.SX:
+        """N(q), (n, n - k), full rank with A N = 0 (27)-(28)."""
+
+    @abc.abstractmethod
+    def input_matrix(self) -> np.ndarray:
+        """B, (n, n - k): generalised forces B u of the actuators (8)."""
+
+    @abc.abstractmethod
+    def manipulability(self, q: ca.SX) -> ca.SX:
+        """The manipulability measure the index (9) maximises (a smooth scalar)."""
+
+    def manipulability_max(self) -> float:
+        """Largest value of :meth:`manipulability` (for reports); NaN if unknown."""
+        return float("nan")
+
+    def posture_term(self, q: ca.SX) -> ca.SX:
+        """Small secondary term of the index (10) that makes the final configuration unique.
+
+        See ``core/index.py`` for why the index needs one. Default: none.
+        """
+        return ca.SX(0)
+
+    # --- geometry ----------------------------------------------------------------------
+    @abc.abstractmethod
+    def collision_geometry(self, q: ca.SX) -> CollisionGeometry:
+        """Collision points P_l(q) approximating platform and links (20)."""
+
+    def footprint_radius(self) -> float:
+        """Radius of a disc around (x, y) that contains the platform (for the global layer)."""
+        return 0.0
+
+    # --- dynamics (8) ------------------------------------------------------------------
+    @abc.abstractmethod
+    def kinetic_energy(self, q: ca.SX, q_dot: ca.SX) -> ca.SX:
+        """Kinetic energy T(q, q_dot) of all bodies (the Lagrangian is T - V)."""
+
+    @abc.abstractmethod
+    def potential_energy(self, q: ca.SX) -> ca.SX:
+        """Potential energy V(q) (gravity along -z)."""
+
+    def friction(self, q_dot: ca.SX) -> ca.SX:
+        """Nominal friction forces of the model, part of F in (8). Default: none."""
+        return ca.SX.zeros(self.n)

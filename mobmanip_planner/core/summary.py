@@ -1,0 +1,116 @@
+"""Run statistics and the summary of ``--summary-json`` (contract: "Summary JSON")."""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+
+def control_ratio(u: np.ndarray, u_min: np.ndarray, u_max: np.ndarray) -> np.ndarray:
+    """u_i / its limit on the side it is on (> 1 is a violation); 0 for u = 0.
+
+    For a one-sided range (e.g. 0..450 N) a value below the lower bound 0 counts as
+    infinitely far (reported as |u| / (range width))."""
+    u = np.asarray(u, dtype=float)
+    ratio = np.zeros_like(u)
+    pos, neg = u > 0, u < 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio[pos] = np.where(u_max[pos] > 0, u[pos] / u_max[pos], 1.0 + u[pos] / (u_max[pos] - u_min[pos]))
+        ratio[neg] = np.where(u_min[neg] < 0, u[neg] / u_min[neg], 1.0 - u[neg] / (u_max[neg] - u_min[neg]))
+    return ratio
+
+
+@dataclass
+class RunStatistics:
+    """Accumulates what the summary reports, one call of :meth:`add` per control step."""
+
+    u_min: np.ndarray
+    u_max: np.ndarray
+    min_clearance: float = float("inf")
+    min_clearance_time_s: float = float("nan")
+    max_constraint_residual: float = 0.0
+    peak_control_ratio: np.ndarray | None = None
+    peak_abs_control: np.ndarray | None = None
+    manipulability_initial: float = float("nan")
+    manipulability_final: float = float("nan")
+    manipulability_max: float = -float("inf")
+    max_joint_limit_violation: float = 0.0
+    collided_obstacles: set = field(default_factory=set)
+    steps: int = 0
+
+    def add(self, t_s: float, u: np.ndarray, clearance_per_obstacle: np.ndarray | None, residual: float,
+            manipulability: float, joint_limit_violation: float) -> None:
+        ratio = control_ratio(u, self.u_min, self.u_max)
+        self.peak_control_ratio = ratio if self.peak_control_ratio is None else np.maximum(self.peak_control_ratio, ratio)
+        self.peak_abs_control = np.abs(u) if self.peak_abs_control is None else np.maximum(self.peak_abs_control, np.abs(u))
+        if clearance_per_obstacle is not None and len(clearance_per_obstacle):
+            lowest = float(np.min(clearance_per_obstacle))
+            if lowest < self.min_clearance:
+                self.min_clearance, self.min_clearance_time_s = lowest, t_s
+            self.collided_obstacles.update(int(j) for j in np.flatnonzero(clearance_per_obstacle < 0))
+        self.max_constraint_residual = max(self.max_constraint_residual, float(residual))
+        if self.steps == 0:
+            self.manipulability_initial = manipulability
+        self.manipulability_final = manipulability
+        self.manipulability_max = max(self.manipulability_max, manipulability)
+        self.max_joint_limit_violation = max(self.max_joint_limit_violation, joint_limit_violation)
+        self.steps += 1
+
+
+@dataclass
+class RunSummary:
+    """The contract's summary, plus details (all SI units)."""
+
+    reached: bool
+    state: str
+    reason: str
+    case: str
+    scenario: str
+    goal: list
+    final_time: float
+    final_error: float
+    min_clearance: float
+    max_constraint_residual: float
+    max_control_ratio: float
+    peak_control_ratio: list
+    peak_abs_control: list
+    manipulability_initial: float
+    manipulability_final: float
+    manipulability_max: float
+    manipulability_max_possible: float
+    max_joint_limit_violation: float
+    collided_obstacles: list
+    steps: int
+    wall_time_s: float
+    real_time_factor: float
+    bag: str | None = None
+
+    def to_json_dict(self) -> dict:
+        def clean(value):
+            if isinstance(value, float) and not np.isfinite(value):
+                return None if np.isnan(value) else (1e308 if value > 0 else -1e308)
+            if isinstance(value, (list, tuple)):
+                return [clean(v) for v in value]
+            return value
+
+        return {key: clean(value) for key, value in asdict(self).items()}
+
+    def text(self) -> str:
+        verdict = "REACHED" if self.reached else self.state.upper()
+        lines = [
+            f"case {self.case}: {verdict}" + (f" ({self.reason})" if self.reason else ""),
+            f"  task time T          {self.final_time:9.2f} s   ({self.steps} control steps, wall {self.wall_time_s:.2f} s, "
+            f"{self.real_time_factor:.0f}x real time)",
+            f"  final error          {self.final_error * 1000:9.2f} mm",
+            f"  min clearance        {self.min_clearance:9.3f} m" + (
+                f"   COLLIDED with obstacles {self.collided_obstacles}" if self.collided_obstacles else ""),
+            f"  max |A q_dot|        {self.max_constraint_residual:9.1e}",
+            f"  max control ratio    {self.max_control_ratio:9.2f}   per actuator "
+            + " ".join(f"{r:.2f}" for r in self.peak_control_ratio),
+            f"  manipulability       {self.manipulability_initial:.4f} -> {self.manipulability_final:.4f} "
+            f"(max {self.manipulability_max:.4f}, possible {self.manipulability_max_possible:.4f})",
+            f"  joint-limit excess   {self.max_joint_limit_violation:9.1e}",
+        ]
+        if self.bag:
+            lines.append(f"  recording            {self.bag}")
+        return "\n".join(lines)
