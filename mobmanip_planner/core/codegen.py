@@ -127,7 +127,8 @@ class CompiledFunction:
         if len(inputs) != len(self._in_sizes):
             raise TypeError(f"{self.name} takes {len(self._in_sizes)} inputs, got {len(inputs)}")
         if self._lib is None:
-            outs = self.function.call([np.asarray(x, dtype=float).reshape(-1, order="F") for x in inputs])
+            shapes = [self.function.size_in(i) for i in range(len(inputs))]
+            outs = self.function.call([np.asarray(x, dtype=float).reshape(s, order="F") for x, s in zip(inputs, shapes)])
             return tuple(np.array(o.full()).reshape(s, order="F") for o, s in zip(outs, self._out_shapes))
         for buf, x, n in zip(self._in_buf, inputs, self._in_sizes):
             if n == 0:

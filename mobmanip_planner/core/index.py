@@ -31,9 +31,15 @@ from .robot_model import RobotModel
 
 @dataclass(frozen=True)
 class JointLimitPenalty:
-    """kappa^I of (10): ``weight * (margin - c)^4`` inside ``margin`` of a limit."""
+    """kappa^I of (10): ``weight * (margin - c)^4`` inside ``margin`` of a limit.
 
-    weight: float = 50.0
+    The paper's q0 starts the prismatic joint at its lower limit (q2 = 0.5), so the penalty
+    is active from t = 0. With weight 5 its gradient there (0.02) stays below that of the
+    manipulability (0.09), and w^r rises monotonically from the start; with weight 50 it
+    dominates the transversality rows and w^r first dips (measured: by 15 %).
+    """
+
+    weight: float = 5.0
     margin: float = 0.1
 
     def __call__(self, distance: ca.SX) -> ca.SX:
