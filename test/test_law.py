@@ -107,7 +107,7 @@ def free_space_runs(config_dir):
     runs = {}
     for name in ("sim1", "sim2"):
         trace = Trace()
-        summary = run_case(scenario, scenario.case(name), observer=trace)
+        summary = run_case(scenario, scenario.case(name), observer=trace, kinematic=True)
         runs[name] = (scenario.case(name), summary, trace)
     return runs
 

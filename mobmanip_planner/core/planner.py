@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .global_layer import (StallDetector, TargetTrajectory, end_effector_waypoints, floor_discs,
+                           route_platform)
 from .integrator import rk4_step
 from .law import Gains, PlanningLaw
 
@@ -53,6 +55,19 @@ class TrackingGains:
     kd: float = 20.0
 
 
+@dataclass(frozen=True)
+class GlobalLayerSettings:
+    """Escape from stops short of the goal (``core/global_layer.py``)."""
+
+    enabled: bool = True
+    kick_accel: float = 0.5          # magnitude of the random acceleration kick (SI units)
+    kick_duration_s: float = 1.0
+    max_routes: int = 3
+    route_margin_m: float = 0.12     # clearance added to the platform's half-width
+    target_speed_m_s: float = 0.15
+    seed: int = 0
+
+
 @dataclass
 class Command:
     """What the planner asks for during the next control period."""
@@ -77,7 +92,8 @@ class Planner:
 
     def __init__(self, law: PlanningLaw, gains: Gains, dynamics=None, control_rate_hz: float = 100.0,
                  stop: StopCriterion = StopCriterion(), tracking: TrackingGains = TrackingGains(),
-                 time_limit_s: float = 120.0, clip_controls: bool = True):
+                 time_limit_s: float = 120.0, clip_controls: bool = True,
+                 global_layer: GlobalLayerSettings = GlobalLayerSettings()):
         self.law = law
         self.model = law.model
         self.gains = gains
@@ -88,6 +104,16 @@ class Planner:
         self.time_limit_s = time_limit_s
         self.clip_controls = clip_controls
         self.perturbation = None          # callable (q, q_dot) -> (q_ddot_o, min_clearance), set by obstacles
+        self.obstacle_specs = ()          # the obstacles as specs, for the global layer's search
+        self.global_layer = global_layer
+        self._stall = StallDetector()
+        self._rng = np.random.default_rng(global_layer.seed)
+        self._kick = np.zeros(self.model.n)
+        self._kick_until = -np.inf
+        self._escapes = 0
+        self._routes = 0
+        self._trajectory = None
+        self.events: list[tuple[float, str]] = []   # what the global layer did, for reports
         self.state = State.IDLE
         self.reason = ""
         self.goal = None
@@ -115,6 +141,10 @@ class Planner:
         self._start_t = t_s
         self.state = State.MOVING
         self.reason = ""
+        self._stall.reset(t_s, np.inf)
+        self._escapes = self._routes = 0
+        self._trajectory = None
+        self._kick_until = -np.inf
 
     def _reject(self, reason: str) -> None:
         self.state = State.REJECTED
@@ -129,9 +159,9 @@ class Planner:
     def _acceleration(self, q: np.ndarray, q_dot: np.ndarray) -> np.ndarray:
         target, target_dot, target_ddot = self._target
         if self.perturbation is not None:
-            q_ddot_o = self.perturbation(q, q_dot)[0]
+            q_ddot_o = self.perturbation(q, q_dot)[0] + self._kick
         else:
-            q_ddot_o = np.zeros(self.model.n)
+            q_ddot_o = self._kick
         g = self.gains
         return self.law.acceleration(q, q_dot, target, target_dot, target_ddot,
                                      g.lambda_v, g.lambda_l, g.lambda_ll, q_ddot_o)[0]
@@ -145,7 +175,7 @@ class Planner:
         position_error = np.linalg.solve(N_act, q_ref[rows] - q_meas[rows])
         speed_error = np.linalg.solve(N_act, q_dot_ref[rows] - q_dot_meas[rows])
         q_ddot_fb = N @ (self.tracking.kp * position_error + self.tracking.kd * speed_error)
-        u = self.dynamics.controls(q_ref, q_dot_ref, q_ddot_ref + q_ddot_fb)[0]
+        u = self.dynamics.controls(q_ref, q_dot_ref, q_ddot_ref + q_ddot_fb)
         if self.clip_controls:
             u = np.clip(u, self.model.u_min, self.model.u_max)
         return u
@@ -164,6 +194,10 @@ class Planner:
             return self._hold_command(t_s, q_meas, q_dot_meas)
 
         q_ref, q_dot_ref = self._q_ref, self._q_dot_ref
+        if self._trajectory is not None:
+            self._target = self._trajectory(t_s)
+        if t_s >= self._kick_until:
+            self._kick = np.zeros(self.model.n)
         q_next, q_dot_next, q_ddot_ref = rk4_step(self._acceleration, q_ref, q_dot_ref, self.period_s)
         u = self._controls(q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas)
         command = self._command(t_s, u, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas)
@@ -178,12 +212,54 @@ class Planner:
         if (planned_error <= stop.position_tolerance_m and np.linalg.norm(command.q_dot_ref) <= stop.speed_tolerance
                 and command.error_norm <= stop.tracking_tolerance_m):
             self.state, self.reason = State.REACHED, ""
+        elif self.global_layer.enabled and self._stalled(t_s, planned_error):
+            self._escape(t_s, command)
         elif t_s - self._start_t >= self.time_limit_s:
             self.state = State.STUCK
             self.reason = f"time limit of {self.time_limit_s:g} s reached with end-effector error {command.error_norm:.3f} m"
         elif not (np.all(np.isfinite(self._q_ref)) and np.all(np.isfinite(self._q_dot_ref))):
             self.state, self.reason = State.FAULT, "planned state became non-finite"
             self._q_ref, self._q_dot_ref = command.q_ref, np.zeros(self.model.n)
+
+    # --- the global layer -------------------------------------------------------------------
+    def _stalled(self, t_s: float, planned_error: float) -> bool:
+        if self._trajectory is not None and t_s < self._trajectory.end_t_s:
+            return False                                  # following a route: not a stop
+        goal_error = float(np.linalg.norm(self.law.kinematics(self._q_ref)[0] - self.goal))
+        return self._stall.update(t_s, goal_error)
+
+    def _escape(self, t_s: float, command: Command) -> None:
+        """Kick first (saddle points); then route around the local minimum; else stuck."""
+        settings = self.global_layer
+        q = self._q_ref
+        ee = self.law.kinematics(q)[0]
+        error = float(np.linalg.norm(ee - self.goal))
+        self._stall.reset(t_s, error)
+        if self._escapes == 0:
+            self._escapes += 1
+            self._kick = self._rng.normal(0.0, settings.kick_accel / np.sqrt(self.model.n), self.model.n)
+            self._kick_until = t_s + settings.kick_duration_s
+            self.events.append((t_s, f"stopped {error:.2f} m short of the goal: acceleration kick"))
+            return
+        if self._routes >= settings.max_routes:
+            self.state = State.STUCK
+            self.reason = (f"local minimum at platform ({q[0]:.2f}, {q[1]:.2f}) m, {error:.2f} m from the goal, "
+                           f"after {self._routes} global routes")
+            return
+        model = self.model
+        discs = floor_discs(self.obstacle_specs, model.platform_top_m())
+        path = route_platform(q[:2], self.goal[:2], model.nominal_reach_m(), discs,
+                              model.platform_half_width() + settings.route_margin_m)
+        self._routes += 1
+        if path is None:
+            self.state = State.STUCK
+            self.reason = (f"local minimum at platform ({q[0]:.2f}, {q[1]:.2f}) m, {error:.2f} m from the goal, "
+                           "and the global search finds no route for the platform")
+            return
+        waypoints = end_effector_waypoints(path, ee, self.goal, model.nominal_reach_m())
+        self._trajectory = TargetTrajectory(waypoints, t_s, settings.target_speed_m_s)
+        self.events.append((t_s, f"local minimum {error:.2f} m from the goal: route of {len(path)} cells, "
+                                 f"{self._trajectory.duration_s:.1f} s"))
 
     def _command(self, t_s, u, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas) -> Command:
         target = self.goal if self.goal is not None else self._target[0]
@@ -216,3 +292,22 @@ class Planner:
         command = self._command(t_s, u, q_ref, self._q_dot_ref, np.zeros(n), safe_meas, safe_dot)
         command.state, command.reason = self.state, self.reason
         return command
+
+
+#: DiagnosticStatus level for each planner state (0 OK, 1 WARN, 2 ERROR)
+STATE_LEVEL = {State.IDLE: 0, State.MOVING: 0, State.REACHED: 0, State.STUCK: 1, State.REJECTED: 1, State.FAULT: 2}
+
+
+def status_values(command: Command, goal) -> dict[str, str]:
+    """The key/values of ``/planner/status`` (contract), as strings."""
+    goal = [float("nan")] * 3 if goal is None else list(goal)
+    return {
+        "state": command.state,
+        "goal_x": f"{goal[0]:.6f}", "goal_y": f"{goal[1]:.6f}", "goal_z": f"{goal[2]:.6f}",
+        "error_norm": f"{command.error_norm:.6f}",
+        "min_clearance": f"{command.min_clearance:.6f}",
+        "manipulability": f"{command.manipulability:.6f}",
+        "constraint_residual": f"{command.constraint_residual:.3e}",
+        "lambda_v": f"{command.gains[0]:.4f}", "lambda_l": f"{command.gains[1]:.4f}",
+        "reason": command.reason,
+    }

@@ -95,6 +95,19 @@ class RobotModel(abc.ABC):
         """Radius of a disc around (x, y) that contains the platform (for the global layer)."""
         return 0.0
 
+    def platform_half_width(self) -> float:
+        """Half the platform's width across its direction of travel (global layer)."""
+        return self.footprint_radius()
+
+    def platform_top_m(self) -> float:
+        """Height of the platform's top: obstacles above it can only meet the arm."""
+        return 0.0
+
+    def nominal_reach_m(self) -> float:
+        """Horizontal distance from the platform centre to the end-effector in the posture the
+        index prefers (global layer: where the platform must stand to reach a goal)."""
+        return 0.0
+
     # --- dynamics (8) ------------------------------------------------------------------
     @abc.abstractmethod
     def kinetic_energy(self, q: ca.SX, q_dot: ca.SX) -> ca.SX:

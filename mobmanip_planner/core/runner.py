@@ -12,8 +12,11 @@ from typing import Callable
 
 import numpy as np
 
+from .avoidance import Avoidance, obstacle_set
+from .dynamics import Dynamics
 from .law import Gains, PlanningLaw
-from .planner import FINAL_STATES, Command, Planner, State
+from .plant import Disturbance, MeasurementNoise, Plant
+from .planner import FINAL_STATES, Command, GlobalLayerSettings, Planner, State
 from .robots.paper_robot import PaperRobot
 from .scenario import Case, Scenario
 from .summary import RunStatistics, RunSummary
@@ -23,6 +26,38 @@ from .summary import RunStatistics, RunSummary
 def paper_robot_law() -> PlanningLaw:
     """The paper robot's compiled law (built once per process; C code cached on disk)."""
     return PlanningLaw(PaperRobot())
+
+
+@lru_cache(maxsize=None)
+def dynamics_of(law: PlanningLaw) -> Dynamics:
+    """The compiled dynamics (8) of a law's robot (built once per process)."""
+    return Dynamics(law.model)
+
+
+#: measurement noise of simulation 3 (the paper gives none): 1 mm / 1 mrad, 5 mm/s / 5 mrad/s
+SIM3_NOISE = MeasurementNoise(position_std=1e-3, velocity_std=5e-3, seed=3)
+
+
+def build_planner(scenario: Scenario, case: Case, law: PlanningLaw | None = None) -> Planner:
+    """The planner of a case: law (26), gains, controls (29), obstacles, limits."""
+    law = law or paper_robot_law()
+    gains = Gains.uniform(law.model, case.lambda_v, case.lambda_l, case.lambda_ll)
+    planner = Planner(law, gains, dynamics=dynamics_of(law), control_rate_hz=case.control_rate_hz,
+                      time_limit_s=case.time_limit_s, clip_controls=case.control_limits,
+                      global_layer=GlobalLayerSettings(enabled=case.global_layer))
+    planner.obstacle_specs = scenario.obstacles if case.collision_avoidance else ()
+    if case.collision_avoidance and scenario.obstacles:
+        planner.perturbation = Avoidance(law, obstacle_set(scenario.obstacles, scenario.safety_zone,
+                                                           scenario.delta, case.rho))
+    return planner
+
+
+def build_plant(case: Case, law: PlanningLaw | None = None) -> Plant:
+    """The simulated plant of a case: dynamics (8), disturbance and noise of simulation 3."""
+    law = law or paper_robot_law()
+    return Plant(law.model, dynamics_of(law), step_s=case.plant_step_s,
+                 disturbance=Disturbance() if case.disturbance else None,
+                 noise=SIM3_NOISE if case.noise else None, saturate=case.control_limits)
 
 
 class KinematicPlant:
@@ -38,8 +73,9 @@ class KinematicPlant:
     def measure(self):
         return self.q.copy(), self.q_dot.copy()
 
-    def true_state(self):
-        return self.q, self.q_dot
+    @property
+    def state(self):
+        return self
 
 
 @dataclass
@@ -52,17 +88,25 @@ class RunObserver:
 
 
 def run_case(scenario: Scenario, case: Case, observer: RunObserver | None = None,
-             law: PlanningLaw | None = None) -> RunSummary:
-    """Run one case of a scenario to its end (reached, stuck, fault) or its time limit."""
+             law: PlanningLaw | None = None, kinematic: bool = False) -> RunSummary:
+    """Run one case of a scenario to its end (reached, stuck, fault) or its time limit.
+
+    ``kinematic=True`` replaces the plant by perfect tracking of the plan (no dynamics).
+    """
     observer = observer or RunObserver()
     law = law or paper_robot_law()
     model = law.model
-    gains = Gains.uniform(model, case.lambda_v, case.lambda_l, case.lambda_ll)
-    planner = Planner(law, gains, control_rate_hz=case.control_rate_hz, time_limit_s=case.time_limit_s,
-                      clip_controls=case.control_limits)
+    planner = build_planner(scenario, case, law)
     q0 = np.array(scenario.start_q)
     goal = np.array(scenario.goal)
-    plant = KinematicPlant(planner, q0)
+    if kinematic:
+        plant = KinematicPlant(planner, q0)
+    else:
+        plant = build_plant(case, law)
+        plant.reset(q0)
+    # clearances are reported for every obstacle, whether the planner avoids them or not
+    referee = Avoidance(law, obstacle_set(scenario.obstacles, scenario.safety_zone, scenario.delta, case.rho)) \
+        if scenario.obstacles else None
     planner.reset(q0)
     planner.set_goal(np.array(scenario.goal), 0.0)
     observer.on_start(scenario, case, planner)
@@ -76,19 +120,20 @@ def run_case(scenario: Scenario, case: Case, observer: RunObserver | None = None
     for _ in range(max_steps):
         q_meas, q_dot_meas = plant.measure()
         command = planner.step(t, q_meas, q_dot_meas)
-        q_true, q_dot_true = plant.true_state()
+        q_true, q_dot_true = plant.state.q, plant.state.q_dot
         residual = float(np.linalg.norm(law.kinematics(q_true)[2] @ q_dot_true))
         w = float(law.errors(q_true, q_dot_true, goal, np.zeros(model.m))[4][0])
         excess = float(np.max(np.maximum(model.q_min - q_true, 0) + np.maximum(q_true - model.q_max, 0)))
-        stats.add(t, command.u, None, residual, w, excess)
-        observer.on_step(command, q_true, q_dot_true)
+        clearance = referee.clearance_per_obstacle(q_true) if referee is not None else None
+        stats.add(t, command.u, clearance, residual, w, excess)
+        observer.on_step(command, q_meas, q_dot_meas)
         if command.state in FINAL_STATES:
             break
         plant.step(command.u, period)
         t += period
     wall = time.perf_counter() - wall_start
 
-    q_end, _ = plant.true_state()
+    q_end = plant.state.q
     final_error = float(np.linalg.norm(law.kinematics(q_end)[0] - np.array(scenario.goal)))
     state = command.state if command is not None else State.FAULT
     summary = RunSummary(

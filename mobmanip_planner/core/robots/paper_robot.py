@@ -196,6 +196,17 @@ class PaperRobot(RobotModel):
         p = self.params
         return float(max(np.hypot(x, y) for x in p.body_x_m for y in p.body_y_m))
 
+    def platform_half_width(self):
+        return float(max(abs(y) for y in self.params.body_y_m))
+
+    def platform_top_m(self):
+        return float(self.params.body_z_m[1])
+
+    def nominal_reach_m(self):
+        p = self.params
+        c3 = (-p.l2 + np.sqrt(p.l2**2 + 8 * p.l3**2)) / (4 * p.l3)
+        return float(p.x_r + p.l2 + p.l3 * c3)
+
     # --- dynamics (8) ------------------------------------------------------------------
     def _rod_kinetic_energy(self, mass: float, start: ca.SX, end: ca.SX, q_dot: ca.SX, q: ca.SX) -> ca.SX:
         """T of a uniform slender rod from ``start`` to ``end`` (world points, functions of q).

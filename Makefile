@@ -1,0 +1,29 @@
+# mobmanip_planner: `make demo`, `make test`, `make bench`; each creates .venv first if needed.
+PYTHON ?= python3
+VENV   := .venv
+VPY    := $(VENV)/bin/python
+STAMP  := $(VENV)/.mobmanip-installed
+
+.PHONY: venv demo test bench clean
+
+venv: $(STAMP)
+
+# The stamp is newer than everything it was built from, so a second `make venv` does nothing.
+$(STAMP): requirements.txt setup.py setup.cfg package.xml
+	test -x $(VPY) || $(PYTHON) -m venv $(VENV)
+	$(VPY) -m pip install -r requirements.txt
+	$(VPY) -m pip install --no-deps --no-build-isolation --use-pep517 -e .
+	touch $@
+
+demo: venv
+	mkdir -p out/demo
+	$(VENV)/bin/mobmanip-run --case sim2 --bag out/demo/sim2.mcap --summary-json out/demo/sim2_summary.json
+
+test: venv
+	$(VPY) -m pytest -q test
+
+bench: venv
+	$(VPY) -m mobmanip_planner.bench
+
+clean:
+	rm -rf $(VENV) build *.egg-info out

@@ -1,0 +1,484 @@
+"""``mobmanip-plot``: the paper's figures (Sec. 4, Figs. 3-10) from recorded runs (MCAP).
+
+::
+
+    mobmanip-plot RUN.mcap [RUN2.mcap ...] --out DIR
+
+writes into DIR (PNG, 120 dpi):
+
+``distances.png``        Fig. 3: distance from the robot to each obstacle vs time, obstacle radius
+                         (dashed) and safety-zone radius (dotted)
+``controls_wheels.png``  Figs. 4a/5a/8a/9a: u1, u2 (wheel torques) with their limits
+``controls_arm.png``     Figs. 4b/5b/8b/9b: u3, u5 (torques, top) and u4 (force, bottom) with limits
+``manipulability.png``   Figs. 6/10: holonomic manipulability w^r(t) and w^r_max
+``top_view.png``         Fig. 7: platform and end-effector paths in the x-y plane, obstacles and
+                         safety zones, platform outline every few seconds, goal
+``errors.png``           end-effector error |f(q) - P_f| and constraint residual |A(q) q_dot| (log)
+
+Several recordings give the same figures with one labelled series per run (label = file stem).
+Only the recorded plant state (``/joint_states``), controls (``/effort_controller/commands``),
+goal (``/goal``) and obstacles (``/obstacles``) are read; collision points, manipulability,
+error and residual are recomputed from q with the paper robot's law.
+
+Distance to an obstacle (Fig. 3; the paper: "the minimum norm of the difference between the
+centre of this obstacle and all points approximating the platform and manipulator links"):
+min over the collision points P_l of
+
+* sphere: |P_l - centre|;
+* cylinder (vertical axis): the distance from P_l to the axis *segment* between the bottom and
+  top faces, i.e. the horizontal distance to the axis when P_l's height is within the
+  cylinder, else the 3-D distance to the nearest end of the segment. Below the obstacle radius
+  (dashed line) therefore means inside the cylinder's side for points within its height;
+* solid of revolution: the same with its axis segment and its largest radius.
+
+Matplotlib is imported inside the functions and draws on the Agg canvas directly (no pyplot,
+no global backend change).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+from .core.scenario import ObstacleSpec
+from .visual.markers import apply_marker_array, obstacles_from_markers
+
+__all__ = ["RunData", "Derived", "FIGURE_NAMES", "load_run", "derive", "make_figures", "main",
+           "obstacle_distances"]
+
+JOINT_NAMES = ("base_x", "base_y", "base_theta", "wheel_right", "wheel_left",
+               "arm_joint1", "arm_joint2", "arm_joint3")
+ACTUATOR_NAMES = ("wheel_right", "wheel_left", "arm_joint1", "arm_joint2", "arm_joint3")
+TOPICS = ("/joint_states", "/effort_controller/commands", "/planner/reference", "/goal", "/obstacles")
+FIGURE_NAMES = ("distances", "controls_wheels", "controls_arm", "manipulability", "top_view", "errors")
+
+FIGSIZE = (8.0, 4.5)
+FIGSIZE_TALL = (8.0, 6.0)
+DPI = 120
+RUN_STYLES = ("-", "--", "-.", ":")
+
+
+@dataclass
+class RunData:
+    """One recorded run as numpy arrays; times in seconds from the first ``/joint_states``."""
+
+    name: str
+    path: Path
+    t0_s: float                    # absolute time of the first /joint_states message
+    t: np.ndarray                  # (N,)
+    q: np.ndarray                  # (N, 8), contract order
+    q_dot: np.ndarray              # (N, 8)
+    t_u: np.ndarray                # (M,)
+    u: np.ndarray                  # (M, 5), contract order
+    goal_t: np.ndarray             # (K,) times of the /goal messages
+    goals: np.ndarray              # (K, 3)
+    obstacles: list[ObstacleSpec] = field(default_factory=list)  # the last set on /obstacles
+    safety_zone_m: float | None = None
+
+    @property
+    def goal(self) -> np.ndarray | None:
+        """The last goal of the run (None without /goal)."""
+        return self.goals[-1] if len(self.goals) else None
+
+    def goal_at(self, t: np.ndarray) -> np.ndarray:
+        """(N, 3) goal active at each time (the first goal before it arrived); NaN without goals."""
+        t = np.asarray(t, dtype=float)
+        if not len(self.goals):
+            return np.full((len(t), 3), np.nan)
+        idx = np.clip(np.searchsorted(self.goal_t, t, side="right") - 1, 0, len(self.goals) - 1)
+        return self.goals[idx]
+
+
+@dataclass
+class Derived:
+    """Quantities recomputed from q with the paper robot's law (one row per /joint_states sample)."""
+
+    end_effector: np.ndarray       # (N, 3) f(q)
+    manipulability: np.ndarray     # (N,) w^r(q)
+    error: np.ndarray              # (N,) |f(q) - P_f|
+    residual: np.ndarray           # (N,) |A(q) q_dot|
+    distances: np.ndarray          # (N, J) Fig. 3 distance to obstacle j
+    radii: np.ndarray              # (J,) obstacle radius (largest radius of a revolution solid)
+
+
+def _joint_order(names: Sequence[str], wanted: Sequence[str], where: str) -> np.ndarray:
+    names = list(names)
+    missing = [n for n in wanted if n not in names]
+    if missing:
+        raise ValueError(f"{where}: missing joint(s) {', '.join(missing)} (has {', '.join(names)})")
+    return np.array([names.index(n) for n in wanted])
+
+
+def load_run(path: str | Path, name: str | None = None) -> RunData:
+    """Read a recorded run (MCAP file or rosbag2 directory) into :class:`RunData`."""
+    from .recording.mcap_io import read_run
+
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no such recording")
+    data = read_run(path, topics=TOPICS)
+    js = data.get("/joint_states", [])
+    if not js:
+        raise ValueError(f"{path}: no /joint_states messages; cannot plot a run without the robot's state")
+    order = _joint_order(js[0][1].name, JOINT_NAMES, f"{path}: /joint_states")
+    t = np.array([ts for ts, _ in js])
+    q = np.array([np.asarray(m.position, dtype=float)[order] for _, m in js])
+    q_dot = np.array([np.asarray(m.velocity, dtype=float)[order] if len(m.velocity) else np.zeros(8)
+                      for _, m in js])
+    t0 = float(t[0])
+
+    cmds = data.get("/effort_controller/commands", [])
+    if cmds:
+        t_u = np.array([ts for ts, _ in cmds])
+        u = np.array([np.asarray(m.data, dtype=float)[:5] for _, m in cmds])
+    else:  # fall back to the planned controls on /planner/reference
+        ref = [(ts, m) for ts, m in data.get("/planner/reference", []) if len(m.effort)]
+        if ref:
+            idx = _joint_order(ref[0][1].name, ACTUATOR_NAMES, f"{path}: /planner/reference")
+            t_u = np.array([ts for ts, _ in ref])
+            u = np.array([np.asarray(m.effort, dtype=float)[idx] for _, m in ref])
+        else:
+            t_u, u = np.zeros(0), np.zeros((0, 5))
+
+    goals = data.get("/goal", [])
+    goal_t = np.array([ts for ts, _ in goals]) - t0
+    goal_xyz = np.array([[m.point.x, m.point.y, m.point.z] for _, m in goals]).reshape(-1, 3)
+
+    current: dict = {}
+    for _, msg in data.get("/obstacles", []):
+        current = apply_marker_array(current, msg)
+    obstacles, zone = obstacles_from_markers(current) if current else ([], None)
+
+    return RunData(name=name or path.stem, path=path, t0_s=t0, t=t - t0, q=q, q_dot=q_dot, t_u=t_u - t0,
+                   u=u.reshape(-1, 5), goal_t=goal_t, goals=goal_xyz, obstacles=obstacles, safety_zone_m=zone)
+
+
+def _axis_segment(spec: ObstacleSpec) -> tuple[np.ndarray, float, float, float]:
+    """(axis point xy, z_low, z_high, radius) of an obstacle; a sphere is a zero-length segment."""
+    c = np.asarray(spec.center, dtype=float)
+    if spec.type == "sphere":
+        return c[:2], c[2], c[2], float(spec.radius)
+    if spec.type == "cylinder":
+        return c[:2], c[2] - 0.5 * spec.height, c[2] + 0.5 * spec.height, float(spec.radius)
+    # revolution: centre = base of the axis, profile heights measured up from it
+    return c[:2], c[2] + spec.profile[0][0], c[2] + spec.profile[-1][0], float(max(r for _, r in spec.profile))
+
+
+def obstacle_distances(points: np.ndarray, obstacles: Sequence[ObstacleSpec]) -> np.ndarray:
+    """(..., J): min over the points (axis -2 of ``points`` (..., L, 3)) of the Fig. 3 distance."""
+    points = np.asarray(points, dtype=float)
+    out = np.empty(points.shape[:-2] + (len(obstacles),))
+    for j, spec in enumerate(obstacles):
+        xy, z0, z1, _ = _axis_segment(spec)
+        horizontal = points[..., :2] - xy
+        vertical = points[..., 2] - np.clip(points[..., 2], z0, z1)
+        d = np.sqrt(np.einsum("...k,...k->...", horizontal, horizontal) + vertical**2)
+        out[..., j] = d.min(axis=-1)
+    return out
+
+
+def derive(run: RunData, law: Any = None) -> Derived:
+    """Recompute f(q), w^r, the error, |A q_dot| and the obstacle distances of every sample."""
+    if law is None:
+        from .core.runner import paper_robot_law
+
+        law = paper_robot_law()
+    n = len(run.t)
+    goals = run.goal_at(run.t)
+    ee = np.empty((n, 3))
+    w = np.empty(n)
+    residual = np.empty(n)
+    points = np.empty((n, law.n_collision_points, 3))
+    zero = np.zeros(3)
+    for i in range(n):
+        out = law.errors(run.q[i], run.q_dot[i], np.nan_to_num(goals[i]), zero)
+        residual[i] = np.linalg.norm(np.ravel(out[2]))
+        ee[i] = np.ravel(out[3])
+        w[i] = float(np.ravel(out[4])[0])
+        points[i] = np.asarray(law.collision_points(run.q[i])[0]).reshape(-1, 3)
+    error = np.linalg.norm(ee - goals, axis=1)
+    radii = np.array([_axis_segment(s)[3] for s in run.obstacles])
+    return Derived(end_effector=ee, manipulability=w, error=error, residual=residual,
+                   distances=obstacle_distances(points, run.obstacles), radii=radii)
+
+
+# ---------------------------------------------------------------------------------------
+# figures
+def _new_figure(figsize=FIGSIZE, nrows: int = 1):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize, dpi=DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrows, 1, sharex=True, squeeze=False)[:, 0]
+    for ax in axes:
+        ax.grid(True, alpha=0.4)
+    return fig, axes
+
+
+def _colors() -> list:
+    from matplotlib import colormaps
+
+    return list(colormaps["tab10"].colors)
+
+
+def _label(run: RunData, text: str, multi: bool) -> str:
+    return f"{run.name}: {text}" if multi else text
+
+
+def _run_style(i: int) -> str:
+    return RUN_STYLES[i % len(RUN_STYLES)]
+
+
+def _distances_figure(runs, derived):
+    fig, (ax,) = _new_figure()
+    colors = _colors()
+    multi = len(runs) > 1
+    radii, zones = set(), set()
+    for r, (run, d) in enumerate(zip(runs, derived)):
+        for j, spec in enumerate(run.obstacles):
+            ax.plot(run.t, d.distances[:, j], color=colors[j % 10], ls=_run_style(r), lw=1.4,
+                    label=_label(run, f"obstacle {j} ({spec.type})", multi), gid=f"{run.name}/distance/{j}")
+            radii.add(round(float(d.radii[j]), 9))
+        if run.safety_zone_m is not None and run.obstacles:
+            zones.add(round(float(run.safety_zone_m), 9))
+    for value in sorted(radii):
+        ax.axhline(value, color="0.4", ls="--", lw=1.2, label=f"obstacle radius {value:g} m", gid="obstacle_radius")
+    for value in sorted(zones):
+        ax.axhline(value, color="0.4", ls=":", lw=1.5, label=f"safety zone {value:g} m", gid="safety_zone")
+    if not any(run.obstacles for run in runs):
+        ax.text(0.5, 0.5, "no obstacles recorded on /obstacles", transform=ax.transAxes, ha="center")
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("distance to obstacle centre / axis [m]")
+    ax.set_title("Distances between the robot and the obstacles (paper Fig. 3)")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8, ncol=2, loc="best")
+    return fig
+
+
+def _limit_lines(ax, low, high, color, ls, label, gid):
+    ax.axhline(high, color=color, ls=ls, lw=1.2, label=label, gid=gid)
+    ax.axhline(low, color=color, ls=ls, lw=1.2, gid=gid)
+
+
+def _controls_wheels_figure(runs, u_min, u_max):
+    fig, (ax,) = _new_figure()
+    colors = _colors()
+    multi = len(runs) > 1
+    for r, run in enumerate(runs):
+        for k, (sym, name) in enumerate((("u_1", "wheel_right"), ("u_2", "wheel_left"))):
+            color, ls = (colors[r % 10], ("-", "--")[k]) if multi else (colors[k], "-")
+            ax.plot(run.t_u, run.u[:, k], color=color, ls=ls, lw=1.3,
+                    label=_label(run, f"${sym}$ ({name})", multi), gid=f"{run.name}/u/{k}")
+    if np.allclose([u_min[0], u_max[0]], [u_min[1], u_max[1]]):
+        ax.axhspan(u_min[0], u_max[0], color="tab:green", alpha=0.06, lw=0)
+        _limit_lines(ax, u_min[0], u_max[0], "tab:red", "--", f"limits {u_min[0]:g} .. {u_max[0]:g} N m", "limit/0")
+    else:
+        for k in (0, 1):
+            _limit_lines(ax, u_min[k], u_max[k], ("tab:red", "tab:purple")[k], ("--", ":")[k],
+                         f"$u_{k + 1}$ limits {u_min[k]:g} .. {u_max[k]:g} N m", f"limit/{k}")
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("wheel torque [N m]")
+    ax.set_title("Controls of the platform wheels (paper Figs. 4a, 5a)")
+    ax.legend(fontsize=8, loc="best")
+    return fig
+
+
+def _controls_arm_figure(runs, u_min, u_max):
+    fig, (ax_t, ax_f) = _new_figure(FIGSIZE_TALL, nrows=2)
+    colors = _colors()
+    multi = len(runs) > 1
+    for r, run in enumerate(runs):
+        for k, sym, name, ax, ls_multi in ((2, "u_3", "arm_joint1", ax_t, "-"), (4, "u_5", "arm_joint3", ax_t, "-."),
+                                           (3, "u_4", "arm_joint2", ax_f, "-")):
+            color, ls = (colors[r % 10], ls_multi) if multi else (colors[k], "-")
+            ax.plot(run.t_u, run.u[:, k], color=color, ls=ls, lw=1.3,
+                    label=_label(run, f"${sym}$ ({name})", multi), gid=f"{run.name}/u/{k}")
+    _limit_lines(ax_t, u_min[2], u_max[2], "tab:red", "--", f"$u_3$ limits {u_min[2]:g} .. {u_max[2]:g} N m",
+                 "limit/2")
+    _limit_lines(ax_t, u_min[4], u_max[4], "tab:purple", ":", f"$u_5$ limits {u_min[4]:g} .. {u_max[4]:g} N m",
+                 "limit/4")
+    _limit_lines(ax_f, u_min[3], u_max[3], "tab:red", "--", f"$u_4$ limits {u_min[3]:g} .. {u_max[3]:g} N",
+                 "limit/3")
+    ax_t.set_ylabel("joint torque [N m]")
+    ax_f.set_ylabel("prismatic force [N]")
+    ax_f.set_xlabel("time t [s]")
+    ax_t.set_title("Controls of the manipulator joints (paper Figs. 4b, 5b)")
+    ax_t.legend(fontsize=8, loc="best")
+    ax_f.legend(fontsize=8, loc="best")
+    return fig
+
+
+def _manipulability_figure(runs, derived, w_max):
+    fig, (ax,) = _new_figure()
+    colors = _colors()
+    for r, (run, d) in enumerate(zip(runs, derived)):
+        ax.plot(run.t, d.manipulability, color=colors[r % 10], lw=1.5, label=f"$w^r$ {run.name}" if len(runs) > 1
+                else "$w^r(q(t))$", gid=f"{run.name}/manipulability")
+    ax.axhline(w_max, color="0.3", ls="--", lw=1.2, label=f"$w^r_{{max}}$ = {w_max:.4f} m$^2$", gid="w_max")
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("manipulability $w^r$ [m$^2$]")
+    ax.set_title("Holonomic manipulability measure (paper Figs. 6, 10)")
+    ax.legend(fontsize=8, loc="best")
+    return fig
+
+
+def _outline_every(t_end: float, every_s: float | None) -> float:
+    if every_s is not None:
+        return float(every_s)
+    raw = max(t_end / 8.0, 0.5)
+    nice = np.array([0.5, 1.0, 2.0, 2.5, 5.0, 10.0, 20.0, 30.0, 60.0])
+    return float(nice[np.argmin(np.abs(nice - raw))])
+
+
+def _top_view_figure(runs, derived, params, outline_every_s):
+    from matplotlib.patches import Circle
+
+    fig, (ax,) = _new_figure()
+    colors = _colors()
+    multi = len(runs) > 1
+    (x0, x1), (y0, y1) = params.body_x_m, params.body_y_m
+    body = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]])
+    # obstacles and zones: the union of the runs' sets (usually the same scenario)
+    drawn: list[tuple[ObstacleSpec, float | None]] = []
+    for run in runs:
+        for spec in run.obstacles:
+            if (spec, run.safety_zone_m) not in drawn:
+                drawn.append((spec, run.safety_zone_m))
+    for i, (spec, zone) in enumerate(drawn):
+        xy, _, _, radius = _axis_segment(spec)
+        ax.add_patch(Circle(tuple(xy), radius, facecolor="0.55", edgecolor="0.25", alpha=0.6, gid=f"obstacle/{i}",
+                            label="obstacle" if i == 0 else None))
+        if zone is not None:
+            ax.add_patch(Circle(tuple(xy), zone, fill=False, edgecolor="0.35", ls="--", lw=1.0, gid=f"zone/{i}",
+                                label="safety zone" if i == 0 else None))
+    for r, (run, d) in enumerate(zip(runs, derived)):
+        c_path, c_ee = (colors[r % 10], colors[r % 10]) if multi else (colors[0], colors[3])
+        ax.plot(run.q[:, 0], run.q[:, 1], color=c_path, lw=1.6, label=_label(run, "platform $(x_c, y_c)$", multi),
+                gid=f"{run.name}/platform_path")
+        ax.plot(d.end_effector[:, 0], d.end_effector[:, 1], color=c_ee, ls="--", lw=1.4,
+                label=_label(run, "end-effector $f_{x,y}(q)$", multi), gid=f"{run.name}/ee_path")
+        every = _outline_every(float(run.t[-1]) if len(run.t) else 0.0, outline_every_s)
+        times = np.arange(0.0, float(run.t[-1]) + 1e-9, every) if len(run.t) else np.zeros(0)
+        times = np.append(times, run.t[-1]) if len(run.t) and run.t[-1] - times[-1] > 0.25 * every else times
+        for n_out, ts in enumerate(times):
+            i = min(int(np.searchsorted(run.t, ts)), len(run.t) - 1)
+            x, y, th = run.q[i, :3]
+            c, s = np.cos(th), np.sin(th)
+            corners = body @ np.array([[c, s], [-s, c]]) + [x, y]
+            ax.plot(corners[:, 0], corners[:, 1], color=c_path, lw=0.9, alpha=0.8, gid=f"{run.name}/outline",
+                    label=_label(run, f"platform every {every:g} s", multi) if n_out == 0 else None)
+            base = np.array([x + c * params.x_r - s * params.y_r, y + s * params.x_r + c * params.y_r])
+            ee = d.end_effector[i, :2]
+            ax.plot([base[0], ee[0]], [base[1], ee[1]], color=c_ee, lw=1.8, alpha=0.8, solid_capstyle="round",
+                    gid=f"{run.name}/arm")
+    goals = {tuple(np.round(run.goal, 9)) for run in runs if run.goal is not None}
+    for k, g in enumerate(sorted(goals)):
+        ax.plot([g[0]], [g[1]], marker="*", ms=14, ls="none", color="tab:green", markeredgecolor="k",
+                label="goal $P_f$" if k == 0 else None, gid="goal")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.autoscale_view()
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title("Robot motion, top view (paper Fig. 7)")
+    ax.legend(fontsize=7, loc="best")
+    return fig
+
+
+def _positive_or_nan(values: np.ndarray) -> np.ndarray:
+    values = np.asarray(values, dtype=float)
+    return np.where(values > 0, values, np.nan)  # log axis: zeros leave a gap instead of a spike
+
+
+def _errors_figure(runs, derived):
+    fig, (ax_e, ax_r) = _new_figure(FIGSIZE_TALL, nrows=2)
+    colors = _colors()
+    for r, (run, d) in enumerate(zip(runs, derived)):
+        label = run.name if len(runs) > 1 else None
+        ax_e.plot(run.t, _positive_or_nan(d.error), color=colors[r % 10], lw=1.4,
+                  label=label or "$|f(q) - P_f|$", gid=f"{run.name}/error")
+        ax_r.plot(run.t, _positive_or_nan(d.residual), color=colors[r % 10], lw=1.2,
+                  label=label or r"$|A(q)\,\dot q|$", gid=f"{run.name}/residual")
+    for ax in (ax_e, ax_r):
+        ax.set_yscale("log")
+        ax.legend(fontsize=8, loc="best")
+    ax_e.set_ylabel("end-effector error [m]")
+    ax_r.set_ylabel(r"residual $|A\dot q|$ [m/s, rad/s]")
+    ax_r.set_xlabel("time t [s]")
+    ax_e.set_title("Task error and nonholonomic constraint residual")
+    return fig
+
+
+def make_figures(runs: Iterable[RunData | str | Path], out_dir: str | Path | None = None, law: Any = None,
+                 outline_every_s: float | None = None) -> dict[str, Any]:
+    """The figures of :data:`FIGURE_NAMES` for one or more runs; saved as ``out_dir/<name>.png`` when given.
+
+    ``runs`` are :class:`RunData` (or paths, read with :func:`load_run`). Returns
+    ``{name: matplotlib.figure.Figure}``.
+    """
+    runs = [run if isinstance(run, RunData) else load_run(run) for run in runs]
+    if not runs:
+        raise ValueError("make_figures needs at least one run")
+    _unique_names(runs)
+    if law is None:
+        from .core.runner import paper_robot_law
+
+        law = paper_robot_law()
+    model = law.model
+    derived = [derive(run, law) for run in runs]
+    figures = {
+        "distances": _distances_figure(runs, derived),
+        "controls_wheels": _controls_wheels_figure(runs, model.u_min, model.u_max),
+        "controls_arm": _controls_arm_figure(runs, model.u_min, model.u_max),
+        "manipulability": _manipulability_figure(runs, derived, model.manipulability_max()),
+        "top_view": _top_view_figure(runs, derived, model.params, outline_every_s),
+        "errors": _errors_figure(runs, derived),
+    }
+    if out_dir is not None:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        for name, fig in figures.items():
+            fig.savefig(out / f"{name}.png", dpi=DPI)
+    return figures
+
+
+def _unique_names(runs: list[RunData]) -> None:
+    """Runs with the same file stem get their parent folder in the label."""
+    stems = [run.name for run in runs]
+    for run in runs:
+        if stems.count(run.name) > 1:
+            run.name = f"{run.path.parent.name}/{run.name}"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="mobmanip-plot",
+        description="Draw the paper's figures (distances, controls, manipulability, top view, errors) "
+                    "from recorded runs (MCAP). Several runs are drawn as labelled series.")
+    parser.add_argument("runs", nargs="+", type=Path, metavar="RUN.mcap", help="recorded run(s)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="output folder (default: <first run's folder>/<its stem>_figures)")
+    parser.add_argument("--outline-every", type=float, default=None, metavar="S",
+                        help="top view: platform outline every S seconds (default: about 8 outlines)")
+    args = parser.parse_args(argv)
+    if args.outline_every is not None and not args.outline_every > 0:
+        parser.error("--outline-every must be positive")
+    out = args.out or args.runs[0].with_name(f"{args.runs[0].stem}_figures")
+    try:
+        runs = [load_run(p) for p in args.runs]
+        make_figures(runs, out, outline_every_s=args.outline_every)
+    except (OSError, ValueError) as exc:
+        print(f"mobmanip-plot: {exc}", file=sys.stderr)
+        return 2
+    print(f"figures of {', '.join(r.name for r in runs)} in {out}/:")
+    for name in FIGURE_NAMES:
+        print(f"  {out / (name + '.png')}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,47 @@
+"""ament_python build of mobmanip_planner (colcon build, or pip install -e . in .venv)."""
+
+from glob import glob
+import os
+
+from setuptools import find_packages, setup
+
+package_name = "mobmanip_planner"
+here = os.path.dirname(os.path.abspath(__file__))
+
+
+def files(pattern):
+    """Files (not folders) matching ``pattern``, relative to this folder, sorted."""
+    return sorted(
+        os.path.relpath(p, here) for p in glob(os.path.join(here, pattern)) if os.path.isfile(p)
+    )
+
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(where=here, exclude=["test", "test.*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", files("config/*.yaml")),
+        ("share/" + package_name + "/msg_docs", files("msg_docs/*.md")),
+        ("share/" + package_name + "/bags", files("bags/*")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="mobmanip_planner maintainers",
+    maintainer_email="maintainer@example.com",
+    description="Mobile-manipulator motion planning after Pajak & Pajak (2016), ROS 2 Jazzy",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "mobmanip-run = mobmanip_planner.run:main",
+            "mobmanip-planner = mobmanip_planner.ros.planner_node:main",
+            "mobmanip-plant = mobmanip_planner.ros.plant_node:main",
+            "mobmanip-scenario = mobmanip_planner.ros.scenario_node:main",
+            "mobmanip-record = mobmanip_planner.ros.record_node:main",
+            "mobmanip-replay = mobmanip_planner.ros.replay_node:main",
+            "mobmanip-plot = mobmanip_planner.plot:main",
+        ],
+    },
+)

@@ -1,0 +1,205 @@
+"""Markers: obstacle encoding round trip through MCAP, validation, DELETE/DELETEALL, robot geometry."""
+from dataclasses import replace
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from conftest import GOAL, Q0
+
+from mobmanip_planner.core.scenario import ObstacleSpec, load_scenario
+from mobmanip_planner.recording import MarkerSpec, RunRecorder, read_run
+from mobmanip_planner.visual.markers import (
+    COLORS,
+    ROBOT_IDS,
+    _rotate,
+    apply_marker_array,
+    obstacle_markers,
+    obstacles_from_markers,
+    robot_markers,
+)
+
+REVOLUTION = ObstacleSpec(type="revolution", center=(3.0, -1.0, 0.0), profile=((0.0, 0.2), (0.5, 0.1), (1.0, 0.3)))
+
+
+@pytest.fixture(scope="module")
+def paper(config_dir):
+    return load_scenario(config_dir / "paper_scenario.yaml")
+
+
+def by_key(markers):
+    return {(m.ns, m.id): m for m in markers}
+
+
+def test_obstacle_markers_encode_shapes_and_zones(paper):
+    ms = by_key(obstacle_markers(paper.obstacles, paper.safety_zone))
+    assert len(ms) == 12
+    cyl, sph = ms[("obstacles", 0)], ms[("obstacles", 4)]
+    assert cyl.type == "cylinder" and tuple(cyl.scale) == (0.5, 0.5, 0.2) and tuple(cyl.position) == (0.7, 0.4, 0.1)
+    assert tuple(cyl.orientation_xyzw) == (0.0, 0.0, 0.0, 1.0)
+    assert sph.type == "sphere" and tuple(sph.scale) == (0.5, 0.5, 0.5) and tuple(sph.position) == (0.5, 1.3, 0.7)
+    zc, zs = ms[("safety_zones", 0)], ms[("safety_zones", 4)]
+    assert zc.scale[:2] == (1.0, 1.0) and zc.scale[2] == pytest.approx(0.7) and zs.scale == (1.0, 1.0, 1.0)
+    assert all(m.color_rgba[3] < 1 for m in ms.values())  # translucent
+    assert zc.color_rgba == COLORS["safety_zone"]
+
+
+@pytest.mark.parametrize("with_revolution", [False, True])
+def test_obstacles_round_trip_through_mcap(tmp_path, paper, with_revolution):
+    specs = list(paper.obstacles) + ([REVOLUTION] if with_revolution else [])
+    with RunRecorder(tmp_path / "obstacles.mcap") as rec:
+        rec.markers("/obstacles", 0.0, obstacle_markers(specs, paper.safety_zone))
+    ((_, msg),) = read_run(tmp_path / "obstacles.mcap")["/obstacles"]
+    assert msg.markers[0].header.frame_id == "world"
+    back, zone = obstacles_from_markers(msg, world_frame="world")
+    assert back == specs and zone == paper.safety_zone
+
+
+def test_robot_markers_round_trip_and_keep_their_ids(tmp_path, law, paper):
+    q1 = Q0.copy()
+    q2 = np.array([1.0, 2.0, 0.3, 5.0, -2.0, 0.7, 1.2, 0.9])
+    a = robot_markers(law, q1, GOAL, paper.obstacles, paper.safety_zone)
+    b = robot_markers(law, q2, GOAL, paper.obstacles, paper.safety_zone, collision_points=True)
+    keys_a = [(m.ns, m.id) for m in a]
+    assert len(set(keys_a)) == len(keys_a)
+    assert keys_a == [(m.ns, m.id) for m in b if m.ns != "collision_points"]
+    with RunRecorder(tmp_path / "robot.mcap") as rec:
+        rec.markers("/planner/robot_markers", 0.0, a)
+        rec.markers("/planner/robot_markers", 0.1, b)
+    msgs = read_run(tmp_path / "robot.mcap")["/planner/robot_markers"]
+    assert [t for t, _ in msgs] == [0.0, 0.1]
+    back, zone = obstacles_from_markers(msgs[1][1], namespaces=("obstacles", "safety_zones"))
+    assert back == list(paper.obstacles) and zone == paper.safety_zone
+    decoded = {(m.ns, m.id): m for m in msgs[1][1].markers}
+    ee = decoded[("robot", ROBOT_IDS["end_effector"])].pose.position
+    np.testing.assert_allclose([ee.x, ee.y, ee.z], law.kinematics(q2)[0], atol=1e-12)
+    points = decoded[("collision_points", 0)].points
+    assert len(points) == law.n_collision_points
+
+
+def test_robot_geometry(law):
+    q = np.array([0.5, -0.2, 0.8, 0.0, 0.0, -0.6, 1.1, 0.4])
+    ms = by_key(robot_markers(law, q, None))
+    p = law.model.params
+    body = ms[("robot", ROBOT_IDS["platform"])]
+    assert body.type == "cube" and body.scale == pytest.approx((0.56, 0.40, 0.25))
+    assert _rotate(body.orientation_xyzw, (1, 0, 0)) == pytest.approx([np.cos(0.8), np.sin(0.8), 0])
+    y_axis = np.array([-np.sin(0.8), np.cos(0.8), 0.0])
+    for name, side in (("wheel_right", -1), ("wheel_left", 1)):
+        w = ms[("robot", ROBOT_IDS[name])]
+        axis = _rotate(w.orientation_xyzw, (0, 0, 1))
+        assert abs(axis @ y_axis) == pytest.approx(1.0) and axis[2] == pytest.approx(0.0, abs=1e-12)
+        assert np.asarray(w.position) == pytest.approx([0.5 + side * p.a * y_axis[0], -0.2 + side * p.a * y_axis[1],
+                                                        p.r])
+        assert w.scale[:2] == pytest.approx((2 * p.r, 2 * p.r))
+    f = law.kinematics(q)[0]
+    link3 = ms[("robot", ROBOT_IDS["link3"])]
+    tip = np.asarray(link3.position) + 0.5 * link3.scale[2] * _rotate(link3.orientation_xyzw, (0, 0, 1))
+    assert tip == pytest.approx(f, abs=1e-12)
+    assert link3.scale[2] == pytest.approx(p.l3)
+    assert ms[("robot", ROBOT_IDS["link2"])].scale[2] == pytest.approx(p.l2)
+    column = ms[("robot", ROBOT_IDS["column"])]
+    assert column.scale[2] == pytest.approx(1.1 - p.body_z_m[1])
+    assert np.asarray(ms[("robot", ROBOT_IDS["end_effector"])].position) == pytest.approx(f)
+    # no goal: its marker is deleted so a viewer drops the old one
+    assert ms[("goal", 0)].action == "delete"
+    with_goal = by_key(robot_markers(law, q, GOAL))[("goal", 0)]
+    assert tuple(with_goal.position) == tuple(GOAL) and with_goal.color_rgba != body.color_rgba
+
+
+def _bad(marker, match):
+    with pytest.raises(ValueError, match=match):
+        obstacles_from_markers([marker])
+
+
+@pytest.mark.parametrize("change, reason", [
+    (dict(type="sphere", scale=(0.5, 0.5, 0.4)), "equal x, y, z"),
+    (dict(type="cylinder", scale=(0.5, 0.4, 0.2)), r"scale.x 0.5 != scale.y 0.4"),
+    (dict(type="cylinder", scale=(-0.5, -0.5, 0.2)), "must be positive"),
+    (dict(type="cylinder", scale=(0.5, 0.5, 0.0)), "height"),
+    (dict(type="sphere", scale=(np.inf,) * 3), "not finite"),
+    (dict(position=(0.0, np.nan, 0.0)), "not finite"),
+    (dict(orientation_xyzw=(np.sin(0.2), 0.0, 0.0, np.cos(0.2))), "must be vertical"),
+    (dict(type="arrow"), "ARROW is not an obstacle"),
+    (dict(type="triangle_list", text="no profile"), "profile"),
+])
+def test_malformed_markers_raise_with_their_id(change, reason):
+    base = MarkerSpec(ns="obstacles", id=7, type="cylinder", position=(1.0, 2.0, 0.1), scale=(0.5, 0.5, 0.2))
+    _bad(replace(base, **change), f"marker obstacles/7: .*{reason}")
+
+
+def test_vertical_cylinders_may_be_yawed_and_zero_quaternions_are_identity():
+    yawed = MarkerSpec(ns="o", id=1, type="cylinder", scale=(0.5, 0.5, 0.2), orientation_xyzw=(0, 0, 0.6, 0.8))
+    zero = replace(yawed, id=2, orientation_xyzw=(0, 0, 0, 0))
+    specs, zone = obstacles_from_markers([yawed, zero])
+    assert [s.type for s in specs] == ["cylinder", "cylinder"] and zone is None
+
+
+def test_zone_validation(paper):
+    ms = obstacle_markers(paper.obstacles, paper.safety_zone)
+    ms[7] = replace(ms[7], scale=(1.2, 1.2, 1.2))  # the zone of obstacle 3, radius 0.6 instead of 0.5
+    with pytest.raises(ValueError, match=r"marker safety_zones/\d: safety-zone radius .* differs"):
+        obstacles_from_markers(ms)
+    small = obstacle_markers(paper.obstacles[:1], 0.5)
+    small[1] = replace(small[1], scale=(0.4, 0.4, 0.2))
+    with pytest.raises(ValueError, match="does not exceed the radius 0.25"):
+        obstacles_from_markers(small)
+    other_frame = replace(obstacle_markers(paper.obstacles[:1], None)[0], frame_id="map")
+    with pytest.raises(ValueError, match="marker obstacles/0: frame 'map'"):
+        obstacles_from_markers([other_frame], world_frame="world")
+    assert obstacles_from_markers([other_frame])[0] == [paper.obstacles[0]]
+
+
+def test_delete_and_deleteall():
+    def sphere(ns, i):
+        return MarkerSpec(ns=ns, id=i, type="sphere", position=(i, 0, 0), scale=(0.2, 0.2, 0.2))
+
+    state = apply_marker_array({}, [sphere("a", 0), sphere("a", 1), sphere("b", 0)])
+    assert sorted(state) == [("a", 0), ("a", 1), ("b", 0)]
+    after = apply_marker_array(state, [MarkerSpec(ns="a", id=1, type="sphere", action="delete")])
+    assert sorted(after) == [("a", 0), ("b", 0)] and sorted(state) == [("a", 0), ("a", 1), ("b", 0)]
+    # DELETEALL of a namespace, then new markers in the same array
+    after = apply_marker_array(state, [MarkerSpec(ns="a", id=0, type="delete_all"), sphere("a", 5)])
+    assert sorted(after) == [("a", 5), ("b", 0)]
+    # DELETEALL with an empty ns clears everything
+    assert apply_marker_array(state, [MarkerSpec(ns="", id=0, type="sphere", action="delete_all")]) == {}
+    # deleting an unknown key is harmless; a modify replaces
+    moved = replace(sphere("b", 0), position=(9, 9, 9))
+    after = apply_marker_array(state, [MarkerSpec(ns="z", id=3, type="sphere", action=2), moved])
+    specs, _ = obstacles_from_markers(after)
+    assert [s.center for s in specs] == [(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (9.0, 9.0, 9.0)]
+    with pytest.raises(ValueError, match="marker a/0: unknown action 7"):
+        apply_marker_array(state, [replace(sphere("a", 0), action=7)])
+
+
+def test_replace_clears_an_earlier_set(paper, tmp_path):
+    with RunRecorder(tmp_path / "o.mcap") as rec:
+        rec.markers("/obstacles", 0.0, obstacle_markers(paper.obstacles, paper.safety_zone))
+        rec.markers("/obstacles", 1.0, obstacle_markers(paper.obstacles[4:5], 0.6, replace=True))
+    state = {}
+    for _, msg in read_run(tmp_path / "o.mcap")["/obstacles"]:
+        state = apply_marker_array(state, msg)
+    assert sorted(state) == [("obstacles", 0), ("safety_zones", 0)]
+    assert obstacles_from_markers(state) == ([paper.obstacles[4]], 0.6)
+
+
+def test_rclpy_like_messages_are_read_by_duck_typing():
+    def v3(x, y, z):
+        return SimpleNamespace(x=x, y=y, z=z)
+
+    def marker(ns, mid, mtype, pos, scale, action=0):
+        return SimpleNamespace(header=SimpleNamespace(frame_id="world"), ns=ns, id=mid, type=mtype, action=action,
+                               pose=SimpleNamespace(position=v3(*pos), orientation=SimpleNamespace(x=0.0, y=0.0, z=0.0,
+                                                                                                  w=1.0)),
+                               scale=v3(*scale), text="")
+
+    array = SimpleNamespace(markers=[
+        marker("", 0, 3, (1.0, 1.0, 0.25), (0.6, 0.6, 0.5)),
+        marker("", 1, 2, (2.0, 0.0, 1.0), (0.4, 0.4, 0.4)),
+        marker("", 1, 2, (0, 0, 0), (0, 0, 0), action=2),
+        marker("labels", 0, 9, (0, 0, 0), (0.1, 0.1, 0.1)),  # a TEXT label: ignored
+    ])
+    specs, zone = obstacles_from_markers(array, world_frame="world")
+    assert specs == [ObstacleSpec(type="cylinder", center=(1.0, 1.0, 0.25), radius=0.3, height=0.5)]
+    assert zone is None
+    with pytest.raises(ValueError, match="marker /4: .*equal x, y, z"):
+        obstacles_from_markers([marker("", 4, 2, (0, 0, 0), (0.1, 0.2, 0.1))])

@@ -1,0 +1,222 @@
+"""Packaging checks: package.xml, setup.py's entry points and data files, and a ROS-free core.
+
+The planning core (mobmanip_planner/core/**) and the recorder (mobmanip_planner/recording)
+must import without rclpy or any generated *_msgs package, so that the offline runner,
+the tests and the benchmarks work without a ROS installation. That check runs in a child
+interpreter: this one may already hold rclpy from other tests.
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+import os
+import re
+import runpy
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PKG = ROOT / "mobmanip_planner"
+CONTRACT = ROOT.parent / "shared" / "CONTRACT.md"  # CI lays shared/ beside the clone
+
+# CONTRACT.md, "Command-line entry points": command -> module:function.
+CONSOLE_SCRIPTS = {
+    "mobmanip-run": "mobmanip_planner.run:main",
+    "mobmanip-planner": "mobmanip_planner.ros.planner_node:main",
+    "mobmanip-plant": "mobmanip_planner.ros.plant_node:main",
+    "mobmanip-scenario": "mobmanip_planner.ros.scenario_node:main",
+    "mobmanip-record": "mobmanip_planner.ros.record_node:main",
+    "mobmanip-replay": "mobmanip_planner.ros.replay_node:main",
+    "mobmanip-plot": "mobmanip_planner.plot:main",
+}
+EMAIL = re.compile(r"^[A-Za-z0-9._%+-]+@[A-Za-z0-9-]+(\.[A-Za-z0-9-]+)*\.[A-Za-z]{2,}$")
+
+
+# --- package.xml ---------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def package():
+    from catkin_pkg.package import parse_package
+
+    return parse_package(str(ROOT / "package.xml"))  # validates; raises InvalidPackage
+
+
+def test_package_xml_is_valid_format3_ament_python(package):
+    assert package.name == "mobmanip_planner"
+    assert package.package_format == 3
+    assert package.version == "0.1.0"
+    assert package.get_build_type() == "ament_python"
+    assert [str(lic) for lic in package.licenses] == ["Apache-2.0"]
+    assert package.maintainers, "package.xml needs a maintainer"
+    for m in package.maintainers:
+        assert m.email and EMAIL.match(m.email), f"maintainer e-mail {m.email!r} is not valid"
+
+
+def test_package_xml_declares_runtime_dependencies(package):
+    exec_deps = {d.name for d in package.exec_depends}
+    for dep in (
+        "rclpy",
+        "std_msgs",
+        "sensor_msgs",
+        "geometry_msgs",
+        "visualization_msgs",
+        "diagnostic_msgs",
+        "python3-numpy",
+        "python3-scipy",
+        "python3-yaml",
+    ):
+        assert dep in exec_deps, f"package.xml lacks <exec_depend>{dep}</exec_depend>"
+    assert "python3-pytest" in {d.name for d in package.test_depends}
+
+
+# --- setup.py ------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def setup_kwargs():
+    """The keyword arguments setup.py passes to setuptools.setup (captured, not run)."""
+    import setuptools
+
+    captured: dict = {}
+    real = setuptools.setup
+    setuptools.setup = lambda **kw: captured.update(kw)
+    cwd = os.getcwd()
+    try:
+        os.chdir(ROOT)
+        runpy.run_path(str(ROOT / "setup.py"), run_name="__main__")
+    finally:
+        setuptools.setup = real
+        os.chdir(cwd)
+    return captured
+
+
+def _scripts(kwargs) -> dict[str, str]:
+    out = {}
+    for spec in kwargs["entry_points"]["console_scripts"]:
+        name, target = (s.strip() for s in spec.split("=", 1))
+        out[name] = target.replace(" ", "")
+    return out
+
+
+def test_console_scripts_match_contract(setup_kwargs):
+    assert _scripts(setup_kwargs) == CONSOLE_SCRIPTS
+    if CONTRACT.is_file():
+        text = CONTRACT.read_text(encoding="utf-8")
+        section = text.split("## Command-line entry points", 1)[1].split("\n## ", 1)[0]
+        commands = set(re.findall(r"^\|\s*`(mobmanip-[\w-]+)`\s*\|", section, flags=re.M))
+        assert commands == set(CONSOLE_SCRIPTS), "CONTRACT.md's command table and setup.py differ"
+
+
+def test_installed_entry_points_are_current(setup_kwargs):
+    """A stale editable install (setup.py changed, `make venv` not re-run) shows up here."""
+    from importlib.metadata import PackageNotFoundError, distribution
+
+    try:
+        dist = distribution("mobmanip_planner")
+    except PackageNotFoundError:
+        pytest.skip("mobmanip_planner is not installed in this interpreter (run `make venv`)")
+    installed = {ep.name: ep.value.replace(" ", "") for ep in dist.entry_points if ep.group == "console_scripts"}
+    assert installed == _scripts(setup_kwargs)
+
+
+@pytest.mark.parametrize("command", sorted(CONSOLE_SCRIPTS))
+def test_entry_point_targets_exist(command):
+    """Each target module exists, defines main() and runs as `python -m` (read, not imported)."""
+    module, func = CONSOLE_SCRIPTS[command].split(":")
+    path = ROOT.joinpath(*module.split(".")).with_suffix(".py")
+    assert path.is_file(), f"{command}: {path.relative_to(ROOT)} does not exist"
+    for parent in path.relative_to(ROOT).parents:
+        if parent != Path("."):
+            assert (ROOT / parent / "__init__.py").is_file(), f"{command}: {parent}/__init__.py missing"
+    tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+    assert any(isinstance(n, ast.FunctionDef) and n.name == func for n in tree.body), f"{module} has no {func}()"
+    guards = [
+        n
+        for n in tree.body
+        if isinstance(n, ast.If) and "__main__" in ast.unparse(n.test) and "__name__" in ast.unparse(n.test)
+    ]
+    assert guards, f"{module} lacks `if __name__ == '__main__':` (contract: also `python -m {module}`)"
+
+
+def test_setup_installs_packages_and_data_files(setup_kwargs):
+    packages = set(setup_kwargs["packages"])
+    expected = {
+        ".".join(p.relative_to(ROOT).parts)
+        for p in (PKG, *(d.parent for d in PKG.rglob("__init__.py")))
+        if "__pycache__" not in p.parts
+    }
+    assert expected <= packages, f"find_packages misses {sorted(expected - packages)}"
+    assert not any(p == "test" or p.startswith("test.") for p in packages)
+
+    data = {dest: list(srcs) for dest, srcs in setup_kwargs["data_files"]}
+    assert data["share/ament_index/resource_index/packages"] == ["resource/mobmanip_planner"]
+    assert (ROOT / "resource" / "mobmanip_planner").is_file()
+    assert "package.xml" in data["share/mobmanip_planner"]
+    for folder, pattern in (("config", "*.yaml"), ("msg_docs", "*.md"), ("bags", "*")):
+        want = sorted(str(p.relative_to(ROOT)) for p in (ROOT / folder).glob(pattern) if p.is_file())
+        assert sorted(data[f"share/mobmanip_planner/{folder}"]) == want, folder
+    assert data["share/mobmanip_planner/msg_docs"], "msg_docs/*.md should ship with the package"
+
+
+# --- the ROS-free core ---------------------------------------------------------------------
+_CHILD = r"""
+import importlib, json, re, sys, traceback
+FORBIDDEN = re.compile(r"^(rclpy|rcl_interfaces|builtin_interfaces|rosidl_\w+|\w+_msgs)$")
+def leaked():
+    return {m for m in sys.modules if FORBIDDEN.match(m.split(".")[0])}
+base = leaked()
+errors, leaks = {}, {}
+for name in json.loads(sys.argv[1]):
+    before = leaked()
+    try:
+        importlib.import_module(name)
+    except BaseException:
+        errors[name] = traceback.format_exc(limit=3)
+    new = sorted(leaked() - before)
+    if new:
+        leaks[name] = sorted({m.split(".")[0] for m in new})
+print(json.dumps({"base": sorted(base), "errors": errors, "leaks": leaks}))
+"""
+
+
+def _modules_under(*folders: Path) -> list[str]:
+    names = []
+    for folder in folders:
+        for path in sorted(folder.rglob("*.py")):
+            if "__pycache__" in path.parts:
+                continue
+            parts = list(path.relative_to(ROOT).with_suffix("").parts)
+            if parts[-1] == "__init__":
+                parts.pop()
+            names.append(".".join(parts))
+    return names
+
+
+@pytest.fixture(scope="module")
+def ros_free_import():
+    modules = _modules_under(PKG / "core", PKG / "recording")
+    assert "mobmanip_planner.core" in modules
+    env = {k: v for k, v in os.environ.items() if k not in ("_ROS_WHEELS_BOOTSTRAP_COMPLETE", "LD_LIBRARY_PATH")}
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), *filter(None, [env.get("PYTHONPATH")])])
+    proc = subprocess.run(
+        [sys.executable, "-c", _CHILD, json.dumps(modules)],
+        cwd=str(ROOT),
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return modules, json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def test_core_and_recording_modules_import(ros_free_import):
+    _, result = ros_free_import
+    assert not result["errors"], "\n".join(f"{k}:\n{v}" for k, v in result["errors"].items())
+
+
+def test_core_and_recording_do_not_import_ros(ros_free_import):
+    modules, result = ros_free_import
+    assert result["base"] == [], f"the bare interpreter already holds {result['base']}"
+    assert result["leaks"] == {}, f"ROS modules imported by: {result['leaks']} (checked {len(modules)} modules)"

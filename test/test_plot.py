@@ -1,0 +1,236 @@
+"""mobmanip-plot: figures read back from the Figure objects against independently computed values."""
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mobmanip_planner import plot
+from mobmanip_planner.core.runner import RunObserver, run_case
+from mobmanip_planner.core.scenario import load_scenario
+from mobmanip_planner.recording import RunRecorder
+from mobmanip_planner.visual.markers import obstacle_markers
+
+JOINTS = ("base_x", "base_y", "base_theta", "wheel_right", "wheel_left", "arm_joint1", "arm_joint2", "arm_joint3")
+
+
+def record_case(path: Path, case: str, config_dir: Path) -> dict:
+    """Run a case of the free-space scenario and record it; obstacles of the paper's scene are
+    published on /obstacles (the plots do not care whether the run avoided them)."""
+    free = load_scenario(config_dir / "free_space_scenario.yaml")
+    paper = load_scenario(config_dir / "paper_scenario.yaml")
+    log = {"t": [], "q": [], "q_dot": [], "u": []}
+    with RunRecorder(path) as rec:
+        def on_start(scenario, case_, planner):
+            rec.point("/goal", 0.0, free.goal)
+            rec.markers("/obstacles", 0.0, obstacle_markers(paper.obstacles, paper.safety_zone))
+
+        def on_step(command, q, q_dot):
+            rec.joint_state("/joint_states", command.t_s, JOINTS, q, q_dot)
+            rec.joint_state("/planner/reference", command.t_s, JOINTS, command.q_ref, command.q_dot_ref,
+                            [0.0, 0.0, 0.0, *command.u])
+            rec.float64_array("/effort_controller/commands", command.t_s, command.u)
+            for key, value in (("t", command.t_s), ("q", q), ("q_dot", q_dot), ("u", command.u)):
+                log[key].append(np.array(value, dtype=float))
+
+        summary = run_case(free, free.case(case), RunObserver(on_start=on_start, on_step=on_step))
+    log = {k: np.array(v) for k, v in log.items()}
+    log.update(summary=summary, obstacles=list(paper.obstacles), zone=paper.safety_zone, goal=np.array(free.goal))
+    return log
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory, config_dir):
+    root = tmp_path_factory.mktemp("runs")
+    return {case: (root / f"{case}.mcap", record_case(root / f"{case}.mcap", case, config_dir))
+            for case in ("sim1", "sim2")}
+
+
+@pytest.fixture(scope="module")
+def single(recorded, law):
+    path, log = recorded["sim1"]
+    run = plot.load_run(path)
+    return run, log, plot.make_figures([run], law=law)
+
+
+def lines(fig, prefix):
+    return [ln for ax in fig.axes for ln in ax.get_lines() if (ln.get_gid() or "").startswith(prefix)]
+
+
+def hline_values(fig, gid):
+    return sorted({float(v) for ln in lines(fig, gid) for v in ln.get_ydata()})
+
+
+def test_load_run_reads_the_recorded_arrays(single):
+    run, log, _ = single
+    assert run.name == "sim1"
+    np.testing.assert_allclose(run.t, log["t"] - log["t"][0], atol=1e-9)
+    np.testing.assert_allclose(run.q, log["q"], atol=0)
+    np.testing.assert_allclose(run.q_dot, log["q_dot"], atol=0)
+    np.testing.assert_allclose(run.u, log["u"], atol=0)
+    np.testing.assert_allclose(run.goal, log["goal"])
+    assert run.obstacles == log["obstacles"] and run.safety_zone_m == log["zone"]
+
+
+def test_load_run_maps_joints_by_name(tmp_path):
+    order = [7, 2, 0, 5, 1, 6, 3, 4]
+    q = np.arange(8.0)
+    with RunRecorder(tmp_path / "shuffled.mcap") as rec:
+        rec.joint_state("/joint_states", 1.5, [JOINTS[i] for i in order], q[order], q[order] * 10)
+    run = plot.load_run(tmp_path / "shuffled.mcap")
+    np.testing.assert_allclose(run.q[0], q)
+    np.testing.assert_allclose(run.q_dot[0], q * 10)
+    assert run.t0_s == 1.5 and run.t[0] == 0.0 and run.u.shape == (0, 5) and run.goal is None
+
+
+def test_figures_have_the_expected_names_and_labels(single):
+    _, _, figs = single
+    assert tuple(figs) == plot.FIGURE_NAMES
+    for name, fig in figs.items():
+        assert tuple(fig.get_size_inches()) in ((8.0, 4.5), (8.0, 6.0)), name
+        assert fig.dpi == 120
+        for ax in fig.axes:
+            assert "[" in ax.get_ylabel(), (name, ax.get_ylabel())
+            assert ax.get_legend() is not None, name
+        assert "[" in fig.axes[-1].get_xlabel()
+    assert figs["distances"].axes[0].get_xlabel() == "time t [s]"
+    assert figs["top_view"].axes[0].get_xlabel() == "x [m]"
+
+
+def test_distances_figure_matches_an_independent_computation(single, law):
+    run, log, figs = single
+    fig = figs["distances"]
+    data = lines(fig, "sim1/distance/")
+    assert len(data) == 6
+    assert hline_values(fig, "obstacle_radius") == [0.25]
+    assert hline_values(fig, "safety_zone") == [0.5]
+    for i in (0, len(run.t) // 3, len(run.t) - 1):
+        points = law.points_and_jacobians(log["q"][i])[0]
+        for j, spec in enumerate(log["obstacles"]):
+            c = np.array(spec.center)
+            best = np.inf
+            for p in points:
+                if spec.type == "sphere":
+                    d = np.linalg.norm(p - c)
+                elif abs(p[2] - c[2]) <= spec.height / 2:
+                    d = np.hypot(*(p[:2] - c[:2]))
+                else:
+                    end = c + [0, 0, np.sign(p[2] - c[2]) * spec.height / 2]
+                    d = np.linalg.norm(p - end)
+                best = min(best, d)
+            assert data[j].get_ydata()[i] == pytest.approx(best, abs=1e-12)
+
+
+def test_obstacle_distance_conventions():
+    from mobmanip_planner.core.scenario import ObstacleSpec
+
+    cyl = ObstacleSpec(type="cylinder", center=(1.0, 0.0, 0.1), radius=0.25, height=0.2)
+    sph = ObstacleSpec(type="sphere", center=(0.0, 0.0, 1.0), radius=0.25)
+    pts = np.array([[[1.3, 0.4, 0.15]], [[1.0, 0.3, 0.6]]])  # within the height; 0.4 above the top
+    d = plot.obstacle_distances(pts, [cyl, sph])
+    np.testing.assert_allclose(d[:, 0], [0.5, 0.5])
+    np.testing.assert_allclose(d[:, 1], [np.linalg.norm([1.3, 0.4, -0.85]), np.linalg.norm([1.0, 0.3, -0.4])])
+
+
+def test_control_figures_show_the_recorded_controls_and_limits(single, law):
+    _, log, figs = single
+    wheels, arm = figs["controls_wheels"], figs["controls_arm"]
+    for k in (0, 1):
+        (ln,) = lines(wheels, f"sim1/u/{k}")
+        np.testing.assert_allclose(ln.get_ydata(), log["u"][:, k])
+    assert hline_values(wheels, "limit/0") == [-25.0, 25.0]
+    assert len(arm.axes) == 2
+    for k, ax in ((2, arm.axes[0]), (4, arm.axes[0]), (3, arm.axes[1])):
+        (ln,) = lines(arm, f"sim1/u/{k}")
+        assert ln.axes is ax
+        assert np.max(ln.get_ydata()) == pytest.approx(np.max(log["u"][:, k]))
+    assert "[N]" in arm.axes[1].get_ylabel() and "[N m]" in arm.axes[0].get_ylabel()
+    assert hline_values(arm, "limit/2") == [-30.0, 30.0]
+    assert hline_values(arm, "limit/3") == [0.0, 450.0]
+    assert hline_values(arm, "limit/4") == [0.0, 20.0]
+
+
+def test_manipulability_figure(single, law):
+    _, log, figs = single
+    fig = figs["manipulability"]
+    (ln,) = lines(fig, "sim1/manipulability")
+    summary = log["summary"]
+    assert np.max(ln.get_ydata()) == pytest.approx(summary.manipulability_max, abs=1e-12)
+    assert ln.get_ydata()[0] == pytest.approx(summary.manipulability_initial, abs=1e-12)
+    assert hline_values(fig, "w_max") == [pytest.approx(0.0697, abs=1e-4)]
+    assert hline_values(fig, "w_max") == [pytest.approx(law.model.manipulability_max())]
+
+
+def test_top_view_figure(single, law):
+    run, log, figs = single
+    ax = figs["top_view"].axes[0]
+    assert ax.get_aspect() == 1.0
+    obstacles = [p for p in ax.patches if (p.get_gid() or "").startswith("obstacle/")]
+    zones = [p for p in ax.patches if (p.get_gid() or "").startswith("zone/")]
+    assert len(obstacles) == 6 and len(zones) == 6
+    assert {p.get_radius() for p in obstacles} == {0.25} and {p.get_radius() for p in zones} == {0.5}
+    assert sorted(tuple(np.round(p.center, 9)) for p in obstacles) == sorted(
+        tuple(np.round(s.center[:2], 9)) for s in log["obstacles"])
+    (path,) = lines(figs["top_view"], "sim1/platform_path")
+    np.testing.assert_allclose(path.get_xdata(), log["q"][:, 0])
+    np.testing.assert_allclose(path.get_ydata(), log["q"][:, 1])
+    (ee,) = lines(figs["top_view"], "sim1/ee_path")
+    f_end = law.kinematics(log["q"][-1])[0]
+    assert (ee.get_xdata()[-1], ee.get_ydata()[-1]) == pytest.approx(tuple(f_end[:2]))
+    outlines = lines(figs["top_view"], "sim1/outline")
+    assert 4 <= len(outlines) <= 12
+    first = np.column_stack([outlines[0].get_xdata(), outlines[0].get_ydata()])
+    # the body rectangle at q0 (theta = pi/2): x in -0.2..0.2, y in -0.18..0.38
+    np.testing.assert_allclose(first.min(axis=0), [-0.2, -0.18], atol=1e-12)
+    np.testing.assert_allclose(first.max(axis=0), [0.2, 0.38], atol=1e-12)
+    (goal,) = lines(figs["top_view"], "goal")
+    assert (goal.get_xdata()[0], goal.get_ydata()[0]) == (3.5, 2.0)
+
+
+def test_errors_figure(single, law):
+    _, log, figs = single
+    fig = figs["errors"]
+    assert [ax.get_yscale() for ax in fig.axes] == ["log", "log"]
+    (err,) = lines(fig, "sim1/error")
+    e0 = np.linalg.norm(law.kinematics(log["q"][0])[0] - log["goal"])
+    assert err.get_ydata()[0] == pytest.approx(e0)
+    assert err.get_ydata()[-1] == pytest.approx(log["summary"].final_error, rel=1e-9)
+    (res,) = lines(fig, "sim1/residual")
+    expected = [np.linalg.norm(law.kinematics(q)[2] @ qd) for q, qd in zip(log["q"], log["q_dot"])]
+    assert np.nanmax(res.get_ydata()) == pytest.approx(max(expected), rel=1e-9)
+
+
+def test_several_runs_are_labelled_series(recorded, law):
+    runs = [plot.load_run(recorded[c][0]) for c in ("sim1", "sim2")]
+    figs = plot.make_figures(runs, law=law)
+    assert len(lines(figs["distances"], "sim1/distance/")) == len(lines(figs["distances"], "sim2/distance/")) == 6
+    labels = [ln.get_label() for ln in figs["manipulability"].axes[0].get_lines()]
+    assert any("sim1" in s for s in labels) and any("sim2" in s for s in labels)
+    (w2,) = lines(figs["manipulability"], "sim2/manipulability")
+    assert np.max(w2.get_ydata()) == pytest.approx(recorded["sim2"][1]["summary"].manipulability_max, abs=1e-12)
+    wheel_labels = [ln.get_label() for ln in lines(figs["controls_wheels"], "sim2/u/")]
+    assert wheel_labels == ["sim2: $u_1$ (wheel_right)", "sim2: $u_2$ (wheel_left)"]
+    (t2,) = lines(figs["errors"], "sim2/error")
+    assert t2.get_xdata()[-1] == pytest.approx(recorded["sim2"][1]["summary"].final_time)
+
+
+def _png_size(path):
+    with open(path, "rb") as f:
+        head = f.read(24)
+    assert head[:8] == b"\x89PNG\r\n\x1a\n"
+    return struct.unpack(">II", head[16:24])
+
+
+def test_command_line_writes_the_pngs(recorded, tmp_path, capsys):
+    out = tmp_path / "figs"
+    assert plot.main([str(recorded["sim1"][0]), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    for name in plot.FIGURE_NAMES:
+        png = out / f"{name}.png"
+        assert png.is_file() and str(png) in printed
+    assert _png_size(out / "distances.png") == (960, 540)
+
+
+def test_command_line_reports_a_missing_file(tmp_path, capsys):
+    assert plot.main([str(tmp_path / "nope.mcap"), "--out", str(tmp_path)]) == 2
+    assert "nope.mcap" in capsys.readouterr().err
