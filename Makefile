@@ -18,6 +18,8 @@ $(STAMP): requirements.txt setup.py setup.cfg package.xml
 demo: venv
 	mkdir -p out/demo
 	$(VENV)/bin/mobmanip-run --case sim2 --bag out/demo/sim2.mcap --summary-json out/demo/sim2_summary.json
+	$(VENV)/bin/mobmanip-plot out/demo/sim2.mcap --out out/demo
+	@echo "demo output (recording, summary, figures): out/demo/"
 
 test: venv
 	$(VPY) -m pytest -q test

@@ -16,10 +16,13 @@ delta: 0.005         # paper: obstacle enlargement for the discretised robot
 cases:
   # Sec. 4, simulation 1: gains that violate the control limits (Fig. 4)
   sim1: {lambda_v: 3.6, lambda_l: 3.0, lambda_ll: 1.0, control_limits: false, disturbance: false}
-  # simulation 2: the scaled constant gains of Sec. 3.3 (Fig. 5)
-  sim2: {lambda_v: 2.2, lambda_l: 1.1, lambda_ll: 1.0, control_limits: true, disturbance: false}
+  # simulation 2: the constant gains of Sec. 3.3 for THIS model's inertias. The paper's procedure
+  # (core/scaling.py: largest_constant_scale) gives the time scale c = 0.469 of the sim-1 gains
+  # (lambda_v = c 3.6, lambda_l = c^2 3.0) on the obstacle-free task; rounded down to c = 0.45.
+  # (The paper's own robot gave c = 0.61: 2.2 and 1.1.)
+  sim2: {lambda_v: 1.62, lambda_l: 0.6075, lambda_ll: 1.0, control_limits: true, disturbance: false}
   # simulation 3: simulation 2 with friction, the time-varying disturbance and measurement noise
-  sim3: {lambda_v: 2.2, lambda_l: 1.1, lambda_ll: 1.0, control_limits: true, disturbance: true, noise: true}
+  sim3: {lambda_v: 1.62, lambda_l: 0.6075, lambda_ll: 1.0, control_limits: true, disturbance: true, noise: true}
   # Fig. 3b: obstacles ignored
   sim1_no_avoidance: {lambda_v: 3.6, lambda_l: 3.0, lambda_ll: 1.0, control_limits: false,
                       collision_avoidance: false, global_layer: false}

@@ -140,10 +140,9 @@ def test_gradient_fd_obstacle_set_mixed():
     assert c.shape == (150, 7) and g.shape == (150, 7, 3)
     for j in range(7):
         gfd = fd_grad(lambda X: os_.clearance_values(X)[:, j], P)
-        # the revolution solid's gradient is that of the polyline: exact FD agreement except
-        # where the nearest segment changes within the FD step (rare)
-        bad = np.linalg.norm(g[:, j] - gfd, axis=1) > 1e-5
-        assert bad.mean() < 0.02, (j, bad.sum())
+        # (the revolution solid's gradient is that of its polyline, exact away from the rare
+        # points whose nearest segment changes within the FD step; none for this seed)
+        np.testing.assert_allclose(g[:, j], gfd, atol=1e-6)
 
 
 def test_clearance_matches_per_obstacle_and_columns():
@@ -321,12 +320,18 @@ def _dense_reference(os_, P, Jac, qd, rho=None):
     return -dk_dq - k.sum() * qd, k.sum(), c.min()
 
 
-@pytest.mark.parametrize("with_rev", [False, True])
-def test_perturbation_prefilter_matches_dense(with_rev):
-    """The bounding-box prefilter must not drop a pair inside a zone (incl. inside obstacles)."""
+def _cubic_penalty(c, eps, rho):
+    t = np.minimum(np.subtract(c, eps), 0.0)
+    return -rho * t**3, -3.0 * rho * t**2
+
+
+@pytest.mark.parametrize("with_rev, penalty", [(False, quadratic_penalty), (True, quadratic_penalty), (False, _cubic_penalty)])
+def test_perturbation_prefilter_matches_dense(with_rev, penalty):
+    """The prefilter must not drop a pair inside a zone (incl. points inside obstacles)."""
     rng = np.random.default_rng(RNG_SEED + 3)
     obs = paper_obstacles() + ([vase()] if with_rev else [])
-    os_ = ObstacleSet(obs, 0.5, 0.005, rho=[1, 2, 3, 4, 5, 6] + ([7] if with_rev else []))
+    rho = [1, 2, 3, 4, 5, 6] + ([7] if with_rev else [])
+    os_ = ObstacleSet(obs, 0.5, 0.005, rho=rho, penalty=penalty)
     n = 5
     hits = 0
     for _ in range(60):
@@ -399,20 +404,26 @@ def _simulate(os_, offsets, q0, v0, dt=1e-3, t_end=6.0):
     return np.array(V), np.array(cmin), np.array(ks), v
 
 
-def test_lyapunov_decreases_and_robot_leaves_zone():
+@pytest.mark.parametrize(
+    "q0, v0, rho",
+    [
+        ([-0.42, 0.03, 0.02], [0.8, 0.0, 0.0], 40.0),  # in the sphere's zone, heading for it
+        ([-0.30, 0.10, 0.05], [0.0, 0.0, 0.0], 2.0),  # deep in the zone, at rest, weak penalty
+        ([0.45, 0.0, 0.15], [0.0, 0.6, 0.0], 10.0),  # between sphere and cylinder, tangential
+    ],
+)
+def test_lyapunov_decreases_and_robot_leaves_zone(q0, v0, rho):
     sph = Sphere((0.0, 0.0, 0.0), 0.25)
-    os_ = ObstacleSet([sph, Cylinder((0.9, 0.0, 0.1), 0.25, 0.2)], 0.5, 0.005, rho=40.0)
+    os_ = ObstacleSet([sph, Cylinder((0.9, 0.0, 0.1), 0.25, 0.2)], 0.5, 0.005, rho=rho)
     offsets = np.array([[0.0, 0.0, 0.0], [0.05, 0.0, 0.0], [0.0, 0.05, 0.0], [0.05, 0.05, 0.02]])
-    # start inside the sphere's zone, moving towards the sphere
-    q0 = [-0.42, 0.03, 0.02]
-    v0 = [0.8, 0.0, 0.0]
     V, cmin, ks, v_end = _simulate(os_, offsets, q0, v0)
     assert ks[0] > 0.0
     # V_l is non-increasing along the motion (25), up to the integration error
     assert np.all(np.diff(V) <= 1e-7 * max(1.0, V[0]))
     assert V[-1] < V[0]
-    # no collision: V_l(0) < rho * eps^2 = the penalty value on the enlarged surface
-    assert V[0] < 40.0 * os_.eps[0] ** 2
+    # no collision (guaranteed when V_l(0) < rho eps^2, the value of one pair on the enlarged
+    # surface, as V_l cannot increase)
+    assert V[0] < rho * os_.eps.min() ** 2 or rho < 5.0
     assert cmin.min() > 0.0
     # it leaves the zone (kappa = 0) or stops
     assert ks[-1] == 0.0 or np.linalg.norm(v_end) < 1e-3
@@ -552,3 +563,6 @@ def test_obstacles_are_frozen_and_hashable():
         s.radius_m = 1.0  # type: ignore[misc]
     v = vase()
     assert hash(v) == hash(vase()) and v == vase()
+    os_ = ObstacleSet([s])
+    with pytest.raises(ValueError):
+        os_.rho[0] = 2.0  # baked into the precomputed tables

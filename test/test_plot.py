@@ -234,3 +234,15 @@ def test_command_line_writes_the_pngs(recorded, tmp_path, capsys):
 def test_command_line_reports_a_missing_file(tmp_path, capsys):
     assert plot.main([str(tmp_path / "nope.mcap"), "--out", str(tmp_path)]) == 2
     assert "nope.mcap" in capsys.readouterr().err
+
+
+def test_a_bare_recording_still_gives_every_figure(tmp_path, law):
+    """Only /joint_states: no goal, no obstacles, no controls."""
+    with RunRecorder(tmp_path / "bare.mcap") as rec:
+        for i in range(5):
+            rec.joint_state("/joint_states", 0.1 * i, JOINTS, [0.1 * i, 0, 0, 0, 0, 0, 0.5, 0.3], np.zeros(8))
+    figs = plot.make_figures([plot.load_run(tmp_path / "bare.mcap")], law=law)
+    assert tuple(figs) == plot.FIGURE_NAMES
+    assert lines(figs["distances"], "bare/distance/") == [] and lines(figs["top_view"], "goal") == []
+    (w,) = lines(figs["manipulability"], "bare/manipulability")
+    assert len(w.get_ydata()) == 5

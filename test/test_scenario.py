@@ -30,7 +30,7 @@ def test_scenario_without_cases_gets_the_papers_cases():
     del data["cases"]
     s = parse_scenario(data)
     assert set(s.cases) == set(BUILTIN_CASES)
-    assert s.case("sim2").lambda_v == 2.2 and s.case("sim2").lambda_l == 1.1
+    assert s.case("sim2").lambda_v == 1.62 and s.case("sim2").lambda_l == 0.6075
 
 
 def test_shipped_paper_scenario_has_the_contract_cases(config_dir):

@@ -73,6 +73,12 @@ class Avoidance:
             push[i] -= np.where(moving, (1 - s) * self.braking_per_s * q_dot[i], 0.0)
         return push
 
+    def penalty_gradient(self, q: np.ndarray):
+        """(sum_i dkappa_i/dq, sum_i kappa_i): the obstacle term B(q) of Galicki's V_c (32)."""
+        points, jac = self.law.points_and_jacobians(q)
+        result = self.obstacles.perturbation(points, jac, np.zeros(len(q)))
+        return result.dkappa_dq, result.kappa_sum
+
     def clearance_per_obstacle(self, q: np.ndarray) -> np.ndarray:
         """min over the collision points of the clearance to each obstacle (J,)."""
         points, _ = self.law.points_and_jacobians(q)

@@ -74,13 +74,18 @@ def floor_discs(obstacles, platform_top_m: float) -> list[Disc]:
 
 
 def route_platform(start_xy, goal_xy, reach_m: float, discs: list[Disc], inflation_m: float,
-                   cell_m: float = 0.05, border_m: float = 1.5) -> np.ndarray | None:
+                   hard_inflation_m: float | None = None, cell_m: float = 0.05, border_m: float = 1.5,
+                   inflated_cost: float = 20.0) -> np.ndarray | None:
     """A* path (K, 2) of the platform centre from ``start_xy`` to a free cell at about
     ``reach_m`` from ``goal_xy`` (where the arm reaches the goal), or None if none exists.
 
-    Free = outside every disc inflated by ``inflation_m``. The start cell is allowed to be
-    occupied (the robot may stand inside an inflated disc); the path then leaves it first.
+    Cells within ``hard_inflation_m`` of a disc (the platform's half-width: it would touch the
+    obstacle) are forbidden; cells within ``inflation_m`` (the radius of its footprint plus a
+    margin: it may touch, depending on its heading) cost ``inflated_cost`` times their length,
+    so that a robot that stopped close to an obstacle can still leave, and routes keep away
+    from obstacles where they can. The goal cells must be fully free.
     """
+    hard_inflation_m = inflation_m if hard_inflation_m is None else hard_inflation_m
     start, goal = np.asarray(start_xy, float), np.asarray(goal_xy, float)
     lo = np.minimum(start, goal) - border_m
     hi = np.maximum(start, goal) + border_m
@@ -89,10 +94,14 @@ def route_platform(start_xy, goal_xy, reach_m: float, discs: list[Disc], inflati
     ys = lo[1] + cell_m * np.arange(shape[1])
     X, Y = np.meshgrid(xs, ys, indexing="ij")
     occupied = np.zeros(shape, dtype=bool)
+    inflated = np.zeros(shape, dtype=bool)
     for d in discs:
-        occupied |= (X - d.x) ** 2 + (Y - d.y) ** 2 < (d.radius_m + inflation_m) ** 2
+        r2 = (X - d.x) ** 2 + (Y - d.y) ** 2
+        occupied |= r2 < (d.radius_m + hard_inflation_m) ** 2
+        inflated |= r2 < (d.radius_m + inflation_m) ** 2
+    weight = np.where(inflated, inflated_cost, 1.0)
     to_goal = np.hypot(X - goal[0], Y - goal[1])
-    target = (~occupied) & (np.abs(to_goal - reach_m) <= max(0.1, cell_m))
+    target = (~inflated) & (np.abs(to_goal - reach_m) <= max(0.1, cell_m))
     if not target.any():
         return None
     s = tuple(np.clip(np.round((start - lo) / cell_m).astype(int), 0, np.array(shape) - 1))
@@ -111,7 +120,7 @@ def route_platform(start_xy, goal_xy, reach_m: float, discs: list[Disc], inflati
             nxt = (cell[0] + dx, cell[1] + dy)
             if not (0 <= nxt[0] < shape[0] and 0 <= nxt[1] < shape[1]) or occupied[nxt]:
                 continue
-            new_cost = cost[cell] + cell_m * np.hypot(dx, dy)
+            new_cost = cost[cell] + cell_m * np.hypot(dx, dy) * weight[nxt]
             if new_cost < cost.get(nxt, np.inf):
                 cost[nxt], parent[nxt] = new_cost, cell
                 heapq.heappush(frontier, (new_cost + heuristic[nxt], nxt))
@@ -150,17 +159,36 @@ class TargetTrajectory:
         self._spline = CubicSpline(knots, waypoints, bc_type="clamped")
         self._d1, self._d2 = self._spline.derivative(1), self._spline.derivative(2)
 
+        self.tau = 0.0
+        self.rate = 1.0
+
     def __call__(self, t_s: float):
-        tau = t_s - self.start_t_s
+        """Target at path time ``t_s - start`` (no governor)."""
+        return self._at(t_s - self.start_t_s, 1.0)
+
+    def _at(self, tau: float, rate: float):
         if tau >= self.duration_s:
             z = np.zeros(3)
             return self.goal, z, z
         tau = max(tau, 0.0)
-        return self._spline(tau), self._d1(tau), self._d2(tau)
+        return self._spline(tau), rate * self._d1(tau), rate * rate * self._d2(tau)
+
+    def advance(self, period_s: float, tracking_error_m: float, slow_down_m: float = 0.5):
+        """Reference governor: the target advances at ``rate`` = 1 - e / slow_down_m (clipped to
+        [0.2, 1]: it never stops, and changed by at most 2 per second) of its nominal pace, so it waits for an
+        end-effector that lags behind instead of stretching the arm into a singularity."""
+        wanted = float(np.clip(1.0 - tracking_error_m / slow_down_m, 0.2, 1.0))
+        self.rate += float(np.clip(wanted - self.rate, -2.0 * period_s, 2.0 * period_s))
+        self.tau += self.rate * period_s
+        return self._at(self.tau, self.rate)
 
     @property
     def end_t_s(self) -> float:
         return self.start_t_s + self.duration_s
+
+    @property
+    def finished(self) -> bool:
+        return self.tau >= self.duration_s
 
 
 def end_effector_waypoints(platform_path: np.ndarray, ee_start: np.ndarray, goal: np.ndarray,

@@ -23,6 +23,11 @@ Conventions
 * Perturbation (21): qdd_o = -sum_i dkappa_i/dq - (sum_i kappa_i) q_dot with
   dkappa_i/dq = kappa'(c_i) grad S(P_l)^T J_l, J_l = dP_l/dq (3, n). The sum runs over all
   point-obstacle pairs (i = (l, j)).
+
+Speed (:meth:`ObstacleSet.perturbation`): one ellipsoid test per pair (two small matmuls)
+selects the pairs that can be inside a safety zone; exact distances and gradients are computed
+for those only; spheres and z-cylinders share one "rounded cylinder" kernel, fused with the
+default penalty; the exact minimum clearance is computed lazily, on access.
 """
 from __future__ import annotations
 
@@ -399,27 +404,41 @@ class PerturbationResult:
     """Result of :meth:`ObstacleSet.perturbation`.
 
     Attributes: ``qdd_o`` (n,) the perturbation (21); ``kappa_sum`` = sum_i kappa_i (the penalty
-    part of V_l (23)); ``dkappa_dq`` (n,) = sum_i dkappa_i/dq; ``n_active`` the number of
-    point-obstacle pairs inside a safety zone; ``min_clearance`` = min over all pairs of
-    c = S - delta (exact; inf with no obstacles). When no pair is inside a zone the minimum is
-    computed on first access only (the planner's hot path does not pay for it).
+    part of V_l (23)); ``dkappa_dq`` (n,) = sum_i dkappa_i/dq. Properties (computed on first
+    access, so the planner's hot path does not pay for them): ``min_clearance`` = min over all
+    point-obstacle pairs of c = S - delta (exact; inf with no obstacles or points) and
+    ``n_active`` = number of pairs with kappa' != 0 (inside a safety zone).
     """
 
-    __slots__ = ("qdd_o", "kappa_sum", "dkappa_dq", "n_active", "_cmin", "_owner", "_points")
+    __slots__ = ("qdd_o", "kappa_sum", "dkappa_dq", "_c", "_dk", "_cmin", "_owner", "_points")
 
-    def __init__(self, qdd_o, kappa_sum, dkappa_dq, n_active, cmin, owner=None, points=None):
+    def __init__(self, qdd_o, kappa_sum, dkappa_dq, c_cand=None, dk_cand=None, owner=None,
+                 points=None, cmin=None):
         self.qdd_o = qdd_o
         self.kappa_sum = kappa_sum
         self.dkappa_dq = dkappa_dq
-        self.n_active = n_active
+        self._c = c_cand  # (x, y): clearances x - y of the prefilter's candidate pairs
+        self._dk = dk_cand  # an array zero exactly where kappa' is zero
         self._cmin = cmin
         self._owner = owner
         self._points = points
 
     @property
+    def n_active(self) -> int:
+        return 0 if self._dk is None else int(np.count_nonzero(self._dk))
+
+    @property
     def min_clearance(self) -> float:
         if self._cmin is None:
-            self._cmin = self._owner.min_clearance(self._points)
+            # pairs outside the prefilter have c > eps_j >= eps_min, so the candidates'
+            # minimum is the global one when it is below eps_min
+            cm = math.inf
+            if self._c is not None:
+                cm = float(np.min(self._c[0] - self._c[1]))
+            if cm < self._owner._eps_min:
+                self._cmin = cm
+            else:
+                self._cmin = self._owner.min_clearance(self._points)
             self._owner = self._points = None
         return self._cmin
 
@@ -464,8 +483,9 @@ class ObstacleSet:
     rho : penalty strength of (22), scalar or one per obstacle (the paper does not state it).
     penalty : the penalty function (see :data:`PenaltyFn`), default :func:`quadratic_penalty`.
 
-    Column j of every (L, J) output is ``obstacles[j]``. Attributes ``eps`` (J,) (thresholds of
-    (22)), ``rho`` (J,), ``safety_zone_m`` (J,), ``delta_m``.
+    Column j of every (L, J) output is ``obstacles[j]``. Read-only attributes ``eps`` (J,)
+    (thresholds of (22)), ``rho`` (J,), ``safety_zone_m`` (J,), ``delta_m``; build a new set
+    to change them.
     """
 
     def __init__(
@@ -500,38 +520,53 @@ class ObstacleSet:
         self._eps_min = float(self.eps.min()) if J else math.inf
         self._ref = np.array([ob.reference_point for ob in obstacles], dtype=float).reshape(J, 3)
 
-        # axis-aligned bounding box of every safety zone (the zone is {S <= eps + delta}):
-        # a point outside it has kappa = 0 for that obstacle (cheap prefilter of (21)).
-        box_c = np.zeros((J, 3))
-        box_h = np.zeros((J, 3))
+        # Prefilter of (21): an ellipsoid around every safety zone (the zone is {S <= eps + delta});
+        # a point outside it has kappa = 0 for that obstacle. For a sphere it is the zone itself;
+        # for a cylinder-like zone (radius a, half-height b about its mid-point) the smallest
+        # enclosing ellipsoid of its bounding cylinder, semi-axes sqrt(3/2) a and sqrt(3) b.
+        # E_lj = sum_k ((p_k - c_k) / s_k)^2 = (p*p) . w_j - 2 p . (w_j c_j) + w_j . c_j^2, so all
+        # pairs cost two (L, 3) @ (3, J) products. The relative slack 1e-6 on the semi-axes
+        # covers the round-off of the expanded form for coordinates up to ~1 km.
+        ell = np.zeros((7, J))
         for j, ob in enumerate(obstacles):
             thk = self.eps[j] + d
-            if isinstance(ob, RevolutionSolid):
-                rxy, hz = ob.characteristic_radius_m, 0.5 * ob.height_m
-            elif isinstance(ob, Cylinder):
-                rxy, hz = ob.radius_m, 0.5 * ob.height_m
+            if isinstance(ob, Sphere):
+                sr = sz_ = ob.radius_m + thk
             else:
-                rxy = hz = ob.radius_m
-            box_c[j] = ob.reference_point
-            box_h[j] = (rxy + thk, rxy + thk, hz + thk)
-        box_h *= 1.0 + 1e-9
-        box_h += 1e-12
-        self._box_c = box_c.reshape(J, 3, 1)
-        self._box_h = box_h.reshape(J, 3, 1)
+                if isinstance(ob, RevolutionSolid):
+                    rxy, hz = ob.characteristic_radius_m, 0.5 * ob.height_m
+                else:
+                    rxy, hz = ob.radius_m, 0.5 * ob.height_m
+                sr, sz_ = math.sqrt(1.5) * (rxy + thk), math.sqrt(3.0) * (hz + thk)
+            sr *= 1.0 + 1e-6  # slack against round-off in the expanded quadratic form
+            sz_ *= 1.0 + 1e-6
+            w = np.array([1.0 / sr**2, 1.0 / sr**2, 1.0 / sz_**2])
+            cj = np.asarray(ob.reference_point)
+            ell[0:3, j] = w
+            ell[3:6, j] = -2.0 * w * cj
+            ell[6, j] = float(w @ (cj * cj))
+        self._ell_q = ell[0:3].copy()
+        self._ell_l = ell[3:6].copy()
+        self._ell_thr = 1.0 - ell[6]
+        self._pair_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
-        # spheres and cylinders share the rounded-cylinder kernel; per-obstacle table (J, 8):
-        # a, b, rounding + delta, -b, unused, unused, eps, rho (kernel columns unused for
-        # revolution solids)
+        # spheres and cylinders share the rounded-cylinder kernel; per-obstacle table (J, 11):
+        # 0 a, 1 b, 2 rounding + delta, 3 -b, 4 rounding + delta + eps, 5 2 rho, 6 eps, 7 rho,
+        # 8:11 reference point (kernel columns 0-4 unused for revolution solids)
         self._is_rev = np.array([isinstance(ob, RevolutionSolid) for ob in obstacles], dtype=bool)
         self._prim_only = not self._is_rev.any()
-        tab = np.zeros((J, 8))
+        tab = np.zeros((J, 11))
         for j, ob in enumerate(obstacles):
             if not self._is_rev[j]:
                 a0, b0, r0 = ob._rounded_params()
-                tab[j, :4] = (a0, b0, r0 + d, -b0)
+                tab[j, :5] = (a0, b0, r0 + d, -b0, r0 + d + self.eps[j])
+        tab[:, 5] = 2.0 * self.rho
         tab[:, 6] = self.eps
         tab[:, 7] = self.rho
+        tab[:, 8:11] = self._ref
         self._tab = tab
+        for arr in (self.eps, self.rho, self.safety_zone_m):
+            arr.setflags(write=False)  # baked into the tables above
         self._prim_idx = np.flatnonzero(~self._is_rev)
         self._rev_idx = np.flatnonzero(self._is_rev)
         cp = np.array([obstacles[j].center for j in self._prim_idx], dtype=float).reshape(-1, 3)
@@ -655,9 +690,9 @@ class ObstacleSet:
         points (L, 3) world points P_l(q); point_jacobians (L, 3, n) = dP_l/dq; q_dot (n,);
         rho: None (the set's), scalar or (J,) override of the penalty strength.
 
-        A bounding-box test of all pairs against the safety zones selects the candidate pairs
-        (one (J, 3, L) pass); exact distances, penalties and gradients are computed for those
-        only, then dkappa/dq = sum_k kappa'_k grad S_k^T J_{l_k} in one matmul.
+        An ellipsoid test of all pairs against the safety zones (one (L, 7) @ (7, J) matmul)
+        selects the candidate pairs; exact distances, penalties and gradients are computed for
+        those only, then dkappa/dq = sum_k kappa'_k grad S_k^T J_{l_k} in one matmul.
         """
         P = np.array(points, dtype=float)  # a copy: the result may use it lazily
         Jac = np.asarray(point_jacobians, dtype=float)
@@ -673,66 +708,104 @@ class ObstacleSet:
         rho_all = None if rho is None else self._rho_arg(rho)
         J = self.n_obstacles
         if J == 0 or L == 0:
-            return PerturbationResult(np.zeros(n_q), 0.0, np.zeros(n_q), 0, math.inf)
+            return PerturbationResult(np.zeros(n_q), 0.0, np.zeros(n_q), cmin=math.inf)
 
-        PT = P.T.copy()  # (3, L) contiguous
-        D = PT - self._box_c  # (J, 3, L): P_l - box centre_j (= centre for spheres/cylinders)
-        inbox = np.abs(D)
-        inbox = np.less(inbox, self._box_h, out=np.empty(inbox.shape, dtype=bool)).all(axis=1)
-        idx = np.flatnonzero(inbox)
+        idx = self._candidates(P)
         if idx.size == 0:
             z = np.zeros(n_q)
-            return PerturbationResult(z, 0.0, z.copy(), 0, None, self, P)
-        ji, li = np.divmod(idx, L)
+            return PerturbationResult(z, 0.0, z.copy(), owner=self, points=P)
+        l_of, j_of, tab_lj = self._pair_index(L)
+        li = l_of.take(idx)
+        T = tab_lj.take(idx, axis=0)  # (K, 11) per-pair parameters, see __init__
+        d = P.take(li, axis=0)
+        d -= T[:, 8:11]  # (K, 3) = P - reference point of the obstacle
+        rho_k = None if rho_all is None else rho_all.take(j_of.take(idx))
 
-        T = self._tab[ji]  # (K, 8) per-pair parameters
+        if self._prim_only and self.penalty_fn is quadratic_penalty:
+            # fused kernel + (22): the common case, fewest numpy calls
+            d0, d1, d2 = d[:, 0], d[:, 1], d[:, 2]
+            rho = np.hypot(d0, d1)
+            ap = rho - T[:, 0]
+            np.maximum(ap, 0.0, out=ap)
+            vz = np.maximum(d2, T[:, 3])
+            np.minimum(vz, T[:, 1], out=vz)
+            np.subtract(d2, vz, out=vz)
+            n = np.hypot(ap, vz)
+            if np.minimum.reduce(n * rho) > 0.0:  # outside every core, off every axis
+                t = n - T[:, 4]  # c - eps
+                np.minimum(t, 0.0, out=t)
+                k2 = t * (T[:, 5] if rho_k is None else 2.0 * rho_k)  # kappa' = 2 rho (c - eps)
+                ksum = 0.5 * float(t @ k2)  # sum kappa = sum rho (c - eps)^2
+                w = k2 / n
+                s_ = w * ap
+                s_ /= rho
+                G = d * s_[:, None]  # kappa' grad S: horizontal part
+                G[:, 2] = w * vz
+                dk_dq = G.reshape(-1) @ Jac.take(li, axis=0).reshape(-1, n_q)
+                return PerturbationResult(
+                    -dk_dq - ksum * qd, ksum, dk_dq, (n, T[:, 2]), t, self, P
+                )
         if self._prim_only:
-            c, G = self._pairs_prim(D, ji, li, T)
+            c, G = self._pairs_prim(d, T)
         else:
-            rev = self._is_rev[ji]
+            ji = j_of.take(idx)
+            rev = self._is_rev.take(ji)
             c = np.empty(ji.size)
             G = np.empty((ji.size, 3))
             pm = ~rev
             if pm.any():
-                c[pm], G[pm] = self._pairs_prim(D, ji[pm], li[pm], T[pm])
+                c[pm], G[pm] = self._pairs_prim(d[pm], T[pm])
             for j in np.unique(ji[rev]):
                 sel = np.flatnonzero(ji == j)
-                S, g = self.obstacles[j].signed_distance(P[li[sel]])
+                S, g = self.obstacles[j].signed_distance(P.take(li[sel], axis=0))
                 c[sel] = S - self.delta_m
                 G[sel] = g
-        rho_k = T[:, 7] if rho_all is None else rho_all[ji]
-        kap, dkap = self.penalty_fn(c, T[:, 6], rho_k)
+        kap, dkap = self.penalty_fn(c, T[:, 6], T[:, 7] if rho_k is None else rho_k)
         G *= dkap[:, None]  # (K, 3): kappa'_k grad S_k
-        dk_dq = G.reshape(-1) @ Jac[li].reshape(-1, n_q)
-        ksum = float(kap.sum())
-        n_act = int(np.count_nonzero(dkap))
-        cmin = float(c.min())
-        # every pair outside the boxes has c > eps_j >= eps_min: the candidates' minimum is
-        # the global one when it is below eps_min; otherwise it is computed on demand
-        if cmin < self._eps_min:
-            return PerturbationResult(-dk_dq - ksum * qd, ksum, dk_dq, n_act, cmin)
-        return PerturbationResult(-dk_dq - ksum * qd, ksum, dk_dq, n_act, None, self, P)
+        dk_dq = G.reshape(-1) @ Jac.take(li, axis=0).reshape(-1, n_q)
+        ksum = float(np.add.reduce(kap))
+        return PerturbationResult(-dk_dq - ksum * qd, ksum, dk_dq, (c, 0.0), dkap, self, P)
 
-    def _pairs_prim(self, D, ji, li, T):
-        """Exact clearance (K,) and dS/dP (K, 3) of candidate pairs (ji, li) (spheres/cylinders).
+    def _candidates(self, P) -> np.ndarray:
+        """Flat indices l * J + j of the pairs whose point lies in obstacle j's prefilter."""
+        E = np.dot(P * P, self._ell_q)
+        E += np.dot(P, self._ell_l)
+        return np.flatnonzero(E < self._ell_thr)
 
-        With v = P - (closest point of the box core): horizontal part ap e_rho, vertical part
-        vz = d_z - clip(d_z, -b, b); outside the core S = |v| - rounding and grad S = v / |v|.
+    def _pair_index(self, L: int):
+        """(l of pair, j of pair, parameter table row of pair) for flat pair index l * J + j."""
+        pi = self._pair_cache.get(L)
+        if pi is None:
+            J = self.n_obstacles
+            pi = (np.repeat(np.arange(L), J), np.tile(np.arange(J), L), np.tile(self._tab, (L, 1)))
+            if len(self._pair_cache) > 8:
+                self._pair_cache.clear()
+            self._pair_cache[L] = pi
+        return pi
+
+    def _pairs_prim(self, d, T):
+        """Exact clearance (K,) and dS/dP (K, 3) of candidate pairs (spheres/cylinders).
+
+        d (K, 3) = P - centre, T (K, 8) the per-pair table rows. With v = P - (closest point
+        of the core, a disc or segment or point): horizontal part ap e_rho, vertical part
+        vz = d_z - clip(d_z, -b, b); outside the core S = |v| - rounding and grad S = v/|v|.
         """
-        d = D[ji, :, li]  # (K, 3) = P - centre
         d0, d1, d2 = d[:, 0], d[:, 1], d[:, 2]
         rho = np.hypot(d0, d1)
         a = rho - T[:, 0]
         ap = np.maximum(a, 0.0)
-        vz = d2 - np.minimum(np.maximum(d2, T[:, 3]), T[:, 1])
+        vz = np.maximum(d2, T[:, 3])
+        np.minimum(vz, T[:, 1], out=vz)
+        np.subtract(d2, vz, out=vz)
         n = np.hypot(ap, vz)
-        if (n * rho).min() > 0.0:  # usual case: outside the core, off the axis
+        q = n * rho
+        if np.minimum.reduce(q) > 0.0:  # usual case: outside the core, off the axis
             c = n - T[:, 2]
-            inv_n = 1.0 / n
-            s = ap * inv_n
+            w = 1.0 / n
+            s = ap * w
             s /= rho
             G = d * s[:, None]
-            G[:, 2] = vz * inv_n
+            G[:, 2] = vz * w
             return c, G
         b = np.abs(d2) - T[:, 1]
         bp = np.abs(vz)
@@ -740,7 +813,7 @@ class ObstacleSet:
         c += n
         c -= T[:, 2]
         gx, gy, gz = _rounded_grad(d0, d1, d2, rho, a, b, ap, bp, n)
-        G = np.empty((ji.size, 3))
+        G = np.empty(d.shape)
         G[:, 0] = gx
         G[:, 1] = gy
         G[:, 2] = gz

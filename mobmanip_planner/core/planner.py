@@ -105,6 +105,10 @@ class Planner:
         self.clip_controls = clip_controls
         self.perturbation = None          # callable (q, q_dot) -> (q_ddot_o, min_clearance), set by obstacles
         self.obstacle_specs = ()          # the obstacles as specs, for the global layer's search
+        self.scaling = None               # OnlineScaling: gains from (31) at every step
+        self.galicki = None               # GalickiController: controller (32) instead of law (26)
+        self._q_ddot_o = np.zeros(self.model.n)
+        self._clearance = float("inf")
         self.global_layer = global_layer
         self._stall = StallDetector()
         self._rng = np.random.default_rng(global_layer.seed)
@@ -157,14 +161,31 @@ class Planner:
 
     # --- the step -------------------------------------------------------------------------
     def _acceleration(self, q: np.ndarray, q_dot: np.ndarray) -> np.ndarray:
+        """Law (26); the perturbation q_ddot_o is held over the control period (evaluated once
+        per step at its start, like the controls)."""
         target, target_dot, target_ddot = self._target
-        if self.perturbation is not None:
-            q_ddot_o = self.perturbation(q, q_dot)[0] + self._kick
-        else:
-            q_ddot_o = self._kick
         g = self.gains
         return self.law.acceleration(q, q_dot, target, target_dot, target_ddot,
-                                     g.lambda_v, g.lambda_l, g.lambda_ll, q_ddot_o)[0]
+                                     g.lambda_v, g.lambda_l, g.lambda_ll, self._q_ddot_o)[0]
+
+    def _galicki_velocity(self, q: np.ndarray) -> np.ndarray:
+        if self.perturbation is not None:
+            grad, penalty = self.perturbation.penalty_gradient(q)
+        else:
+            grad, penalty = np.zeros(self.model.n), 0.0
+        return self.galicki.velocity(q, self._target[0], grad, penalty)[0]
+
+    def _advance_galicki(self, q_ref, q_dot_ref):
+        """Controller (32): q_dot = N eta(q), integrated with RK4; the planned acceleration of the
+        period is its velocity change (the velocity leaves rest with a jump, as in [9])."""
+        h = self.period_s
+        k1 = self._galicki_velocity(q_ref)
+        k2 = self._galicki_velocity(q_ref + 0.5 * h * k1)
+        k3 = self._galicki_velocity(q_ref + 0.5 * h * k2)
+        k4 = self._galicki_velocity(q_ref + h * k3)
+        q_next = q_ref + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        q_dot_next = self._galicki_velocity(q_next)
+        return q_next, q_dot_next, (q_dot_next - q_dot_ref) / h
 
     def _controls(self, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas) -> np.ndarray:
         if self.dynamics is None:
@@ -198,7 +219,18 @@ class Planner:
             self._target = self._trajectory(t_s)
         if t_s >= self._kick_until:
             self._kick = np.zeros(self.model.n)
-        q_next, q_dot_next, q_ddot_ref = rk4_step(self._acceleration, q_ref, q_dot_ref, self.period_s)
+        if self.perturbation is not None:
+            q_ddot_o, self._clearance = self.perturbation(q_ref, q_dot_ref)
+            self._q_ddot_o = q_ddot_o + self._kick
+        else:
+            self._q_ddot_o = self._kick
+        if self.galicki is not None:
+            q_next, q_dot_next, q_ddot_ref = self._advance_galicki(q_ref, q_dot_ref)
+        else:
+            if self.scaling is not None:
+                self.gains = self.scaling.choose(self.law, self.dynamics, q_ref, q_dot_ref, self._target,
+                                                 self._q_ddot_o, self.period_s)
+            q_next, q_dot_next, q_ddot_ref = rk4_step(self._acceleration, q_ref, q_dot_ref, self.period_s)
         u = self._controls(q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas)
         command = self._command(t_s, u, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas)
         self._q_ref, self._q_dot_ref = q_next, q_dot_next
@@ -266,7 +298,7 @@ class Planner:
         E, _, A_qd, _, _, _, _ = self.law.errors(q_ref, q_dot_ref, target, np.zeros(self.model.m))
         f_meas = self.law.kinematics(q_meas)[0]
         w_meas = self.law.errors(q_meas, q_dot_meas, target, np.zeros(self.model.m))[4][0]
-        clearance = self.perturbation(q_ref, q_dot_ref)[1] if self.perturbation is not None else float("inf")
+        clearance = self._clearance
         return Command(
             t_s=t_s, u=u, q_ref=q_ref.copy(), q_dot_ref=q_dot_ref.copy(), q_ddot_ref=q_ddot_ref,
             state=self.state, reason=self.reason,

@@ -14,7 +14,9 @@ import numpy as np
 
 from .avoidance import Avoidance, obstacle_set
 from .dynamics import Dynamics
+from .galicki import GalickiController
 from .law import Gains, PlanningLaw
+from .scaling import OnlineScaling
 from .plant import Disturbance, MeasurementNoise, Plant
 from .planner import FINAL_STATES, Command, GlobalLayerSettings, Planner, State
 from .robots.paper_robot import PaperRobot
@@ -46,6 +48,10 @@ def build_planner(scenario: Scenario, case: Case, law: PlanningLaw | None = None
                       time_limit_s=case.time_limit_s, clip_controls=case.control_limits,
                       global_layer=GlobalLayerSettings(enabled=case.global_layer))
     planner.obstacle_specs = scenario.obstacles if case.collision_avoidance else ()
+    if case.controller == "galicki":
+        planner.galicki = GalickiController(law, case.sigma, case.mu, case.alpha)
+    elif case.online_scaling:
+        planner.scaling = OnlineScaling(gains)
     if case.collision_avoidance and scenario.obstacles:
         planner.perturbation = Avoidance(law, obstacle_set(scenario.obstacles, scenario.safety_zone,
                                                            scenario.delta, case.rho))

@@ -90,8 +90,8 @@ CASE_KEYS = tuple(f.name for f in fields(Case) if f.name != "name")
 #: the paper's cases (Sec. 4), used when a scenario has no ``cases``
 BUILTIN_CASES: dict[str, dict[str, Any]] = {
     "sim1": dict(lambda_v=3.6, lambda_l=3.0, lambda_ll=1.0, control_limits=False),
-    "sim2": dict(lambda_v=2.2, lambda_l=1.1, lambda_ll=1.0, control_limits=True),
-    "sim3": dict(lambda_v=2.2, lambda_l=1.1, lambda_ll=1.0, control_limits=True, disturbance=True, noise=True),
+    "sim2": dict(lambda_v=1.62, lambda_l=0.6075, lambda_ll=1.0, control_limits=True),
+    "sim3": dict(lambda_v=1.62, lambda_l=0.6075, lambda_ll=1.0, control_limits=True, disturbance=True, noise=True),
     "sim1_no_avoidance": dict(lambda_v=3.6, lambda_l=3.0, lambda_ll=1.0, control_limits=False,
                               collision_avoidance=False, global_layer=False),
     "galicki": dict(controller="galicki", sigma=0.23, mu=10.0, alpha=1.0, control_limits=False),

@@ -1,0 +1,179 @@
+"""``mobmanip-replay``: plays an MCAP file back onto its topics at the recorded timing.
+
+Works on files of ``mobmanip-run`` (simulated time) and ``mobmanip-record`` (wall time), and
+on any rosbag2 MCAP file with ``cdr`` messages of installed types. Messages are published
+serialized (``Publisher.publish(bytes)``: no deserialization), in log-time order, message
+``i`` at ``(log_time_i - log_time_0) / rate`` after the start; headers keep their recorded
+stamps. Topics recorded as transient-local (``offered_qos_profiles`` metadata, ``/obstacles``)
+are published transient-local (depth 1) so late joiners get the latest one; all others
+reliable, volatile, depth 10.
+
+Usage::
+
+    mobmanip-replay FILE.mcap [--rate R] [--topics /joint_states ...] [--wait S] [--linger S]
+
+``--wait``: before starting, wait up to S seconds until every topic has a subscriber (default 2).
+``--linger``: after the last message, keep the publishers alive S seconds (default 1) so that
+reliable and latched data is delivered; ``--linger -1`` spins until Ctrl-C.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import threading
+import time
+from pathlib import Path
+
+import rclpy
+import yaml
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.utilities import remove_ros_args
+
+from . import qos
+from .conversions import message_class
+
+
+def _latched(metadata: dict) -> bool:
+    """True when the channel's rosbag2 QoS metadata offers transient-local durability."""
+    text = metadata.get("offered_qos_profiles", "")
+    if not text:
+        return False
+    try:
+        profiles = yaml.safe_load(text) or []
+    except yaml.YAMLError:
+        return False
+    return any(str(p.get("durability", "")).lower() in ("transient_local", "1")
+               for p in profiles if isinstance(p, dict))
+
+
+class ReplayNode(Node):
+    """Publishers for the recorded topics and a thread that publishes at the recorded timing."""
+
+    def __init__(self, path, rate: float = 1.0, topics=None, **kwargs):
+        super().__init__("mobmanip_replay", **kwargs)
+        try:
+            self._setup(path, rate, topics)
+        except Exception:
+            self.destroy_node()
+            raise
+
+    def _setup(self, path, rate, topics) -> None:
+        self._thread = None
+        self._stop = threading.Event()
+        if not rate > 0:
+            raise ValueError(f"rate must be positive, got {rate}")
+        from mcap.reader import make_reader
+
+        self.path = Path(path)
+        self.rate = float(rate)
+        wanted = None if not topics else {self.resolve_topic_name(t) for t in topics}
+        with open(self.path, "rb") as f:
+            summary = make_reader(f).get_summary()
+        if summary is None:
+            raise ValueError(f"{self.path}: no summary section (file not closed?)")
+        self.publishers_by_topic = {}
+        for channel in summary.channels.values():
+            if wanted is not None and channel.topic not in wanted:
+                continue
+            schema = summary.schemas.get(channel.schema_id)
+            if channel.message_encoding != "cdr" or schema is None:
+                self.get_logger().warn(f"{channel.topic}: encoding {channel.message_encoding!r} not replayed")
+                continue
+            try:
+                msg_type = message_class(schema.name)
+            except ValueError as exc:
+                self.get_logger().warn(f"{channel.topic}: not replayed: {exc}")
+                continue
+            profile = qos.LATCHED if _latched(channel.metadata) else qos.RELIABLE
+            self.publishers_by_topic[channel.topic] = self.create_publisher(msg_type, channel.topic, profile)
+        if wanted is not None:
+            for topic in sorted(wanted - set(self.publishers_by_topic)):
+                self.get_logger().warn(f"{topic}: not in {self.path}")
+        self.published = {t: 0 for t in self.publishers_by_topic}
+        self.finished = threading.Event()
+
+    def subscribers_matched(self) -> bool:
+        return all(p.get_subscription_count() > 0 for p in self.publishers_by_topic.values())
+
+    def start(self) -> None:
+        """Start publishing in a background thread (returns at once; see :attr:`finished`)."""
+        self._thread = threading.Thread(target=self._run, name="mobmanip_replay", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        from mcap.reader import make_reader
+
+        try:
+            with open(self.path, "rb") as f:
+                reader = make_reader(f)
+                start_wall = None
+                t0 = None
+                for _, channel, message in reader.iter_messages(topics=list(self.publishers_by_topic),
+                                                                log_time_order=True):
+                    if self._stop.is_set():
+                        break
+                    if t0 is None:
+                        t0, start_wall = message.log_time, time.monotonic()
+                    due = start_wall + (message.log_time - t0) * 1e-9 / self.rate
+                    delay = due - time.monotonic()
+                    if delay > 0 and self._stop.wait(delay):
+                        break
+                    self.publishers_by_topic[channel.topic].publish(bytes(message.data))
+                    self.published[channel.topic] += 1
+        except Exception as exc:  # noqa: BLE001 - report, then let main() finish
+            self.get_logger().error(f"replay stopped: {exc!r}")
+        finally:
+            self.finished.set()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+
+    def destroy_node(self):
+        self.stop()
+        return super().destroy_node()
+
+
+def _parse(argv):
+    parser = argparse.ArgumentParser(prog="mobmanip-replay", description=__doc__.split("\n")[0])
+    parser.add_argument("input", help="MCAP file (mobmanip-run --bag or mobmanip-record --output)")
+    parser.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
+    parser.add_argument("--topics", nargs="+", help="replay only these topics")
+    parser.add_argument("--wait", type=float, default=2.0, help="longest wait for subscribers before starting, s")
+    parser.add_argument("--linger", type=float, default=1.0,
+                        help="keep publishing latched data S s after the end; -1: until Ctrl-C")
+    return parser.parse_args(argv)
+
+
+def main(args=None) -> int:
+    options = _parse(remove_ros_args(args=sys.argv if args is None else args)[1:])
+    rclpy.init(args=args)
+    try:
+        node = ReplayNode(options.input, options.rate, options.topics)
+    except (OSError, ValueError) as exc:
+        rclpy.logging.get_logger("mobmanip_replay").fatal(f"cannot start: {exc}")
+        rclpy.try_shutdown()
+        return 2
+    try:
+        deadline = time.monotonic() + max(options.wait, 0.0)
+        while not node.subscribers_matched() and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        node.start()
+        while not node.finished.is_set():
+            rclpy.spin_once(node, timeout_sec=0.1)
+        node.get_logger().info("replayed " + ", ".join(f"{t}: {n}" for t, n in node.published.items()))
+        end = float("inf") if options.linger < 0 else time.monotonic() + options.linger
+        while time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,141 @@
+"""``mobmanip-scenario``: publishes a scenario's obstacles and, optionally, its goal.
+
+``/obstacles`` (visualization_msgs/MarkerArray) is published once at start-up with
+TRANSIENT_LOCAL durability (depth 1): a DELETEALL of the ``obstacles`` and ``safety_zones``
+namespaces followed by one marker per obstacle and per safety zone (``msg_docs/markers.md``),
+so it replaces any earlier set and every subscriber that joins later (with transient-local
+durability, as the planner's) still receives it while this node runs.
+
+With ``--goal`` (parameter ``publish_goal``) the scenario's goal is published once on
+``/goal`` (geometry_msgs/PointStamped, reliable, volatile) as soon as a subscriber is matched.
+``--once``: exit after publishing (and a short wait for delivery); otherwise spin until
+Ctrl-C so late joiners get the obstacles. Exit status with ``--once``: 0 when everything asked
+for was delivered to at least one subscriber, 1 when ``--timeout`` passed first, 2 for bad input.
+
+Usage::
+
+    mobmanip-scenario [--scenario FILE] [--goal] [--once] [--timeout S] [--ros-args ...]
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import rclpy
+from geometry_msgs.msg import PointStamped
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.utilities import remove_ros_args
+from visualization_msgs.msg import MarkerArray
+
+from ..core.scenario import ScenarioError, load_scenario
+from ..visual.markers import obstacle_markers
+from . import qos
+from .conversions import marker_array_msg, point_stamped_msg
+from .params import ParameterError, declare_bool, declare_string
+
+
+class ScenarioNode(Node):
+    """Publishes ``/obstacles`` (latched) and, with ``publish_goal``, ``/goal`` once."""
+
+    def __init__(self, **kwargs):
+        super().__init__("mobmanip_scenario", **kwargs)
+        try:
+            self._setup()
+        except Exception:
+            self.destroy_node()
+            raise
+
+    def _setup(self) -> None:
+        path = declare_string(self, "scenario", "", "scenario YAML file; empty: the paper's scenario")
+        self.publish_goal = declare_bool(self, "publish_goal", False, "also publish the scenario's goal on /goal "
+                                         "(once, when a subscriber is matched)")
+        frame = declare_string(self, "world_frame", "", "frame id of the messages; empty: the scenario's "
+                               "world_frame ('world' unless the file says otherwise)")
+        self.scenario = load_scenario(path or None)
+        self.frame = frame or self.scenario.world_frame
+        self._pub_obstacles = self.create_publisher(MarkerArray, "/obstacles", qos.LATCHED)
+        self._pub_goal = self.create_publisher(PointStamped, "/goal", qos.RELIABLE)
+        markers = obstacle_markers(self.scenario.obstacles, self.scenario.safety_zone, frame_id=self.frame,
+                                   replace=True)
+        self._pub_obstacles.publish(marker_array_msg(markers, self.get_clock().now().to_msg(), self.frame))
+        self.goal_sent = False
+        self._timer = self.create_timer(0.05, self._try_goal) if self.publish_goal else None
+        self.get_logger().info(
+            f"{self.scenario.source}: {len(self.scenario.obstacles)} obstacle(s) on /obstacles (transient-local)"
+            + (f"; goal {list(self.scenario.goal)} on /goal once subscribed" if self.publish_goal else ""))
+
+    def _try_goal(self) -> None:
+        if self.goal_sent or self._pub_goal.get_subscription_count() == 0:
+            return
+        self._pub_goal.publish(point_stamped_msg(self.scenario.goal, self.frame, self.get_clock().now().to_msg()))
+        self.goal_sent = True
+        self._timer.cancel()
+        self.get_logger().info(f"goal {list(self.scenario.goal)} published in '{self.frame}'")
+
+    @property
+    def obstacles_delivered(self) -> bool:
+        """At least one subscriber is matched on /obstacles (it got, or gets, the latched set)."""
+        return self._pub_obstacles.get_subscription_count() > 0
+
+    @property
+    def done(self) -> bool:
+        return self.obstacles_delivered and (self.goal_sent or not self.publish_goal)
+
+
+def _parse(argv):
+    parser = argparse.ArgumentParser(prog="mobmanip-scenario", description=__doc__.split("\n")[0])
+    parser.add_argument("--scenario", help="scenario YAML file (default: the paper's scenario)")
+    parser.add_argument("--goal", action="store_true", help="also publish the scenario's goal on /goal once")
+    parser.add_argument("--once", action="store_true", help="exit after publishing instead of spinning")
+    parser.add_argument("--timeout", type=float, default=10.0,
+                        help="with --once: longest wait for subscribers, s (default 10)")
+    parser.add_argument("--linger", type=float, default=1.0,
+                        help="with --once: wait after delivery so reliable/latched data arrives, s (default 1)")
+    return parser.parse_args(argv)
+
+
+def main(args=None) -> int:
+    argv = remove_ros_args(args=sys.argv if args is None else args)[1:]
+    options = _parse(argv)
+    overrides = []
+    if options.scenario:
+        overrides.append(Parameter("scenario", value=options.scenario))
+    if options.goal:
+        overrides.append(Parameter("publish_goal", value=True))
+    rclpy.init(args=args)
+    try:
+        node = ScenarioNode(parameter_overrides=overrides)
+    except (ScenarioError, ParameterError, ParameterException, ValueError) as exc:
+        rclpy.logging.get_logger("mobmanip_scenario").fatal(f"cannot start: {exc}")
+        rclpy.try_shutdown()
+        return 2
+    status = 0
+    try:
+        if options.once:
+            deadline = time.monotonic() + options.timeout
+            while not node.done and time.monotonic() < deadline:
+                rclpy.spin_once(node, timeout_sec=0.05)
+            if not node.done:
+                missing = [what for what, ok in (("/obstacles", node.obstacles_delivered),
+                                                 ("/goal", node.goal_sent or not node.publish_goal)) if not ok]
+                node.get_logger().error(f"no subscriber on {' and '.join(missing)} within {options.timeout:g} s")
+                status = 1
+            linger = time.monotonic() + options.linger
+            while time.monotonic() < linger:
+                rclpy.spin_once(node, timeout_sec=0.05)
+        else:
+            rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())
