@@ -35,6 +35,6 @@ geometry:
   point_spacing_m: 0.1
   ring_heights_m: [0.05, 0.15, 0.30]
 posture:
-  # Secondary term of the index (10): weight * (1 - cos q1), arm pointing forward.
+  # Secondary term of the index (10): weight/2 * q1^2, arm pointing forward.
   # Makes the final configuration a strict minimum (see core/index.py).
   arm_yaw_weight: 0.01

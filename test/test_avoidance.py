@@ -16,13 +16,13 @@ def test_guard_never_pushes_a_joint_beyond_its_limit(law):
     points, jac = law.points_and_jacobians(q)
     literal = raw.perturbation(points, jac, np.zeros(8)).qdd_o
     assert literal[6] < -1.0                                  # the literal push goes below q2_min
-    guarded, _ = Avoidance(law, raw)(q, np.array([0, 0, 0, 0, 0, 0, -0.2, 0]))
+    guarded = Avoidance(law, raw)(q, np.array([0, 0, 0, 0, 0, 0, -0.2, 0]))[0]
     assert guarded[6] >= 0.0                                  # at the limit: no push down, braking
     q_mid = q.copy()
     q_mid[6] = 0.55                                           # halfway into the margin: scaled by 1/4
     points, jac = law.points_and_jacobians(q_mid)
     literal_mid = raw.perturbation(points, jac, np.zeros(8)).qdd_o
-    guarded_mid, _ = Avoidance(law, raw)(q_mid, np.zeros(8))
+    guarded_mid = Avoidance(law, raw)(q_mid, np.zeros(8))[0]
     np.testing.assert_allclose(guarded_mid[6], 0.25 * literal_mid[6], rtol=1e-9)
 
 

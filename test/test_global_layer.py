@@ -29,20 +29,32 @@ def test_only_obstacles_at_platform_height_are_routed_around():
 
 def test_moving_target_is_c2_and_at_rest_at_both_ends():
     waypoints = np.array([[0, 0, 0.4], [1, 0.5, 0.6], [2, 0.2, 0.8], [3, 1.0, 1.0]])
-    traj = TargetTrajectory(waypoints, start_t_s=5.0, speed_m_s=0.2)
-    P, Pd, Pdd = traj(5.0)
+    traj = TargetTrajectory(waypoints, speed_m_s=0.2)
+    P, Pd, Pdd = traj.at(0.0)
     np.testing.assert_allclose(P, waypoints[0], atol=1e-12)
     np.testing.assert_allclose(Pd, 0, atol=1e-12)
-    P, Pd, Pdd = traj(traj.end_t_s + 1)
+    P, Pd, Pdd = traj.at(traj.duration_s + 1)
     np.testing.assert_allclose(P, waypoints[-1]) and np.testing.assert_allclose(Pd, 0)
-    t = np.linspace(5.0, traj.end_t_s - 1e-6, 4000)
-    samples = np.array([traj(ti)[0] for ti in t])
+    t = np.linspace(0.0, traj.duration_s - 1e-6, 4000)
+    samples = np.array([traj.at(ti)[0] for ti in t])
     h = t[1] - t[0]
     fd_velocity = np.gradient(samples, h, axis=0)
-    velocity = np.array([traj(ti)[1] for ti in t])
+    velocity = np.array([traj.at(ti)[1] for ti in t])
     np.testing.assert_allclose(fd_velocity[2:-2], velocity[2:-2], atol=1e-3)
-    acceleration = np.array([traj(ti)[2] for ti in t])
+    acceleration = np.array([traj.at(ti)[2] for ti in t])
     assert np.max(np.abs(np.diff(acceleration, axis=0))) < 1e-2     # continuous accelerations
+
+
+def test_walking_the_target_at_half_rate_halves_its_speed():
+    waypoints = np.array([[0, 0, 0.4], [1, 0.5, 0.6], [2, 0.2, 0.8]])
+    slow, fast = TargetTrajectory(waypoints, 0.2), TargetTrajectory(waypoints, 0.2)
+    for _ in range(300):
+        P_slow, v_slow, _ = slow.advance(0.01, 0.5)
+    for _ in range(150):
+        P_fast, v_fast, _ = fast.advance(0.01, 1.0)
+    np.testing.assert_allclose(P_slow, P_fast, atol=1e-12)
+    np.testing.assert_allclose(v_slow, 0.5 * v_fast, atol=1e-12)
+    assert not slow.finished and slow.advance(1e3)[1].tolist() == [0, 0, 0] and slow.finished
 
 
 def test_waypoints_lead_the_platform_by_the_arm_reach():

@@ -20,7 +20,7 @@ def numpy_index(q):
     lo, hi = np.array([-np.pi, 0.5, -np.pi / 2]), np.array([np.pi, 2.0, 1.5 * np.pi])
     dist = np.concatenate([q[5:] - lo, hi - q[5:]])
     penalty = np.sum(np.where(dist < 0.1, 5 * (0.1 - dist) ** 4, 0.0))
-    return -w + 0.01 * (1 - np.cos(q[5])) + penalty
+    return -w + 0.005 * q[5] ** 2 + penalty
 
 
 def numpy_transversality(q, h=1e-6):

@@ -36,7 +36,10 @@ def obstacle_set(specs, safety_zone_m: float, delta_m: float, rho: float) -> Obs
 class Avoidance:
     """q_ddot_o(q, q_dot) of (21) for a law and an obstacle set, with the joint-limit guard.
 
-    Calling it returns (q_ddot_o, min_clearance of the robot's collision points).
+    Calling it returns (push, damping, min_clearance): q_ddot_o = push - damping * q_dot, where
+    push = -sum_i dkappa_i/dq (guarded) and damping = sum_i kappa_i, the two terms of (21).
+    They are returned apart because the damping term is stiff (sum kappa reaches hundreds of
+    1/s deep in a zone): the planner integrates it exactly (see ``Planner.step``).
     """
 
     def __init__(self, law: PlanningLaw, obstacles: ObstacleSet, margin: float = 0.1, braking_per_s: float = 5.0):
@@ -45,32 +48,29 @@ class Avoidance:
         self.margin = margin
         self.braking_per_s = braking_per_s
         model = law.model
-        self._limited_lo = np.flatnonzero(np.isfinite(model.q_min))
-        self._limited_hi = np.flatnonzero(np.isfinite(model.q_max))
-        self.q_min, self.q_max = model.q_min, model.q_max
+        # (joint, limit, direction towards the limit) for every finite limit
+        self._limits = [(int(i), float(model.q_min[i]), -1.0) for i in np.flatnonzero(np.isfinite(model.q_min))] + \
+                       [(int(i), float(model.q_max[i]), 1.0) for i in np.flatnonzero(np.isfinite(model.q_max))]
 
     def __call__(self, q: np.ndarray, q_dot: np.ndarray):
         points, jac = self.law.points_and_jacobians(q)
         result = self.obstacles.perturbation(points, jac, q_dot)
-        q_ddot_o = result.qdd_o
+        push = -result.dkappa_dq
         if result.kappa_sum > 0.0:
-            q_ddot_o = self._guard(q, q_dot, q_ddot_o.copy())
-        return q_ddot_o, result.min_clearance
+            push = self._guard(q, q_dot, push)
+        return push, result.kappa_sum, result.min_clearance
 
     def _guard(self, q, q_dot, push):
-        for idx, distance, towards in (
-            (self._limited_lo, q[self._limited_lo] - self.q_min[self._limited_lo], -1.0),
-            (self._limited_hi, self.q_max[self._limited_hi] - q[self._limited_hi], 1.0),
-        ):
-            near = distance < self.margin
-            if not near.any():
+        # a few limited joints: plain float arithmetic beats numpy's per-call overhead here
+        for i, limit, towards in self._limits:
+            distance = towards * (limit - q[i])
+            if distance >= self.margin:
                 continue
-            i, d = idx[near], np.maximum(distance[near], 0.0)
-            s = (d / self.margin) ** 2
-            pushing = towards * push[i] > 0
-            push[i] = np.where(pushing, s * push[i], push[i])
-            moving = towards * q_dot[i] > 0
-            push[i] -= np.where(moving, (1 - s) * self.braking_per_s * q_dot[i], 0.0)
+            s = (max(distance, 0.0) / self.margin) ** 2
+            if towards * push[i] > 0:
+                push[i] *= s
+            if towards * q_dot[i] > 0:
+                push[i] -= (1 - s) * self.braking_per_s * q_dot[i]
         return push
 
     def penalty_gradient(self, q: np.ndarray):

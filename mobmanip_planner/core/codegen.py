@@ -130,15 +130,14 @@ class CompiledFunction:
             shapes = [self.function.size_in(i) for i in range(len(inputs))]
             outs = self.function.call([np.asarray(x, dtype=float).reshape(s, order="F") for x, s in zip(inputs, shapes)])
             return tuple(np.array(o.full()).reshape(s, order="F") for o, s in zip(outs, self._out_shapes))
-        for buf, x, n in zip(self._in_buf, inputs, self._in_sizes):
-            if n == 0:
-                continue
-            if np.ndim(x) > 1:
-                x = np.asarray(x).reshape(-1, order="F")
+        for buf, x in zip(self._in_buf, inputs):
             try:
-                buf[:] = x
+                buf[:] = x                      # 1-D input of the right size (the hot path)
             except ValueError:
-                raise ValueError(f"{self.name}: input of {np.size(x)} values where {n} are expected") from None
+                flat = np.ravel(np.asarray(x, dtype=float), order="F")
+                if flat.size != buf.size and not (flat.size == 0 and buf.size == 1):
+                    raise ValueError(f"{self.name}: input of {flat.size} values where {buf.size} are expected") from None
+                buf[: flat.size] = flat
         if self._entry(*self._call_args) != 0:
             raise FloatingPointError(f"{self.name}: generated code reported an error")
-        return tuple(v.copy() for v in self._out_views)
+        return tuple([v.copy() for v in self._out_views])

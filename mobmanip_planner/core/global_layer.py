@@ -137,11 +137,11 @@ class TargetTrajectory:
     """A C^2 end-effector target through waypoints, at rest at both ends.
 
     ``waypoints`` (K, 3) from the current end-effector position to the goal; the curve is a
-    clamped cubic spline in time, with knot times from the chord lengths at ``speed_m_s``.
-    ``__call__(t_s)`` returns (P, dP/dt, d2P/dt2); after the end it holds the goal at rest.
+    clamped cubic spline in path time, with knot times from the chord lengths at ``speed_m_s``.
+    :meth:`advance` walks along it; after the end it holds the goal at rest.
     """
 
-    def __init__(self, waypoints: np.ndarray, start_t_s: float, speed_m_s: float = 0.15):
+    def __init__(self, waypoints: np.ndarray, speed_m_s: float = 0.15):
         waypoints = np.asarray(waypoints, dtype=float)
         keep = np.concatenate([[True], np.linalg.norm(np.diff(waypoints, axis=0), axis=1) > 1e-6])
         waypoints = waypoints[keep]
@@ -153,38 +153,29 @@ class TargetTrajectory:
         # start and the stop from rest
         knots[1:] += chord[0] / speed_m_s
         knots[-1] += chord[-1] / speed_m_s
-        self.start_t_s = start_t_s
         self.duration_s = float(knots[-1])
         self.goal = waypoints[-1]
         self._spline = CubicSpline(knots, waypoints, bc_type="clamped")
         self._d1, self._d2 = self._spline.derivative(1), self._spline.derivative(2)
 
         self.tau = 0.0
-        self.rate = 1.0
 
-    def __call__(self, t_s: float):
-        """Target at path time ``t_s - start`` (no governor)."""
-        return self._at(t_s - self.start_t_s, 1.0)
-
-    def _at(self, tau: float, rate: float):
+    def at(self, tau: float, rate: float = 1.0):
+        """(P, dP/dt, d2P/dt2) at path time ``tau`` traversed at ``rate`` (path seconds per
+        second); the goal at rest after the end."""
         if tau >= self.duration_s:
             z = np.zeros(3)
             return self.goal, z, z
         tau = max(tau, 0.0)
         return self._spline(tau), rate * self._d1(tau), rate * rate * self._d2(tau)
 
-    def advance(self, period_s: float, tracking_error_m: float, slow_down_m: float = 0.5):
-        """Reference governor: the target advances at ``rate`` = 1 - e / slow_down_m (clipped to
-        [0.2, 1]: it never stops, and changed by at most 2 per second) of its nominal pace, so it waits for an
-        end-effector that lags behind instead of stretching the arm into a singularity."""
-        wanted = float(np.clip(1.0 - tracking_error_m / slow_down_m, 0.2, 1.0))
-        self.rate += float(np.clip(wanted - self.rate, -2.0 * period_s, 2.0 * period_s))
-        self.tau += self.rate * period_s
-        return self._at(self.tau, self.rate)
+    def advance(self, period_s: float, rate: float = 1.0):
+        """Move along the path by ``rate * period_s`` of path time; return the target there.
 
-    @property
-    def end_t_s(self) -> float:
-        return self.start_t_s + self.duration_s
+        A time scale ``rate`` < 1 slows the route down exactly as the gains of the law are
+        slowed down by the control scaling (Sec. 3.3), so routes keep to the control limits."""
+        self.tau += rate * period_s
+        return self.at(self.tau, rate)
 
     @property
     def finished(self) -> bool:

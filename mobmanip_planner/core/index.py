@@ -14,7 +14,7 @@ r"""Performance index (9)-(10): manipulability, joint-limit penalties and a post
 Why a posture term. For the paper's robot w^r depends on q3 alone; both transversality rows
 (11) are then multiples of dI/dq3, so at the optimum (dI/dq3 = 0) their Jacobian has rank 1
 and the matrix [E^I_q; A] of (26) is singular exactly at the goal (condition number ~1e16).
-A small term in another self-motion coordinate (the arm yaw q1: ``0.01 (1 - cos q1)``,
+A small convex term in another self-motion coordinate (the arm yaw q1: ``0.01 q1^2 / 2``,
 "arm in front of the platform") makes the final configuration a strict minimum, and
 [E^I_q; A] stays well conditioned to the end. It changes the manipulability optimum not at
 all (q3* = 1.1314 still), it only fixes the remaining redundancy.

@@ -59,6 +59,9 @@ class PlanningLaw:
 
     ``acceleration(q, q_dot, P, P_dot, P_ddot, lambda_v, lambda_l, lambda_ll, q_ddot_o) -> (q_ddot,)``
         law (26).
+    ``acceleration_damped(same inputs) -> (q_ddot, K)``
+        law (26) with a damped least-squares inverse of K = [E^I_q; A], and K itself: the
+        planner's fallback where K is nearly singular (see ``Planner``).
     ``terms(q, q_dot, P, P_dot, P_ddot, lambda_ll, q_ddot_o) -> (q_ddot_free, G, E_dot, E)``
         the law split as q_ddot = q_ddot_free - G (lambda_v * E_dot + lambda_l * E), which is
         linear in the gains (used by the control scaling (31)); G = K^-1[:, :n-k].
@@ -66,6 +69,9 @@ class PlanningLaw:
         for monitoring: stop criterion, Lyapunov function (15), reports.
     ``kinematics(q) -> (f(q), j(q), A(q), N(q), projector 1 - A#A)``
     """
+
+    #: damping mu of the fallback inverse of [E^I_q; A] (``acceleration_damped``)
+    DAMPING = 1e-2
 
     def __init__(self, model: RobotModel, penalty: JointLimitPenalty = JointLimitPenalty()):
         self.model = model
@@ -101,6 +107,10 @@ class PlanningLaw:
 
         rhs = ca.vertcat(E_q_dot_qd + lam_v * E_dot + lam_l * E, A_dot_qd + lam_ll * A_qd)
         qdd = -ca.solve(K, rhs) + qdd_o_projected
+        # near a singularity of K (a fold of the transversality conditions), the damped least
+        # squares inverse (K^T K + mu^2 1)^-1 K^T keeps the accelerations bounded (|.| <= 1/(2 mu))
+        damped_inv = ca.solve(ca.mtimes(K.T, K) + self.DAMPING**2 * ca.SX.eye(n), K.T)
+        qdd_damped = -ca.mtimes(damped_inv, rhs) + qdd_o_projected
         rhs_free = ca.vertcat(E_q_dot_qd, A_dot_qd + lam_ll * A_qd)
         K_inv = ca.solve(K, ca.SX.eye(n))
         qdd_free = -ca.mtimes(K_inv, rhs_free) + qdd_o_projected
@@ -110,12 +120,22 @@ class PlanningLaw:
         self.acceleration = CompiledFunction(ca.Function(
             "mm_law", args + [lam_v, lam_l, lam_ll, qdd_o], [qdd],
             ["q", "q_dot", "P", "P_dot", "P_ddot", "lambda_v", "lambda_l", "lambda_ll", "q_ddot_o"], ["q_ddot"]))
+        self.acceleration_damped = CompiledFunction(ca.Function(
+            "mm_law_damped", args + [lam_v, lam_l, lam_ll, qdd_o], [qdd_damped, K]))
         self.terms = CompiledFunction(ca.Function(
             "mm_law_terms", args + [lam_ll, qdd_o], [qdd_free, G, E_dot, E]))
         self.errors = CompiledFunction(ca.Function(
             "mm_errors", [q, qd, target, target_d],
             [E, E_dot, A_qd, f, model.manipulability(q), K, index]))
         self.kinematics = CompiledFunction(ca.Function("mm_kinematics", [q], [f, j, A, model.null_space(q), projector]))
+        # q_ddot = N eta_dot + N_dot eta: N_dot eta (eta = N^+ q_dot held constant) is the
+        # acceleration that keeps A q_dot = 0 with eta_dot = 0 (used to scale accelerations)
+        N = model.null_space(q)
+        eta_const = ca.SX.sym("eta", N.shape[1])
+        n_dot_eta = ca.jtimes(ca.mtimes(N, eta_const), q, qd)
+        eta = ca.solve(ca.mtimes(N.T, N), ca.mtimes(N.T, qd))
+        self.constraint_acceleration = CompiledFunction(ca.Function(
+            "mm_constraint_acc", [q, qd], [ca.substitute(n_dot_eta, eta_const, eta)]))
         geometry = model.collision_geometry(q)
         self.collision_body = geometry.body
         points = geometry.points

@@ -548,7 +548,7 @@ class ObstacleSet:
         self._ell_q = ell[0:3].copy()
         self._ell_l = ell[3:6].copy()
         self._ell_thr = 1.0 - ell[6]
-        self._pair_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._pair_cache: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
         # spheres and cylinders share the rounded-cylinder kernel; per-obstacle table (J, 11):
         # 0 a, 1 b, 2 rounding + delta, 3 -b, 4 rounding + delta + eps, 5 2 rho, 6 eps, 7 rho,

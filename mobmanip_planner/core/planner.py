@@ -51,8 +51,8 @@ class StopCriterion:
 class TrackingGains:
     """PD feedback on the actuated coordinates, as accelerations: Kp (1/s^2), Kd (1/s)."""
 
-    kp: float = 100.0
-    kd: float = 20.0
+    kp: float = 400.0
+    kd: float = 40.0
 
 
 @dataclass(frozen=True)
@@ -64,7 +64,8 @@ class GlobalLayerSettings:
     kick_duration_s: float = 1.0
     max_routes: int = 3
     route_margin_m: float = 0.12     # clearance added to the platform's half-width
-    target_speed_m_s: float = 0.15
+    target_speed_m_s: float = 0.35  # route speed at time scale 1 (the gains of simulation 1)
+    reference_lambda_v: float = 3.6  # the gain lambda_v of time scale 1
     seed: int = 0
 
 
@@ -103,12 +104,15 @@ class Planner:
         self.tracking = tracking
         self.time_limit_s = time_limit_s
         self.clip_controls = clip_controls
-        self.perturbation = None          # callable (q, q_dot) -> (q_ddot_o, min_clearance), set by obstacles
+        self.perturbation = None          # Avoidance: (q, q_dot) -> (push, damping, min_clearance)
         self.obstacle_specs = ()          # the obstacles as specs, for the global layer's search
         self.scaling = None               # OnlineScaling: gains from (31) at every step
         self.galicki = None               # GalickiController: controller (32) instead of law (26)
         self._q_ddot_o = np.zeros(self.model.n)
+        self._damping = 0.0
         self._clearance = float("inf")
+        self._near_singular = False
+        self._scale = 1.0
         self.global_layer = global_layer
         self._stall = StallDetector()
         self._rng = np.random.default_rng(global_layer.seed)
@@ -161,12 +165,25 @@ class Planner:
 
     # --- the step -------------------------------------------------------------------------
     def _acceleration(self, q: np.ndarray, q_dot: np.ndarray) -> np.ndarray:
-        """Law (26); the perturbation q_ddot_o is held over the control period (evaluated once
-        per step at its start, like the controls)."""
+        """Law (26); the push of the perturbation (21) is held over the control period
+        (evaluated once per step at its start, like the controls)."""
         target, target_dot, target_ddot = self._target
         g = self.gains
-        return self.law.acceleration(q, q_dot, target, target_dot, target_ddot,
-                                     g.lambda_v, g.lambda_l, g.lambda_ll, self._q_ddot_o)[0]
+        law = self.law.acceleration_damped if self._near_singular else self.law.acceleration
+        return law(q, q_dot, target, target_dot, target_ddot, g.lambda_v, g.lambda_l, g.lambda_ll, self._q_ddot_o)[0]
+
+    #: condition number of [E^I_q; A] above which the law is solved by damped least squares
+    COND_LIMIT = 1e5
+
+    def _check_conditioning(self, t_s: float, q, q_dot) -> None:
+        g = self.gains
+        P, P_dot, P_ddot = self._target
+        K = self.law.acceleration_damped(q, q_dot, P, P_dot, P_ddot, g.lambda_v, g.lambda_l, g.lambda_ll,
+                                         self._q_ddot_o)[1]
+        near = bool(np.linalg.cond(K) > self.COND_LIMIT)
+        if near and not self._near_singular and not any("singular" in e for _, e in self.events):
+            self.events.append((t_s, "[E^I_q; A] nearly singular: law solved by damped least squares"))
+        self._near_singular = near
 
     def _galicki_velocity(self, q: np.ndarray) -> np.ndarray:
         if self.perturbation is not None:
@@ -186,6 +203,39 @@ class Planner:
         q_next = q_ref + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         q_dot_next = self._galicki_velocity(q_next)
         return q_next, q_dot_next, (q_dot_next - q_dot_ref) / h
+
+    #: fraction of each control range kept free for the tracking feedback
+    FEEDBACK_MARGIN = 0.03
+
+    def _acceleration_scale(self, q, q_dot, q_ddot) -> float:
+        """Largest s in [0, 1] for which the planned controls of q_ddot_c + s (q_ddot - q_ddot_c)
+        stay within the limits (less a margin for the feedback).
+
+        q_ddot_c = N_dot eta is the acceleration that only keeps the constraints (eta_dot = 0):
+        scaling the rest, N eta_dot, keeps A q_dot = 0 exactly, and u is affine in s by (29).
+        This is the trajectory-scaling idea of Sec. 3.3 applied to everything the law asks for
+        at this instant (the obstacle push of (21) included), so that the plan never asks for
+        more than the actuators give and the plant can follow it."""
+        if not self.clip_controls or self.dynamics is None:
+            return 1.0
+        model = self.model
+        u_full = self.dynamics.controls(q, q_dot, q_ddot)
+        span = model.u_max - model.u_min
+        lo, hi = model.u_min + self.FEEDBACK_MARGIN * span, model.u_max - self.FEEDBACK_MARGIN * span
+        if np.all(u_full >= lo) and np.all(u_full <= hi):
+            return 1.0
+        u_c = self.dynamics.controls(q, q_dot, self.law.constraint_acceleration(q, q_dot)[0])
+        du = u_full - u_c
+        scale = 1.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            upper = np.where(du > 0, (hi - u_c) / du, np.inf)
+            lower = np.where(du < 0, (lo - u_c) / du, np.inf)
+        scale = float(np.clip(min(scale, upper.min(), lower.min()), 0.0, 1.0))
+        return scale
+
+    def _scaled_acceleration(self, q: np.ndarray, q_dot: np.ndarray) -> np.ndarray:
+        q_ddot_c = self.law.constraint_acceleration(q, q_dot)[0]
+        return q_ddot_c + self._scale * (self._acceleration(q, q_dot) - q_ddot_c)
 
     def _controls(self, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas) -> np.ndarray:
         if self.dynamics is None:
@@ -216,21 +266,35 @@ class Planner:
 
         q_ref, q_dot_ref = self._q_ref, self._q_dot_ref
         if self._trajectory is not None:
-            self._target = self._trajectory(t_s)
+            self._target = self._trajectory.advance(self.period_s, self._time_scale())
         if t_s >= self._kick_until:
             self._kick = np.zeros(self.model.n)
+        h = self.period_s
         if self.perturbation is not None:
-            q_ddot_o, self._clearance = self.perturbation(q_ref, q_dot_ref)
-            self._q_ddot_o = q_ddot_o + self._kick
+            push, self._damping, self._clearance = self.perturbation(q_ref, q_dot_ref)
+            self._q_ddot_o = push + self._kick
         else:
-            self._q_ddot_o = self._kick
+            self._q_ddot_o, self._damping = self._kick, 0.0
+        # the damping term -(sum kappa) q_dot of (21), integrated exactly over the period: the
+        # velocity decays by exp(-h sum kappa). Its mean acceleration enters the controls.
+        decay = float(np.exp(-h * self._damping))
+        q_ddot_damping = -(1.0 - decay) / h * q_dot_ref
         if self.galicki is not None:
             q_next, q_dot_next, q_ddot_ref = self._advance_galicki(q_ref, q_dot_ref)
         else:
+            self._check_conditioning(t_s, q_ref, q_dot_ref)
             if self.scaling is not None:
                 self.gains = self.scaling.choose(self.law, self.dynamics, q_ref, q_dot_ref, self._target,
-                                                 self._q_ddot_o, self.period_s)
-            q_next, q_dot_next, q_ddot_ref = rk4_step(self._acceleration, q_ref, q_dot_ref, self.period_s)
+                                                 self._q_ddot_o + q_ddot_damping, self.period_s)
+            q_next, q_dot_next, q_ddot_ref = rk4_step(self._acceleration, q_ref, q_dot_ref, h)
+            scale = self._acceleration_scale(q_ref, q_dot_ref, q_ddot_ref + q_ddot_damping)
+            if scale < 1.0:
+                self._scale = scale
+                q_next, q_dot_next, q_ddot_ref = rk4_step(self._scaled_acceleration, q_ref, q_dot_ref, h)
+                decay = float(np.exp(-h * scale * self._damping))
+                q_ddot_damping = -(1.0 - decay) / h * q_dot_ref
+            q_dot_next = q_dot_next * decay
+            q_ddot_ref = q_ddot_ref + q_ddot_damping
         u = self._controls(q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas)
         command = self._command(t_s, u, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas)
         self._q_ref, self._q_dot_ref = q_next, q_dot_next
@@ -254,9 +318,18 @@ class Planner:
             self._q_ref, self._q_dot_ref = command.q_ref, np.zeros(self.model.n)
 
     # --- the global layer -------------------------------------------------------------------
+    def _time_scale(self) -> float:
+        """Time scale of the current gains against those of simulation 1 (Sec. 3.3): routes are
+        walked at this rate, so that slower gains (or online scaling) slow them down too."""
+        if self.galicki is not None:
+            return 1.0
+        return float(min(self.gains.lambda_v[0] / self.global_layer.reference_lambda_v, 1.0))
+
     def _stalled(self, t_s: float, planned_error: float) -> bool:
-        if self._trajectory is not None and t_s < self._trajectory.end_t_s:
+        if self._trajectory is not None and not self._trajectory.finished:
             return False                                  # following a route: not a stop
+        if planned_error <= self.stop.position_tolerance_m:
+            return False                                  # the plan is there; only tracking lags
         goal_error = float(np.linalg.norm(self.law.kinematics(self._q_ref)[0] - self.goal))
         return self._stall.update(t_s, goal_error)
 
@@ -289,7 +362,7 @@ class Planner:
                            "and the global search finds no route for the platform")
             return
         waypoints = end_effector_waypoints(path, ee, self.goal, model.nominal_reach_m())
-        self._trajectory = TargetTrajectory(waypoints, t_s, settings.target_speed_m_s)
+        self._trajectory = TargetTrajectory(waypoints, settings.target_speed_m_s)
         self.events.append((t_s, f"local minimum {error:.2f} m from the goal: route of {len(path)} cells, "
                                  f"{self._trajectory.duration_s:.1f} s"))
 
@@ -312,9 +385,16 @@ class Planner:
         """Hold the last planned configuration at rest (idle, final and fault states)."""
         n = self.model.n
         if self._q_ref is None:
-            q_hold = q_meas if q_meas is not None and np.all(np.isfinite(q_meas)) else np.zeros(n)
-            self.reset(q_hold)
+            if q_meas is None or not np.all(np.isfinite(q_meas)):
+                # nothing to hold yet: no torque, and no made-up reference is kept
+                zero = np.zeros(n)
+                return Command(t_s=t_s, u=np.zeros(n - self.model.k), q_ref=zero, q_dot_ref=zero,
+                               q_ddot_ref=zero, state=self.state, reason=self.reason, error_norm=0.0,
+                               manipulability=0.0, details={"planned_error": np.zeros(self.model.m)})
+            self.reset(q_meas)
         self._q_dot_ref = np.zeros(n)
+        if self.perturbation is not None:     # clearance of the held configuration (obstacles may change)
+            self._clearance = self.perturbation(self._q_ref, self._q_dot_ref)[2]
         q_ref = self._q_ref
         safe_meas = q_meas if q_meas is not None and np.all(np.isfinite(q_meas)) else q_ref
         safe_dot = q_dot_meas if q_dot_meas is not None and np.all(np.isfinite(q_dot_meas)) else np.zeros(n)

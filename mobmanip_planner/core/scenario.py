@@ -56,7 +56,7 @@ class Case:
     controller: str = "pajak"            # "pajak" (law (26)) or "galicki" (controller (32))
     online_scaling: bool = False         # choose gains from (31) at every control step
     global_layer: bool = True            # escape local minima with intermediate targets
-    rho: float = 300.0                   # strength of the obstacle penalty (22)
+    rho: float = 3000.0                  # strength of the obstacle penalty (22)
     sigma: float = 0.23                  # Galicki (32)
     mu: float = 10.0                     # Galicki (32)
     alpha: float = 1.0                   # Galicki (32)

@@ -12,7 +12,6 @@ instead of crashing.
 from __future__ import annotations
 
 import importlib
-import math
 from typing import Iterable, Sequence
 
 import numpy as np
@@ -191,13 +190,14 @@ def measurement_from_joint_state(msg: JointState, names: Sequence[str] = JOINT_N
 def goal_from_point_stamped(msg: PointStamped, world_frame: str) -> np.ndarray:
     """The goal P_f (3,) of a PointStamped in the world frame; no TF lookup is made.
 
-    Raises :class:`InputError` when ``header.frame_id`` is not ``world_frame`` or a coordinate
-    is not finite.
+    An empty ``header.frame_id`` is taken as the world frame (``msg_docs/topics.md``, as for
+    obstacle markers). Raises :class:`InputError` when the frame is another one or a
+    coordinate is not finite.
     """
     frame = msg.header.frame_id
     p = msg.point
     goal = np.array([p.x, p.y, p.z], dtype=float)
-    if frame != world_frame:
+    if frame not in ("", world_frame):
         raise InputError(f"goal frame '{frame}' is not the world frame '{world_frame}' "
                          f"(the planner does no TF lookup; publish the goal in '{world_frame}')")
     if not np.all(np.isfinite(goal)):
@@ -239,6 +239,3 @@ def type_name(msg_class) -> str:
     module = msg_class.__module__.split(".")
     return f"{module[0]}/{module[1]}/{msg_class.__name__}"
 
-
-def is_finite_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)

@@ -156,7 +156,10 @@ class PaperRobot(RobotModel):
         return float(p.l3 * np.sqrt(1 - c3**2) * (p.l2 + p.l3 * c3))
 
     def posture_term(self, q):
-        return self.params.arm_yaw_weight * (1 - ca.cos(q[5]))
+        """weight/2 q1^2: the arm in front of the platform. A convex term (unlike 1 - cos q1,
+        whose curvature vanishes at |q1| = pi/2) keeps [E^I_q; A] regular for any arm yaw:
+        with 1 - cos q1 the matrix became singular at q1 = 2.05 rad in the paper's scene."""
+        return 0.5 * self.params.arm_yaw_weight * q[5] ** 2
 
     # --- geometry ----------------------------------------------------------------------
     def _body_points_platform_frame(self) -> list[tuple[float, float, float]]:
