@@ -68,6 +68,7 @@ class PlanningLaw:
     ``errors(q, q_dot, P, P_dot) -> (E^I, dE^I/dt, A q_dot, f(q), w(q), K = [E^I_q; A], I(q))``
         for monitoring: stop criterion, Lyapunov function (15), reports.
     ``kinematics(q) -> (f(q), j(q), A(q), N(q), projector 1 - A#A)``
+    ``monitor(q, q_dot) -> (f(q), A q_dot, w(q))`` for reports, in one call
     """
 
     #: damping mu of the fallback inverse of [E^I_q; A] (``acceleration_damped``)
@@ -128,6 +129,7 @@ class PlanningLaw:
             "mm_errors", [q, qd, target, target_d],
             [E, E_dot, A_qd, f, model.manipulability(q), K, index]))
         self.kinematics = CompiledFunction(ca.Function("mm_kinematics", [q], [f, j, A, model.null_space(q), projector]))
+        self.monitor = CompiledFunction(ca.Function("mm_monitor", [q, qd], [f, A_qd, model.manipulability(q)]))
         # q_ddot = N eta_dot + N_dot eta: N_dot eta (eta = N^+ q_dot held constant) is the
         # acceleration that keeps A q_dot = 0 with eta_dot = 0 (used to scale accelerations)
         N = model.null_space(q)

@@ -112,6 +112,7 @@ class Planner:
         self._damping = 0.0
         self._clearance = float("inf")
         self._near_singular = False
+        self._cond_countdown = 0
         self._scale = 1.0
         self.global_layer = global_layer
         self._stall = StallDetector()
@@ -175,7 +176,14 @@ class Planner:
     #: condition number of [E^I_q; A] above which the law is solved by damped least squares
     COND_LIMIT = 1e5
 
+    #: control steps between two checks of the conditioning (it changes over seconds, not steps)
+    COND_CHECK_EVERY = 5
+
     def _check_conditioning(self, t_s: float, q, q_dot) -> None:
+        self._cond_countdown -= 1
+        if self._cond_countdown > 0:
+            return
+        self._cond_countdown = self.COND_CHECK_EVERY
         g = self.gains
         P, P_dot, P_ddot = self._target
         K = self.law.acceleration_damped(q, q_dot, P, P_dot, P_ddot, g.lambda_v, g.lambda_l, g.lambda_ll,
@@ -243,9 +251,8 @@ class Planner:
         rows = self._actuated_rows
         N = self.law.kinematics(q_ref)[3]
         N_act = N[rows]
-        position_error = np.linalg.solve(N_act, q_ref[rows] - q_meas[rows])
-        speed_error = np.linalg.solve(N_act, q_dot_ref[rows] - q_dot_meas[rows])
-        q_ddot_fb = N @ (self.tracking.kp * position_error + self.tracking.kd * speed_error)
+        errors = np.linalg.solve(N_act, np.column_stack([q_ref[rows] - q_meas[rows], q_dot_ref[rows] - q_dot_meas[rows]]))
+        q_ddot_fb = N @ (self.tracking.kp * errors[:, 0] + self.tracking.kd * errors[:, 1])
         u = self.dynamics.controls(q_ref, q_dot_ref, q_ddot_ref + q_ddot_fb)
         if self.clip_controls:
             u = np.clip(u, self.model.u_min, self.model.u_max)
@@ -369,8 +376,8 @@ class Planner:
     def _command(self, t_s, u, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas) -> Command:
         target = self.goal if self.goal is not None else self._target[0]
         E, _, A_qd, _, _, _, _ = self.law.errors(q_ref, q_dot_ref, target, np.zeros(self.model.m))
-        f_meas = self.law.kinematics(q_meas)[0]
-        w_meas = self.law.errors(q_meas, q_dot_meas, target, np.zeros(self.model.m))[4][0]
+        f_meas, _, w_meas = self.law.monitor(q_meas, q_dot_meas)
+        w_meas = w_meas[0]
         clearance = self._clearance
         return Command(
             t_s=t_s, u=u, q_ref=q_ref.copy(), q_dot_ref=q_dot_ref.copy(), q_ddot_ref=q_ddot_ref,

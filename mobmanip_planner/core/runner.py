@@ -127,8 +127,8 @@ def run_case(scenario: Scenario, case: Case, observer: RunObserver | None = None
         q_meas, q_dot_meas = plant.measure()
         command = planner.step(t, q_meas, q_dot_meas)
         q_true, q_dot_true = plant.state.q, plant.state.q_dot
-        residual = float(np.linalg.norm(law.kinematics(q_true)[2] @ q_dot_true))
-        w = float(law.errors(q_true, q_dot_true, goal, np.zeros(model.m))[4][0])
+        _, A_q_dot, w = law.monitor(q_true, q_dot_true)
+        residual, w = float(np.linalg.norm(A_q_dot)), float(w[0])
         excess = float(np.max(np.maximum(model.q_min - q_true, 0) + np.maximum(q_true - model.q_max, 0)))
         clearance = referee.clearance_per_obstacle(q_true) if referee is not None else None
         stats.add(t, command.u, clearance, residual, w, excess)

@@ -9,15 +9,13 @@ import numpy as np
 def control_ratio(u: np.ndarray, u_min: np.ndarray, u_max: np.ndarray) -> np.ndarray:
     """u_i / its limit on the side it is on (> 1 is a violation); 0 for u = 0.
 
-    For a one-sided range (e.g. 0..450 N) a value below the lower bound 0 counts as
-    infinitely far (reported as |u| / (range width))."""
+    For a one-sided range (e.g. 0..450 N) a value beyond the bound 0 counts from 1 on, in
+    units of the range width: -9 N on a 0..450 N actuator is 1 + 9/450 = 1.02."""
     u = np.asarray(u, dtype=float)
-    ratio = np.zeros_like(u)
-    pos, neg = u > 0, u < 0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio[pos] = np.where(u_max[pos] > 0, u[pos] / u_max[pos], 1.0 + u[pos] / (u_max[pos] - u_min[pos]))
-        ratio[neg] = np.where(u_min[neg] < 0, u[neg] / u_min[neg], 1.0 - u[neg] / (u_max[neg] - u_min[neg]))
-    return ratio
+    span = u_max - u_min
+    up = np.where(u_max > 0, u / np.where(u_max > 0, u_max, 1.0), 1.0 + u / span)
+    down = np.where(u_min < 0, u / np.where(u_min < 0, u_min, 1.0), 1.0 - u / span)
+    return np.where(u > 0, up, np.where(u < 0, down, 0.0))
 
 
 @dataclass
