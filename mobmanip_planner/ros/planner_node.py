@@ -19,10 +19,7 @@ import time
 from dataclasses import replace
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PointStamped
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from diagnostic_msgs.msg import DiagnosticStatus
 from sensor_msgs.msg import JointState
@@ -32,13 +29,14 @@ from visualization_msgs.msg import MarkerArray
 from ..core.avoidance import Avoidance, obstacle_set
 from ..core.planner import STATE_LEVEL, State, status_values
 from ..core.runner import build_planner, paper_robot_law
-from ..core.scenario import ScenarioError, load_scenario
+from ..core.scenario import load_scenario
 from ..visual.markers import apply_marker_array, obstacle_markers, obstacles_from_markers, robot_markers
 from . import qos
 from .conversions import (ACTUATOR_NAMES, JOINT_NAMES, InputError, all_finite, float64_array_msg,
                           goal_from_point_stamped, joint_state_msg, marker_array_msg,
                           measurement_from_joint_state, status_msg)
-from .params import ParameterError, declare_bool, declare_number, declare_string
+from .params import declare_bool, declare_number, declare_string
+from .runtime import guarded_setup, run_node
 
 STATUS_NAME = "mobmanip_planner"
 
@@ -48,11 +46,7 @@ class PlannerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("mobmanip_planner", **kwargs)
-        try:
-            self._setup()
-        except Exception:
-            self.destroy_node()
-            raise
+        guarded_setup(self, self._setup)
 
     # --- set-up ---------------------------------------------------------------------------
     def _declare_parameters(self) -> None:
@@ -435,21 +429,7 @@ class _LoopStats:
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = PlannerNode()
-    except (ScenarioError, ParameterError, ParameterException, ValueError) as exc:
-        rclpy.logging.get_logger("mobmanip_planner").fatal(f"cannot start: {exc}")
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(PlannerNode, "mobmanip_planner", args)
 
 
 if __name__ == "__main__":

@@ -21,18 +21,16 @@ import time
 from dataclasses import replace
 
 import numpy as np
-import rclpy
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from ..core.runner import build_plant, paper_robot_law
-from ..core.scenario import ScenarioError, load_scenario
+from ..core.scenario import load_scenario
 from . import qos
 from .conversions import ACTUATOR_NAMES, JOINT_NAMES, InputError, controls_from_float64_array, joint_state_msg
-from .params import ParameterError, declare_number, declare_string
+from .params import declare_number, declare_string
+from .runtime import guarded_setup, run_node
 
 BRAKE, ZERO = "brake", "zero"
 
@@ -42,11 +40,7 @@ class PlantNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("mobmanip_plant", **kwargs)
-        try:
-            self._setup()
-        except Exception:
-            self.destroy_node()
-            raise
+        guarded_setup(self, self._setup)
 
     def _setup(self) -> None:
         scenario_path = declare_string(
@@ -151,21 +145,7 @@ class PlantNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = PlantNode()
-    except (ScenarioError, ParameterError, ParameterException, ValueError) as exc:
-        rclpy.logging.get_logger("mobmanip_plant").fatal(f"cannot start: {exc}")
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(PlantNode, "mobmanip_plant", args)
 
 
 if __name__ == "__main__":

@@ -25,7 +25,6 @@ import time
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PointStamped
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 from sensor_msgs.msg import JointState
@@ -35,6 +34,7 @@ from visualization_msgs.msg import MarkerArray
 from ..recording.mcap_io import RunRecorder
 from . import qos
 from .conversions import message_class, type_name
+from .runtime import guarded_setup, run_node
 
 #: the contract topics and their types
 CONTRACT_TOPICS = {
@@ -57,11 +57,7 @@ class RecordNode(Node):
         super().__init__("mobmanip_record", **kwargs)
         self.recorder = None
         self.counts: dict[str, int] = {}
-        try:
-            self._setup(output, topics)
-        except Exception:
-            self.destroy_node()
-            raise
+        guarded_setup(self, self._setup, output, topics)
 
     def _setup(self, output: str, topics) -> None:
         wanted = list(topics) if topics else list(CONTRACT_TOPICS)
@@ -138,23 +134,14 @@ def main(args=None) -> int:
     if not options.output.endswith(".mcap"):
         print(f"mobmanip-record: --output {options.output!r} must end in .mcap", file=sys.stderr)
         return 2
-    rclpy.init(args=args)
-    try:
-        node = RecordNode(options.output, options.topics)
-    except (OSError, ValueError) as exc:
-        rclpy.logging.get_logger("mobmanip_record").fatal(f"cannot start: {exc}")
-        rclpy.try_shutdown()
-        return 2
-    deadline = time.monotonic() + options.duration if options.duration > 0 else float("inf")
-    try:
+
+    def record(node) -> None:
+        deadline = time.monotonic() + options.duration if options.duration > 0 else float("inf")
         while rclpy.ok() and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+
+    return run_node(lambda: RecordNode(options.output, options.topics), "mobmanip_record", args,
+                    run=record, errors=(OSError, ValueError))
 
 
 if __name__ == "__main__":

@@ -26,12 +26,12 @@ from pathlib import Path
 
 import rclpy
 import yaml
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 
 from . import qos
 from .conversions import message_class
+from .runtime import guarded_setup, run_node
 
 
 def _latched(metadata: dict) -> bool:
@@ -52,11 +52,7 @@ class ReplayNode(Node):
 
     def __init__(self, path, rate: float = 1.0, topics=None, **kwargs):
         super().__init__("mobmanip_replay", **kwargs)
-        try:
-            self._setup(path, rate, topics)
-        except Exception:
-            self.destroy_node()
-            raise
+        guarded_setup(self, self._setup, path, rate, topics)
 
     def _setup(self, path, rate, topics) -> None:
         self._thread = None
@@ -149,14 +145,8 @@ def _parse(argv):
 
 def main(args=None) -> int:
     options = _parse(remove_ros_args(args=sys.argv if args is None else args)[1:])
-    rclpy.init(args=args)
-    try:
-        node = ReplayNode(options.input, options.rate, options.topics)
-    except (OSError, ValueError) as exc:
-        rclpy.logging.get_logger("mobmanip_replay").fatal(f"cannot start: {exc}")
-        rclpy.try_shutdown()
-        return 2
-    try:
+
+    def replay(node) -> None:
         deadline = time.monotonic() + max(options.wait, 0.0)
         while not node.subscribers_matched() and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.05)
@@ -167,12 +157,9 @@ def main(args=None) -> int:
         end = float("inf") if options.linger < 0 else time.monotonic() + options.linger
         while time.monotonic() < end:
             rclpy.spin_once(node, timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+
+    return run_node(lambda: ReplayNode(options.input, options.rate, options.topics), "mobmanip_replay", args,
+                    run=replay, errors=(OSError, ValueError))
 
 
 if __name__ == "__main__":

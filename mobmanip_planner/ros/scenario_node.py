@@ -24,18 +24,17 @@ import time
 
 import rclpy
 from geometry_msgs.msg import PointStamped
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.utilities import remove_ros_args
 from visualization_msgs.msg import MarkerArray
 
-from ..core.scenario import ScenarioError, load_scenario
+from ..core.scenario import load_scenario
 from ..visual.markers import obstacle_markers
 from . import qos
 from .conversions import marker_array_msg, point_stamped_msg
-from .params import ParameterError, declare_bool, declare_string
+from .params import declare_bool, declare_string
+from .runtime import guarded_setup, run_node
 
 
 class ScenarioNode(Node):
@@ -43,11 +42,7 @@ class ScenarioNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("mobmanip_scenario", **kwargs)
-        try:
-            self._setup()
-        except Exception:
-            self.destroy_node()
-            raise
+        guarded_setup(self, self._setup)
 
     def _setup(self) -> None:
         path = declare_string(self, "scenario", "", "scenario YAML file; empty: the paper's scenario")
@@ -106,35 +101,24 @@ def main(args=None) -> int:
         overrides.append(Parameter("scenario", value=options.scenario))
     if options.goal:
         overrides.append(Parameter("publish_goal", value=True))
-    rclpy.init(args=args)
-    try:
-        node = ScenarioNode(parameter_overrides=overrides)
-    except (ScenarioError, ParameterError, ParameterException, ValueError) as exc:
-        rclpy.logging.get_logger("mobmanip_scenario").fatal(f"cannot start: {exc}")
-        rclpy.try_shutdown()
-        return 2
     status = 0
-    try:
-        if options.once:
-            deadline = time.monotonic() + options.timeout
-            while not node.done and time.monotonic() < deadline:
-                rclpy.spin_once(node, timeout_sec=0.05)
-            if not node.done:
-                missing = [what for what, ok in (("/obstacles", node.obstacles_delivered),
-                                                 ("/goal", node.goal_sent or not node.publish_goal)) if not ok]
-                node.get_logger().error(f"no subscriber on {' and '.join(missing)} within {options.timeout:g} s")
-                status = 1
-            linger = time.monotonic() + options.linger
-            while time.monotonic() < linger:
-                rclpy.spin_once(node, timeout_sec=0.05)
-        else:
-            rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return status
+
+    def run_once(node) -> None:
+        nonlocal status
+        deadline = time.monotonic() + options.timeout
+        while not node.done and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        if not node.done:
+            missing = [what for what, ok in (("/obstacles", node.obstacles_delivered),
+                                             ("/goal", node.goal_sent or not node.publish_goal)) if not ok]
+            node.get_logger().error(f"no subscriber on {' and '.join(missing)} within {options.timeout:g} s")
+            status = 1
+        linger = time.monotonic() + options.linger
+        while time.monotonic() < linger:
+            rclpy.spin_once(node, timeout_sec=0.05)
+
+    return run_node(lambda: ScenarioNode(parameter_overrides=overrides), "mobmanip_scenario", args,
+                    run=run_once if options.once else rclpy.spin) or status
 
 
 if __name__ == "__main__":
