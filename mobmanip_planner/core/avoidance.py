@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .law import PlanningLaw
+from . import pair_kernel
 from .obstacles import Cylinder, ObstacleSet, RevolutionSolid, Sphere
 from .scenario import ObstacleSpec
 
@@ -33,6 +34,16 @@ def obstacle_set(specs, safety_zone_m: float, delta_m: float, rho: float) -> Obs
     return ObstacleSet([obstacle_from_spec(s) for s in specs], safety_zone_m=safety_zone_m, delta_m=delta_m, rho=rho)
 
 
+_KERNELS: dict[int, object] = {}
+
+
+def _fused_kernel(law: PlanningLaw):
+    """The compiled obstacle term of a law (built once per law and process)."""
+    if id(law) not in _KERNELS:
+        _KERNELS[id(law)] = pair_kernel.build(law)
+    return _KERNELS[id(law)]
+
+
 class Avoidance:
     """q_ddot_o(q, q_dot) of (21) for a law and an obstacle set, with the joint-limit guard.
 
@@ -47,40 +58,50 @@ class Avoidance:
         self.obstacles = obstacles
         self.margin = margin
         self.braking_per_s = braking_per_s
+        self._kernel = _fused_kernel(law)
         model = law.model
         # (joint, limit, direction towards the limit) for every finite limit
         self._limits = [(int(i), float(model.q_min[i]), -1.0) for i in np.flatnonzero(np.isfinite(model.q_min))] + \
                        [(int(i), float(model.q_max[i]), 1.0) for i in np.flatnonzero(np.isfinite(model.q_max))]
 
     def __call__(self, q: np.ndarray, q_dot: np.ndarray):
-        points, jac = self.law.points_and_jacobians(q)
-        result = self.obstacles.perturbation(points, jac, q_dot)
-        push = -result.dkappa_dq
-        if result.kappa_sum > 0.0:
+        dkappa_dq, kappa_sum, _, lowest = self._penalty_terms(q)
+        push = -dkappa_dq
+        if kappa_sum > 0.0:
             push = self._guard(q, q_dot, push)
-        return push, result.kappa_sum, result.min_clearance
+        return push, kappa_sum, lowest
+
+    def _penalty_terms(self, q: np.ndarray):
+        """(sum_i dkappa_i/dq, sum_i kappa_i, min clearance per obstacle, min clearance) at q.
+
+        Spheres and cylinders go through the compiled pair kernel and J^T g by reverse-mode
+        AD (``PlanningLaw.points_vjp``); other obstacles through the numpy ObstacleSet."""
+        table = self.obstacles.kernel_table
+        if table is not None and self._kernel is not None:
+            return self._kernel(q, table)
+        points, jac = self.law.points_and_jacobians(q)
+        result = self.obstacles.perturbation(points, jac, np.zeros(len(q)))
+        clearance = self.obstacles.clearance_values(points).min(axis=0) if len(self.obstacles) else np.zeros(0)
+        return result.dkappa_dq, result.kappa_sum, clearance, float(clearance.min()) if clearance.size else float("inf")
 
     def _guard(self, q, q_dot, push):
         # a few limited joints: plain float arithmetic beats numpy's per-call overhead here
+        q_list, q_dot_list, out = q.tolist(), q_dot.tolist(), push.tolist()
         for i, limit, towards in self._limits:
-            distance = towards * (limit - q[i])
+            distance = towards * (limit - q_list[i])
             if distance >= self.margin:
                 continue
             s = (max(distance, 0.0) / self.margin) ** 2
-            if towards * push[i] > 0:
-                push[i] *= s
-            if towards * q_dot[i] > 0:
-                push[i] -= (1 - s) * self.braking_per_s * q_dot[i]
-        return push
+            if towards * out[i] > 0:
+                out[i] *= s
+            if towards * q_dot_list[i] > 0:
+                out[i] -= (1 - s) * self.braking_per_s * q_dot_list[i]
+        return np.array(out)
 
     def penalty_gradient(self, q: np.ndarray):
         """(sum_i dkappa_i/dq, sum_i kappa_i): the obstacle term B(q) of Galicki's V_c (32)."""
-        points, jac = self.law.points_and_jacobians(q)
-        result = self.obstacles.perturbation(points, jac, np.zeros(len(q)))
-        return result.dkappa_dq, result.kappa_sum
+        return self._penalty_terms(q)[:2]
 
     def clearance_per_obstacle(self, q: np.ndarray) -> np.ndarray:
         """min over the collision points of the clearance to each obstacle (J,)."""
-        points, _ = self.law.points_and_jacobians(q)
-        c = self.obstacles.clearance_values(points)
-        return c.min(axis=0) if c.size else np.zeros(0)
+        return self._penalty_terms(q)[2]

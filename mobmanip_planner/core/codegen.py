@@ -36,11 +36,29 @@ def cache_dir() -> Path:
     return path
 
 
-def _compile(function: ca.Function) -> Path | None:
-    """Generate and compile C code for ``function``; return the shared library path or None."""
+def compile_c_source(name: str, source: bytes) -> Path | None:
+    """Compile C ``source`` into a shared library cached by its hash; None without a compiler."""
     compiler = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
     if compiler is None:
         return None
+    digest = hashlib.sha256(source + ca.__version__.encode()).hexdigest()[:20]
+    library = cache_dir() / f"{name}_{digest}.so"
+    if library.exists():
+        return library
+    with tempfile.TemporaryDirectory() as tmp:
+        source_path = Path(tmp, f"{name}.c")
+        source_path.write_bytes(source)
+        partial = library.with_suffix(f".{os.getpid()}.tmp")
+        result = subprocess.run([compiler, "-O2", "-fPIC", "-shared", str(source_path), "-o", str(partial), "-lm"],
+                                capture_output=True, text=True)
+        if result.returncode != 0:
+            return None
+        os.replace(partial, library)  # atomic: parallel processes never load a half-written file
+    return library
+
+
+def _compile(function: ca.Function) -> Path | None:
+    """Generate and compile C code for ``function``; return the shared library path or None."""
     with tempfile.TemporaryDirectory() as tmp:
         source_name = f"{function.name()}.c"
         generator = ca.CodeGenerator(source_name, {"with_header": False})
@@ -52,20 +70,7 @@ def _compile(function: ca.Function) -> Path | None:
         finally:
             os.chdir(cwd)
         source = Path(tmp, source_name).read_bytes()
-        digest = hashlib.sha256(source + ca.__version__.encode()).hexdigest()[:20]
-        library = cache_dir() / f"{function.name()}_{digest}.so"
-        if library.exists():
-            return library
-        partial = library.with_suffix(f".{os.getpid()}.tmp")
-        result = subprocess.run(
-            [compiler, "-O2", "-fPIC", "-shared", str(Path(tmp, source_name)), "-o", str(partial)],
-            capture_output=True,
-            text=True,
-        )
-        if result.returncode != 0:
-            return None
-        os.replace(partial, library)  # atomic: parallel processes never load a half-written file
-        return library
+    return compile_c_source(function.name(), source)
 
 
 class CompiledFunction:

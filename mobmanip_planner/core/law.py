@@ -144,6 +144,15 @@ class PlanningLaw:
         self.collision_points = CompiledFunction(ca.Function(
             "mm_collision_points", [q], [points, ca.jacobian(ca.vec(points.T), q)]))
         self.n_collision_points = points.shape[0]
+        # for the compiled obstacle kernel: the points alone, and J^T g by reverse-mode AD
+        forces = ca.SX.sym("g", 3, points.shape[0])
+        self.collision_points_only = CompiledFunction(ca.Function("mm_points", [q], [points]))
+        self.collision_vjp = CompiledFunction(ca.Function(
+            "mm_points_vjp", [q, forces], [ca.jtimes(ca.vec(points.T), q, ca.vec(forces), True)]))
+
+    def points_vjp(self, q: np.ndarray, forces: np.ndarray) -> np.ndarray:
+        """sum_l (dP_l/dq)^T forces_l for per-point vectors ``forces`` (L, 3): exact, no Jacobian."""
+        return self.collision_vjp(q, forces.reshape(-1))[0]   # (L, 3) C order = vec of the 3 x L input
 
     def points_and_jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Collision points P_l(q) (L, 3) and their Jacobians dP_l/dq (L, 3, n)."""

@@ -577,6 +577,14 @@ class ObstacleSet:
 
     # ----------------------------------------------------------------------------------
     @property
+    def kernel_table(self) -> np.ndarray | None:
+        """(J, 11) parameter table for ``pair_kernel`` when it applies (spheres and cylinders
+        only, the penalty (22)); None otherwise."""
+        if self._prim_only and self.penalty_fn is quadratic_penalty and self.n_obstacles:
+            return self._tab
+        return None
+
+    @property
     def n_obstacles(self) -> int:
         return len(self.obstacles)
 
