@@ -134,6 +134,8 @@ class Dynamics:
                 fn = ca.Function(full, [q, q_dot], [self.F_sx])
             elif name == "controls":
                 fn = ca.Function(full, [q, q_dot, q_ddot], [self.u_sx])
+            elif name == "control_map":
+                fn = ca.Function(full, [q, q_dot], [self.NpinvM_sx, self.NpinvF_sx])
             elif name == "energy":
                 fn = ca.Function(full, [q, q_dot], [self.T_sx + self.V_sx, self.T_sx, self.V_sx])
             elif name == "reduced_rhs":
@@ -158,6 +160,10 @@ class Dynamics:
     def bias(self, q, q_dot) -> np.ndarray:
         """F(q, q_dot) of (8): Coriolis/centrifugal + gravity + nominal friction, (n,)."""
         return self._function("bias")(q, q_dot)[0]
+
+    def control_map(self, q, q_dot) -> tuple[np.ndarray, np.ndarray]:
+        """(N^# M, N^# F) of (29)-(30): u = N^# M q_ddot + N^# F, affine in q_ddot."""
+        return self._function("control_map")(q, q_dot)
 
     def controls(self, q, q_dot, q_ddot) -> np.ndarray:
         """u = (N^T B)^{-1} N^T (M q_ddot + F), eq. (29), (n-k,), paper sign convention."""

@@ -215,7 +215,7 @@ class Planner:
     #: fraction of each control range kept free for the tracking feedback
     FEEDBACK_MARGIN = 0.03
 
-    def _acceleration_scale(self, q, q_dot, q_ddot) -> float:
+    def _acceleration_scale(self, q, q_dot, q_ddot, control_map) -> float:
         """Largest s in [0, 1] for which the planned controls of q_ddot_c + s (q_ddot - q_ddot_c)
         stay within the limits (less a margin for the feedback).
 
@@ -227,12 +227,13 @@ class Planner:
         if not self.clip_controls or self.dynamics is None:
             return 1.0
         model = self.model
-        u_full = self.dynamics.controls(q, q_dot, q_ddot)
+        NM, NF = control_map
+        u_full = NM @ q_ddot + NF
         span = model.u_max - model.u_min
         lo, hi = model.u_min + self.FEEDBACK_MARGIN * span, model.u_max - self.FEEDBACK_MARGIN * span
         if np.all(u_full >= lo) and np.all(u_full <= hi):
             return 1.0
-        u_c = self.dynamics.controls(q, q_dot, self.law.constraint_acceleration(q, q_dot)[0])
+        u_c = NM @ self.law.constraint_acceleration(q, q_dot)[0] + NF
         du = u_full - u_c
         scale = 1.0
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -245,7 +246,7 @@ class Planner:
         q_ddot_c = self.law.constraint_acceleration(q, q_dot)[0]
         return q_ddot_c + self._scale * (self._acceleration(q, q_dot) - q_ddot_c)
 
-    def _controls(self, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas) -> np.ndarray:
+    def _controls(self, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas, control_map=None) -> np.ndarray:
         if self.dynamics is None:
             return np.zeros(self.model.n - self.model.k)
         rows = self._actuated_rows
@@ -253,7 +254,8 @@ class Planner:
         N_act = N[rows]
         errors = np.linalg.solve(N_act, np.column_stack([q_ref[rows] - q_meas[rows], q_dot_ref[rows] - q_dot_meas[rows]]))
         q_ddot_fb = N @ (self.tracking.kp * errors[:, 0] + self.tracking.kd * errors[:, 1])
-        u = self.dynamics.controls(q_ref, q_dot_ref, q_ddot_ref + q_ddot_fb)
+        NM, NF = control_map if control_map is not None else self.dynamics.control_map(q_ref, q_dot_ref)
+        u = NM @ (q_ddot_ref + q_ddot_fb) + NF          # (29)
         if self.clip_controls:
             u = np.clip(u, self.model.u_min, self.model.u_max)
         return u
@@ -286,6 +288,7 @@ class Planner:
         # velocity decays by exp(-h sum kappa). Its mean acceleration enters the controls.
         decay = float(np.exp(-h * self._damping))
         q_ddot_damping = -(1.0 - decay) / h * q_dot_ref
+        control_map = None
         if self.galicki is not None:
             q_next, q_dot_next, q_ddot_ref = self._advance_galicki(q_ref, q_dot_ref)
         else:
@@ -294,7 +297,8 @@ class Planner:
                 self.gains = self.scaling.choose(self.law, self.dynamics, q_ref, q_dot_ref, self._target,
                                                  self._q_ddot_o + q_ddot_damping, self.period_s)
             q_next, q_dot_next, q_ddot_ref = rk4_step(self._acceleration, q_ref, q_dot_ref, h)
-            scale = self._acceleration_scale(q_ref, q_dot_ref, q_ddot_ref + q_ddot_damping)
+            control_map = self.dynamics.control_map(q_ref, q_dot_ref) if self.dynamics is not None else None
+            scale = self._acceleration_scale(q_ref, q_dot_ref, q_ddot_ref + q_ddot_damping, control_map)
             if scale < 1.0:
                 self._scale = scale
                 q_next, q_dot_next, q_ddot_ref = rk4_step(self._scaled_acceleration, q_ref, q_dot_ref, h)
@@ -302,7 +306,7 @@ class Planner:
                 q_ddot_damping = -(1.0 - decay) / h * q_dot_ref
             q_dot_next = q_dot_next * decay
             q_ddot_ref = q_ddot_ref + q_ddot_damping
-        u = self._controls(q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas)
+        u = self._controls(q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas, control_map)
         command = self._command(t_s, u, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas)
         self._q_ref, self._q_dot_ref = q_next, q_dot_next
         self._update_state(t_s, command)
@@ -337,7 +341,10 @@ class Planner:
             return False                                  # following a route: not a stop
         if planned_error <= self.stop.position_tolerance_m:
             return False                                  # the plan is there; only tracking lags
-        goal_error = float(np.linalg.norm(self.law.kinematics(self._q_ref)[0] - self.goal))
+        if self._trajectory is None:
+            goal_error = planned_error                    # the target is the goal
+        else:
+            goal_error = float(np.linalg.norm(self.law.kinematics(self._q_ref)[0] - self.goal))
         return self._stall.update(t_s, goal_error)
 
     def _escape(self, t_s: float, command: Command) -> None:

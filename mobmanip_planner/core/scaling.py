@@ -47,10 +47,11 @@ class OnlineScaling:
     def choose(self, law, dynamics, q, q_dot, target, q_ddot_o, period_s: float) -> Gains:
         P, P_dot, P_ddot = target
         free, G, E_dot, E = law.terms(q, q_dot, P, P_dot, P_ddot, self.nominal.lambda_ll, q_ddot_o)
-        zero = dynamics.controls(q, q_dot, np.zeros(len(q)))
-        b = dynamics.controls(q, q_dot, free)
-        a_v = dynamics.controls(q, q_dot, G @ (self.nominal.lambda_v * E_dot)) - zero
-        a_l = dynamics.controls(q, q_dot, G @ (self.nominal.lambda_l * E)) - zero
+        NM, NF = dynamics.control_map(q, q_dot)          # u = N#M q_ddot + N#F, (29)
+        NMG = NM @ G
+        b = NM @ free + NF
+        a_v = NMG @ (self.nominal.lambda_v * E_dot)
+        a_l = NMG @ (self.nominal.lambda_l * E)
         c = self._grid[:, None]
         u = b - c * a_v - c * c * a_l                                   # (grid, n-k): (31)
         lo, hi = self.margin * law.model.u_min, self.margin * law.model.u_max

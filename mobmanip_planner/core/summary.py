@@ -11,11 +11,15 @@ def control_ratio(u: np.ndarray, u_min: np.ndarray, u_max: np.ndarray) -> np.nda
 
     For a one-sided range (e.g. 0..450 N) a value beyond the bound 0 counts from 1 on, in
     units of the range width: -9 N on a 0..450 N actuator is 1 + 9/450 = 1.02."""
-    u = np.asarray(u, dtype=float)
-    span = u_max - u_min
-    up = np.where(u_max > 0, u / np.where(u_max > 0, u_max, 1.0), 1.0 + u / span)
-    down = np.where(u_min < 0, u / np.where(u_min < 0, u_min, 1.0), 1.0 - u / span)
-    return np.where(u > 0, up, np.where(u < 0, down, 0.0))
+    ratio = []
+    for value, lo, hi in zip(np.asarray(u, dtype=float).tolist(), u_min.tolist(), u_max.tolist()):
+        if value > 0:
+            ratio.append(value / hi if hi > 0 else 1.0 + value / (hi - lo))
+        elif value < 0:
+            ratio.append(value / lo if lo < 0 else 1.0 - value / (hi - lo))
+        else:
+            ratio.append(0.0)
+    return np.array(ratio)
 
 
 @dataclass
