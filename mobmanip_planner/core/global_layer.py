@@ -155,8 +155,8 @@ class TargetTrajectory:
         knots[-1] += chord[-1] / speed_m_s
         self.duration_s = float(knots[-1])
         self.goal = waypoints[-1]
-        self._spline = CubicSpline(knots, waypoints, bc_type="clamped")
-        self._d1, self._d2 = self._spline.derivative(1), self._spline.derivative(2)
+        spline = CubicSpline(knots, waypoints, bc_type="clamped")
+        self._knots, self._coefficients = spline.x, spline.c     # (K,), (4, K - 1, 3)
 
         self.tau = 0.0
 
@@ -167,7 +167,14 @@ class TargetTrajectory:
             z = np.zeros(3)
             return self.goal, z, z
         tau = max(tau, 0.0)
-        return self._spline(tau), rate * self._d1(tau), rate * rate * self._d2(tau)
+        # the spline's own piecewise cubic, evaluated directly (scipy's call costs ~30 us)
+        i = min(max(int(np.searchsorted(self._knots, tau, side="right")) - 1, 0), len(self._knots) - 2)
+        h = tau - self._knots[i]
+        c0, c1, c2, c3 = self._coefficients[:, i, :]
+        P = ((c0 * h + c1) * h + c2) * h + c3
+        dP = (3 * c0 * h + 2 * c1) * h + c2
+        ddP = 6 * c0 * h + 2 * c1
+        return P, rate * dP, rate * rate * ddP
 
     def advance(self, period_s: float, rate: float = 1.0):
         """Move along the path by ``rate * period_s`` of path time; return the target there.

@@ -69,6 +69,7 @@ class PlanningLaw:
         for monitoring: stop criterion, Lyapunov function (15), reports.
     ``kinematics(q) -> (f(q), j(q), A(q), N(q), projector 1 - A#A)``
     ``monitor(q, q_dot) -> (f(q), A q_dot, w(q))`` for reports, in one call
+    ``actuated_lift(q) -> N N_act^-1``: constraint-consistent q_ddot from the actuated rows
     """
 
     #: damping mu of the fallback inverse of [E^I_q; A] (``acceleration_damped``)
@@ -129,6 +130,11 @@ class PlanningLaw:
             "mm_errors", [q, qd, target, target_d],
             [E, E_dot, A_qd, f, model.manipulability(q), K, index]))
         self.kinematics = CompiledFunction(ca.Function("mm_kinematics", [q], [f, j, A, model.null_space(q), projector]))
+        # N(q) N_act(q)^-1: full accelerations from accelerations of the actuated coordinates
+        actuated = [i for i in range(n) if np.any(model.input_matrix()[i] != 0)]
+        N_full = model.null_space(q)
+        self.actuated_lift = CompiledFunction(ca.Function(
+            "mm_actuated_lift", [q], [ca.mtimes(N_full, ca.inv(N_full[actuated, :]))]))
         self.monitor = CompiledFunction(ca.Function("mm_monitor", [q, qd], [f, A_qd, model.manipulability(q)]))
         # q_ddot = N eta_dot + N_dot eta: N_dot eta (eta = N^+ q_dot held constant) is the
         # acceleration that keeps A q_dot = 0 with eta_dot = 0 (used to scale accelerations)

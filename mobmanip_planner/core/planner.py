@@ -250,10 +250,9 @@ class Planner:
         if self.dynamics is None:
             return np.zeros(self.model.n - self.model.k)
         rows = self._actuated_rows
-        N = self.law.kinematics(q_ref)[3]
-        N_act = N[rows]
-        errors = np.linalg.solve(N_act, np.column_stack([q_ref[rows] - q_meas[rows], q_dot_ref[rows] - q_dot_meas[rows]]))
-        q_ddot_fb = N @ (self.tracking.kp * errors[:, 0] + self.tracking.kd * errors[:, 1])
+        lift = self.law.actuated_lift(q_ref)[0]
+        q_ddot_fb = lift @ (self.tracking.kp * (q_ref[rows] - q_meas[rows])
+                            + self.tracking.kd * (q_dot_ref[rows] - q_dot_meas[rows]))
         NM, NF = control_map if control_map is not None else self.dynamics.control_map(q_ref, q_dot_ref)
         u = NM @ (q_ddot_ref + q_ddot_fb) + NF          # (29)
         if self.clip_controls:

@@ -139,7 +139,7 @@ class Plant:
         self.reset(np.zeros(self.n))
 
     #: sub-step counts of the generated RK4 kernels (a call runs `count` sub-steps in C)
-    CHUNKS = (100, 10, 1)
+    CHUNKS = (100, 10, 5, 1)
 
     def _build_rk4(self) -> dict[int, CompiledFunction]:
         """One RK4 sub-step G(x, p) -> x+ on the packed state x = (q, eta, t), p = (u, h),
