@@ -166,3 +166,18 @@ def test_posture_term_makes_the_final_configuration_well_posed(law, free_space_r
     cond_ours = np.linalg.cond(law.errors(q_final, np.zeros(8), GOAL, Z3)[5])
     assert cond_literal > 1e12
     assert cond_ours < 1e4
+
+
+def test_compiled_rk4_step_equals_the_python_integrator(law, rng):
+    from mobmanip_planner.core.integrator import rk4_step
+
+    gains = Gains.uniform(law.model, 2.2, 1.1, 1.0)
+    q, q_dot, q_ddot_o = Q0 + rng.normal(0, 0.1, 8), rng.normal(0, 0.2, 8), rng.normal(0, 1, 8)
+    target = (GOAL, rng.normal(0, 0.1, 3), rng.normal(0, 0.1, 3))
+    inputs = (*target, gains.lambda_v, gains.lambda_l, gains.lambda_ll, q_ddot_o)
+    expected = rk4_step(lambda a, b: law.acceleration(a, b, *inputs)[0], q, q_dot, 0.01)
+    for got, want in zip(law.rk4(q, q_dot, *inputs, 0.01, 1.0), expected):
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+    # scale 0: only the constraint-keeping part q_ddot_c = N_dot eta is integrated
+    a_c = law.constraint_acceleration(q, q_dot)[0]
+    np.testing.assert_allclose(law.rk4(q, q_dot, *inputs, 0.01, 0.0)[2], a_c, atol=1e-12)

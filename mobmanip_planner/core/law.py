@@ -59,6 +59,9 @@ class PlanningLaw:
 
     ``acceleration(q, q_dot, P, P_dot, P_ddot, lambda_v, lambda_l, lambda_ll, q_ddot_o) -> (q_ddot,)``
         law (26).
+    ``rk4(same inputs, h, scale) -> (q_next, q_dot_next, q_ddot at the start)``
+        one RK4 step of (26) (targets, gains and q_ddot_o held over the step); ``scale`` < 1
+        scales the acceleration beyond q_ddot_c = N_dot eta (see ``_rk4_function``).
     ``acceleration_damped(same inputs) -> (q_ddot, K)``
         law (26) with a damped least-squares inverse of K = [E^I_q; A], and K itself: the
         planner's fallback where K is nearly singular (see ``Planner``).
@@ -144,6 +147,9 @@ class PlanningLaw:
         eta = ca.solve(ca.mtimes(N.T, N), ca.mtimes(N.T, qd))
         self.constraint_acceleration = CompiledFunction(ca.Function(
             "mm_constraint_acc", [q, qd], [ca.substitute(n_dot_eta, eta_const, eta)]))
+        self.rk4 = CompiledFunction(self._rk4_function(
+            ca.Function("mm_law_f", args + [lam_v, lam_l, lam_ll, qdd_o], [qdd]),
+            self.constraint_acceleration.function, n, m, nk, k))
         geometry = model.collision_geometry(q)
         self.collision_body = geometry.body
         points = geometry.points
@@ -155,6 +161,35 @@ class PlanningLaw:
         self.collision_points_only = CompiledFunction(ca.Function("mm_points", [q], [points]))
         self.collision_vjp = CompiledFunction(ca.Function(
             "mm_points_vjp", [q, forces], [ca.jtimes(ca.vec(points.T), q, ca.vec(forces), True)]))
+
+    @staticmethod
+    def _rk4_function(acceleration: ca.Function, constraint_acceleration: ca.Function, n: int, m: int,
+                      nk: int, k: int) -> ca.Function:
+        """One RK4 step of (26) with the targets, gains and q_ddot_o held: the four
+        evaluations of the law in one generated function (as ``integrator.rk4_step``).
+
+        ``scale`` s in [0, 1] integrates q_ddot_c + s (q_ddot - q_ddot_c) instead, with
+        q_ddot_c = N_dot eta the acceleration that only keeps the constraints (the planner's
+        scaling to the control limits); s = 1 is the law itself."""
+        q, qd = ca.MX.sym("q", n), ca.MX.sym("q_dot", n)
+        P, Pd, Pdd = ca.MX.sym("P", m), ca.MX.sym("P_dot", m), ca.MX.sym("P_ddot", m)
+        lv, ll, lll, qo = ca.MX.sym("lambda_v", nk), ca.MX.sym("lambda_l", nk), ca.MX.sym("lambda_ll", k), ca.MX.sym("q_ddot_o", n)
+        h, scale = ca.MX.sym("h"), ca.MX.sym("scale")
+
+        def a(qq, vv):
+            base = constraint_acceleration(qq, vv)
+            return base + scale * (acceleration(qq, vv, P, Pd, Pdd, lv, ll, lll, qo) - base)
+
+        a1 = a(q, qd)
+        v2 = qd + 0.5 * h * a1
+        a2 = a(q + 0.5 * h * qd, v2)
+        v3 = qd + 0.5 * h * a2
+        a3 = a(q + 0.5 * h * v2, v3)
+        v4 = qd + h * a3
+        a4 = a(q + h * v3, v4)
+        q_next = q + h / 6 * (qd + 2 * v2 + 2 * v3 + v4)
+        qd_next = qd + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+        return ca.Function("mm_law_rk4", [q, qd, P, Pd, Pdd, lv, ll, lll, qo, h, scale], [q_next, qd_next, a1])
 
     def points_vjp(self, q: np.ndarray, forces: np.ndarray) -> np.ndarray:
         """sum_l (dP_l/dq)^T forces_l for per-point vectors ``forces`` (L, 3): exact, no Jacobian."""

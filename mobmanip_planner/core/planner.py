@@ -295,12 +295,18 @@ class Planner:
             if self.scaling is not None:
                 self.gains = self.scaling.choose(self.law, self.dynamics, q_ref, q_dot_ref, self._target,
                                                  self._q_ddot_o + q_ddot_damping, self.period_s)
-            q_next, q_dot_next, q_ddot_ref = rk4_step(self._acceleration, q_ref, q_dot_ref, h)
+            P, P_dot, P_ddot = self._target
+            g = self.gains
+            law_inputs = (P, P_dot, P_ddot, g.lambda_v, g.lambda_l, g.lambda_ll, self._q_ddot_o)
+            law = self.law.acceleration_damped if self._near_singular else self.law.acceleration
+            q_ddot_ref = law(q_ref, q_dot_ref, *law_inputs)[0]
             control_map = self.dynamics.control_map(q_ref, q_dot_ref) if self.dynamics is not None else None
-            scale = self._acceleration_scale(q_ref, q_dot_ref, q_ddot_ref + q_ddot_damping, control_map)
-            if scale < 1.0:
-                self._scale = scale
+            self._scale = scale = self._acceleration_scale(q_ref, q_dot_ref, q_ddot_ref + q_ddot_damping, control_map)
+            if self._near_singular:
                 q_next, q_dot_next, q_ddot_ref = rk4_step(self._scaled_acceleration, q_ref, q_dot_ref, h)
+            else:
+                q_next, q_dot_next, q_ddot_ref = self.law.rk4(q_ref, q_dot_ref, *law_inputs, h, scale)
+            if scale < 1.0:
                 decay = float(np.exp(-h * scale * self._damping))
                 q_ddot_damping = -(1.0 - decay) / h * q_dot_ref
             q_dot_next = q_dot_next * decay
