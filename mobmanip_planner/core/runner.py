@@ -118,6 +118,7 @@ def run_case(scenario: Scenario, case: Case, observer: RunObserver | None = None
     observer.on_start(scenario, case, planner)
 
     stats = RunStatistics(u_min=model.u_min, u_max=model.u_max)
+    q_min, q_max = model.q_min.tolist(), model.q_max.tolist()
     period = planner.period_s
     t = 0.0
     wall_start = time.perf_counter()
@@ -129,7 +130,7 @@ def run_case(scenario: Scenario, case: Case, observer: RunObserver | None = None
         q_true, q_dot_true = plant.state.q, plant.state.q_dot
         _, A_q_dot, w = law.monitor(q_true, q_dot_true)
         residual, w = float(np.linalg.norm(A_q_dot)), float(w[0])
-        excess = float(np.max(np.maximum(model.q_min - q_true, 0) + np.maximum(q_true - model.q_max, 0)))
+        excess = max(max(lo - x, x - hi, 0.0) for x, lo, hi in zip(q_true.tolist(), q_min, q_max))
         clearance = referee.clearance_per_obstacle(q_true) if referee is not None else None
         stats.add(t, command.u, clearance, residual, w, excess)
         observer.on_step(command, q_meas, q_dot_meas)

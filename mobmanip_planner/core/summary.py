@@ -42,14 +42,22 @@ class RunStatistics:
 
     def add(self, t_s: float, u: np.ndarray, clearance_per_obstacle: np.ndarray | None, residual: float,
             manipulability: float, joint_limit_violation: float) -> None:
-        ratio = control_ratio(u, self.u_min, self.u_max)
-        self.peak_control_ratio = ratio if self.peak_control_ratio is None else np.maximum(self.peak_control_ratio, ratio)
-        self.peak_abs_control = np.abs(u) if self.peak_abs_control is None else np.maximum(self.peak_abs_control, np.abs(u))
+        # once per control step: plain floats, numpy's per-call cost would dominate
+        ratio = control_ratio(u, self.u_min, self.u_max).tolist()
+        magnitude = [abs(x) for x in u.tolist()]
+        if self.peak_control_ratio is None:
+            self._peak_ratio, self._peak_abs = ratio, magnitude
+        else:
+            self._peak_ratio = [max(a, b) for a, b in zip(self._peak_ratio, ratio)]
+            self._peak_abs = [max(a, b) for a, b in zip(self._peak_abs, magnitude)]
+        self.peak_control_ratio, self.peak_abs_control = np.array(self._peak_ratio), np.array(self._peak_abs)
         if clearance_per_obstacle is not None and len(clearance_per_obstacle):
-            lowest = float(np.min(clearance_per_obstacle))
+            values = clearance_per_obstacle.tolist()
+            lowest = min(values)
             if lowest < self.min_clearance:
                 self.min_clearance, self.min_clearance_time_s = lowest, t_s
-            self.collided_obstacles.update(int(j) for j in np.flatnonzero(clearance_per_obstacle < 0))
+            if lowest < 0:
+                self.collided_obstacles.update(j for j, c in enumerate(values) if c < 0)
         self.max_constraint_residual = max(self.max_constraint_residual, float(residual))
         if self.steps == 0:
             self.manipulability_initial = manipulability
