@@ -387,7 +387,7 @@ class Planner:
 
     def _command(self, t_s, u, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas) -> Command:
         target = self.goal if self.goal is not None else self._target[0]
-        E, _, A_qd, _, _, _, _ = self.law.errors(q_ref, q_dot_ref, target, np.zeros(self.model.m))
+        f_ref, A_qd, _ = self.law.monitor(q_ref, q_dot_ref)
         f_meas, _, w_meas = self.law.monitor(q_meas, q_dot_meas)
         w_meas = w_meas[0]
         clearance = self._clearance
@@ -397,7 +397,7 @@ class Planner:
             error_norm=float(np.linalg.norm(f_meas - target)), manipulability=float(w_meas),
             min_clearance=float(clearance), constraint_residual=float(np.linalg.norm(A_qd)),
             gains=(float(self.gains.lambda_v[0]), float(self.gains.lambda_l[0])),
-            details={"planned_error": E[: self.model.m], "E": E},
+            details={"planned_error": f_ref - target},
         )
 
     def _hold_command(self, t_s: float, q_meas, q_dot_meas=None) -> Command:
