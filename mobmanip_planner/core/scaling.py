@@ -69,7 +69,9 @@ def largest_constant_scale(scenario, case, tolerance: float = 0.01, law=None) ->
     """The paper's procedure: the largest c in (0, 1] such that the planned controls of the
     whole motion with ``scaled_gains(case gains, c)`` stay within the limits.
 
-    Returns (c, peak control ratio at c). Each trial is a full offline run of the plan.
+    Returns (c, peak control ratio at c); (0.0, inf) when no c > ``tolerance`` keeps the
+    limits (in the paper's scene the obstacle push of (21) alone exceeds them, whatever the
+    gains). Each trial is a full offline run of the plan.
     """
     from .runner import run_case  # the runner builds on this module's classes
 
@@ -88,4 +90,4 @@ def largest_constant_scale(scenario, case, tolerance: float = 0.01, law=None) ->
             lo = mid
         else:
             hi = mid
-    return lo, peak(lo)
+    return (lo, peak(lo)) if lo > 0.0 else (0.0, float("inf"))
