@@ -40,11 +40,13 @@ FINAL_STATES = (State.REACHED, State.STUCK, State.REJECTED, State.FAULT)
 @dataclass(frozen=True)
 class StopCriterion:
     """The task is reached when the planned end-effector error and joint speed are below
-    these tolerances and the measured end-effector error is below ``tracking_tolerance_m``."""
+    these tolerances and the measured end-effector error is below ``tracking_tolerance_m``,
+    all of them for ``dwell_s`` without interruption."""
 
     position_tolerance_m: float = 1e-3
     speed_tolerance: float = 1e-2          # |q_dot| (mixed units: m/s and rad/s)
     tracking_tolerance_m: float = 5e-3
+    dwell_s: float = 0.3                   # ... continuously for this long (noisy measurements)
 
 
 @dataclass(frozen=True)
@@ -113,6 +115,7 @@ class Planner:
         self._clearance = float("inf")
         self._near_singular = False
         self._cond_countdown = 0
+        self._inside_since = None
         self._scale = 1.0
         self.global_layer = global_layer
         self._stall = StallDetector()
@@ -151,6 +154,7 @@ class Planner:
         self.state = State.MOVING
         self.reason = ""
         self._stall.reset(t_s, np.inf)
+        self._inside_since = None
         self._escapes = self._routes = 0
         self._trajectory = None
         self._kick_until = -np.inf
@@ -321,8 +325,10 @@ class Planner:
     def _update_state(self, t_s: float, command: Command) -> None:
         stop = self.stop
         planned_error = np.linalg.norm(command.details["planned_error"])
-        if (planned_error <= stop.position_tolerance_m and np.linalg.norm(command.q_dot_ref) <= stop.speed_tolerance
-                and command.error_norm <= stop.tracking_tolerance_m):
+        inside = (planned_error <= stop.position_tolerance_m and np.linalg.norm(command.q_dot_ref) <= stop.speed_tolerance
+                  and command.error_norm <= stop.tracking_tolerance_m)
+        self._inside_since = (self._inside_since if self._inside_since is not None else t_s) if inside else None
+        if inside and t_s - self._inside_since >= stop.dwell_s:
             self.state, self.reason = State.REACHED, ""
         elif self.global_layer.enabled and self._stalled(t_s, planned_error):
             self._escape(t_s, command)
