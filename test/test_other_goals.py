@@ -1,4 +1,4 @@
-"""Other goals in the paper's scene and random scenes (issue: collision avoidance and local
+"""Other goals in the paper's scene and random scenes (sim-2 gains and limits) (issue: collision avoidance and local
 minima): the share reached collision-free is reported, and a run that does not reach its goal
 ends as `stuck` (or `fault`) with a reason — no run claims success wrongly."""
 from dataclasses import replace
@@ -40,7 +40,7 @@ def outcome(scene, case):
 
 def test_other_goals_and_random_scenes_are_reached_or_reported_stuck(capsys):
     base = load_scenario()
-    case = replace(base.case("sim1"), time_limit_s=90.0)
+    case = replace(base.case("sim2"), time_limit_s=90.0)
     rng = np.random.default_rng(7)
     scenes = [base.with_goal(g) for g in GOALS] + [random_scene(base, rng) for _ in range(3)]
     results = [outcome(scene, case) for scene in scenes]
@@ -50,4 +50,4 @@ def test_other_goals_and_random_scenes_are_reached_or_reported_stuck(capsys):
             print(f"\n  goal {np.round(scene.goal, 2)}: {s.state}, T {s.final_time:.1f} s, "
                   f"min clearance {s.min_clearance:+.3f} m {s.reason}")
         print(f"  reached collision-free: {share:.0%} of {len(scenes)}")
-    assert share >= 0.34      # measured: 3 of 6 (see the README)
+    assert share >= 0.5       # measured: 4 of 6 (see the README)

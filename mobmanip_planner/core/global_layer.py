@@ -30,7 +30,7 @@ class StallDetector:
     (or by ``min_progress_ratio`` of itself when that is less: near the goal the error is small
     and converging, which is not a stop)."""
 
-    window_s: float = 3.0
+    window_s: float = 1.5
     min_progress_m: float = 0.02
     min_progress_ratio: float = 0.25
 

@@ -63,7 +63,7 @@ class GlobalLayerSettings:
 
     enabled: bool = True
     kick_accel: float = 0.5          # magnitude of the random acceleration kick (SI units)
-    kick_duration_s: float = 1.0
+    kick_duration_s: float = 0.5
     max_routes: int = 3
     route_margin_m: float = 0.12     # clearance added to the platform's half-width
     target_speed_m_s: float = 0.35  # route speed at time scale 1 (the gains of simulation 1)
