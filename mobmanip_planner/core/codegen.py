@@ -57,20 +57,24 @@ def compile_c_source(name: str, source: bytes) -> Path | None:
     return library
 
 
-def _compile(function: ca.Function) -> Path | None:
-    """Generate and compile C code for ``function``; return the shared library path or None."""
+def generate_c(name: str, *functions: ca.Function) -> str:
+    """C source of CasADi ``functions`` (one file, exported under their own names)."""
     with tempfile.TemporaryDirectory() as tmp:
-        source_name = f"{function.name()}.c"
-        generator = ca.CodeGenerator(source_name, {"with_header": False})
-        generator.add(function)
+        generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+        for function in functions:
+            generator.add(function)
         cwd = os.getcwd()
         try:
-            os.chdir(tmp)
+            os.chdir(tmp)          # CasADi writes into the working directory
             generator.generate()
         finally:
             os.chdir(cwd)
-        source = Path(tmp, source_name).read_bytes()
-    return compile_c_source(function.name(), source)
+        return Path(tmp, f"{name}.c").read_text()
+
+
+def _compile(function: ca.Function) -> Path | None:
+    """Generate and compile C code for ``function``; return the shared library path or None."""
+    return compile_c_source(function.name(), generate_c(function.name(), function).encode())
 
 
 class CompiledFunction:

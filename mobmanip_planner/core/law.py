@@ -34,6 +34,7 @@ import casadi as ca
 import numpy as np
 
 from .codegen import CompiledFunction
+from .integrator import rk4_step
 from .index import JointLimitPenalty, performance_index
 from .robot_model import RobotModel
 
@@ -180,15 +181,7 @@ class PlanningLaw:
             base = constraint_acceleration(qq, vv)
             return base + scale * (acceleration(qq, vv, P, Pd, Pdd, lv, ll, lll, qo) - base)
 
-        a1 = a(q, qd)
-        v2 = qd + 0.5 * h * a1
-        a2 = a(q + 0.5 * h * qd, v2)
-        v3 = qd + 0.5 * h * a2
-        a3 = a(q + 0.5 * h * v2, v3)
-        v4 = qd + h * a3
-        a4 = a(q + h * v3, v4)
-        q_next = q + h / 6 * (qd + 2 * v2 + 2 * v3 + v4)
-        qd_next = qd + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+        q_next, qd_next, a1 = rk4_step(a, q, qd, h)     # the same scheme, on MX symbols
         return ca.Function("mm_law_rk4", [q, qd, P, Pd, Pdd, lv, ll, lll, qo, h, scale], [q_next, qd_next, a1])
 
     def points_vjp(self, q: np.ndarray, forces: np.ndarray) -> np.ndarray:

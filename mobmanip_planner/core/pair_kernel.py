@@ -12,14 +12,10 @@ in the same file). Without a C compiler ``build()`` returns None and the numpy p
 from __future__ import annotations
 
 import ctypes
-import os
-import tempfile
-from pathlib import Path
 
-import casadi as ca
 import numpy as np
 
-from .codegen import compile_c_source
+from .codegen import compile_c_source, generate_c
 
 KERNEL = r"""
 #include <math.h>
@@ -114,17 +110,7 @@ def build(law) -> FusedAvoidance | None:
     """Compile the fused obstacle term for a law's collision points (cached on disk), or None
     without a C compiler (the numpy ObstacleSet is used then)."""
     points, vjp = law.collision_points_only.function, law.collision_vjp.function
-    with tempfile.TemporaryDirectory() as tmp:
-        generator = ca.CodeGenerator("mm_avoid.c", {"with_header": False})
-        generator.add(points)
-        generator.add(vjp)
-        cwd = os.getcwd()
-        try:
-            os.chdir(tmp)
-            generator.generate()
-        finally:
-            os.chdir(cwd)
-        generated = Path(tmp, "mm_avoid.c").read_text()
+    generated = generate_c("mm_avoid", points, vjp)
     sizes = (f"#define MM_L {law.n_collision_points}\n"
              f"#define MM_W {max(points.sz_w(), vjp.sz_w(), 1)}\n#define MM_IW {max(points.sz_iw(), vjp.sz_iw(), 1)}\n"
              f"#define MM_ARG {max(points.sz_arg(), vjp.sz_arg(), 2)}\n#define MM_RES {max(points.sz_res(), vjp.sz_res(), 1)}\n")
