@@ -32,6 +32,8 @@ import time
 import traceback
 from pathlib import Path
 
+from .core import assemble
+
 import numpy as np
 
 #: a state of the paper scene with collision points inside safety zones (platform near
@@ -77,15 +79,16 @@ def time_calls(fn, reps: int, warmup: int) -> np.ndarray:
 # --- shared objects ----------------------------------------------------------------------
 def _core():
     from .core import runner
-    from .core.scenario import load_scenario
+    from .core.io.scenario import load_scenario
 
     return runner, load_scenario
 
 
 def _free_scenario():
-    from .core.scenario import installed_config_dir, load_scenario
+    from .core.base.paths import config_dir
+    from .core.io.scenario import load_scenario
 
-    return load_scenario(Path(installed_config_dir()) / "free_space_scenario.yaml")
+    return load_scenario(config_dir() / "free_space_scenario.yaml")
 
 
 def _law_inputs(law, q):
@@ -102,7 +105,7 @@ def _law_inputs(law, q):
 # --- groups ------------------------------------------------------------------------------
 def bench_law_free(quick: bool, out) -> None:
     runner, _ = _core()
-    law = runner.paper_robot_law()
+    law = assemble.paper_robot_law()
     args = _law_inputs(law, OBSTACLE_STATE)
     zeros = np.zeros(law.model.n)
     samples = time_calls(lambda: law.acceleration(*args, zeros), reps=2000 if quick else 20000, warmup=200)
@@ -111,9 +114,10 @@ def bench_law_free(quick: bool, out) -> None:
 
 def bench_law_obstacles(quick: bool, out) -> None:
     runner, load_scenario = _core()
-    from .core.avoidance import Avoidance, obstacle_set
+    from .core.io.scenario import obstacle_set
+    from .core.obstacles.avoidance import Avoidance
 
-    law = runner.paper_robot_law()
+    law = assemble.paper_robot_law()
     scenario = load_scenario()
     case = scenario.case("sim2")
     avoidance = Avoidance(law, obstacle_set(scenario.obstacles, scenario.safety_zone, scenario.delta, case.rho))
@@ -145,10 +149,10 @@ def bench_law_obstacles(quick: bool, out) -> None:
 
 def bench_global_search(quick: bool, out) -> None:
     runner, load_scenario = _core()
-    from .core.global_layer import floor_discs, route_platform
-    from .core.planner import GlobalLayerSettings
+    from .core.planning.global_layer import floor_discs, route_platform
+    from .core.planning.planner import GlobalLayerSettings
 
-    model = runner.paper_robot_law().model
+    model = assemble.paper_robot_law().model
     scenario = load_scenario()
     discs = floor_discs(scenario.obstacles, model.platform_top_m())
     inflation = model.platform_half_width() + GlobalLayerSettings().route_margin_m
@@ -163,11 +167,11 @@ def bench_global_search(quick: bool, out) -> None:
 
 def bench_plant(quick: bool, out) -> None:
     runner, load_scenario = _core()
-    law = runner.paper_robot_law()
-    dynamics = runner.dynamics_of(law)
+    law = assemble.paper_robot_law()
+    dynamics = assemble.dynamics_of(law)
     scenario = load_scenario()
     case = scenario.case("sim2")
-    plant = runner.build_plant(case, law)
+    plant = assemble.build_plant(case, law)
     q0 = np.array(scenario.start_q)
     u = np.asarray(dynamics.controls(q0, np.zeros(law.model.n), np.zeros(law.model.n)), dtype=float)
     u = u + np.array([1.0, 0.5, 0.0, 0.0, 0.0])   # hold the arm, roll the platform gently
@@ -179,12 +183,12 @@ def bench_plant(quick: bool, out) -> None:
 
 def bench_control_step(quick: bool, out) -> None:
     runner, load_scenario = _core()
-    from .core.planner import State
+    from .core.planning.planner import State
 
-    law = runner.paper_robot_law()
+    law = assemble.paper_robot_law()
     scenario = load_scenario()
     case = scenario.case("sim2")
-    planner = runner.build_planner(scenario, case, law)
+    planner = assemble.build_planner(scenario, case, law)
     q0 = np.array(scenario.start_q)
     planner.reset(q0)
     planner.set_goal(np.array(scenario.goal), 0.0)
@@ -279,12 +283,12 @@ def time_optimal(path: np.ndarray, gridpoints: int = TOPP_GRIDPOINTS, waypoints:
     import toppra.constraint
 
     logging.getLogger("toppra").setLevel(logging.WARNING)
-    from .core.summary import control_ratio
+    from .core.io.summary import control_ratio
 
     runner, _ = _core()
-    law = runner.paper_robot_law()
+    law = assemble.paper_robot_law()
     model = law.model
-    dynamics = runner.dynamics_of(law)
+    dynamics = assemble.dynamics_of(law)
     u_min, u_max = np.asarray(model.u_min, float), np.asarray(model.u_max, float)
     nu = u_min.size
 

@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 
 from .core.runner import run_case
-from .core.scenario import load_scenario
+from .core.io.scenario import load_scenario
 
 PAPER = {
     "sim1": "T = 23.97 s; controls exceed limits (Fig. 4)",

@@ -44,7 +44,7 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from .core.scenario import ObstacleSpec
+from .core.io.scenario import ObstacleSpec
 from .visual.markers import apply_marker_array, obstacles_from_markers
 
 __all__ = ["RunData", "Derived", "FIGURE_NAMES", "load_run", "derive", "make_figures", "main",
@@ -184,7 +184,7 @@ def obstacle_distances(points: np.ndarray, obstacles: Sequence[ObstacleSpec]) ->
 def derive(run: RunData, law: Any = None) -> Derived:
     """Recompute f(q), w^r, the error, |A q_dot| and the obstacle distances of every sample."""
     if law is None:
-        from .core.runner import paper_robot_law
+        from .core.assemble import paper_robot_law
 
         law = paper_robot_law()
     n = len(run.t)
@@ -425,7 +425,7 @@ def make_figures(runs: Iterable[RunData | str | Path], out_dir: str | Path | Non
         raise ValueError("make_figures needs at least one run")
     _unique_names(runs)
     if law is None:
-        from .core.runner import paper_robot_law
+        from .core.assemble import paper_robot_law
 
         law = paper_robot_law()
     model = law.model

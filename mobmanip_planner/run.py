@@ -13,9 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .core.planner import STATE_LEVEL, status_values
-from .core.runner import RunObserver, paper_robot_law, run_case
-from .core.scenario import ScenarioError, default_scenario_path, load_scenario
+from .core.planning.planner import STATE_LEVEL, status_values
+from .core.assemble import paper_robot_law
+from .core.runner import RunObserver, run_case
+from .core.io.scenario import ScenarioError, default_scenario_path, load_scenario
 
 STATUS_PERIOD_S = 0.1      # /planner/status and /planner/robot_markers are recorded at 10 Hz
 

@@ -2,9 +2,10 @@
 import numpy as np
 from conftest import GOAL, Q0
 
-from mobmanip_planner.core.avoidance import Avoidance, obstacle_set
-from mobmanip_planner.core.galicki import GalickiController
-from mobmanip_planner.core.scenario import ObstacleSpec
+from mobmanip_planner.core.io.scenario import obstacle_set
+from mobmanip_planner.core.obstacles.avoidance import Avoidance
+from mobmanip_planner.core.planning.galicki import GalickiController
+from mobmanip_planner.core.io.scenario import ObstacleSpec
 
 
 def test_guard_never_pushes_a_joint_beyond_its_limit(law):
@@ -41,7 +42,7 @@ def test_galicki_field_makes_its_function_decrease_as_designed(law, rng):
 
 def test_compiled_kernel_equals_the_numpy_obstacle_set(law, rng):
     """The C pair kernel + reverse-mode J^T g against ObstacleSet.perturbation (numpy)."""
-    from mobmanip_planner.core.scenario import load_scenario
+    from mobmanip_planner.core.io.scenario import load_scenario
 
     scene = load_scenario()
     avoidance = Avoidance(law, obstacle_set(scene.obstacles, scene.safety_zone, scene.delta, rho=3000.0))

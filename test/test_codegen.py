@@ -3,7 +3,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from mobmanip_planner.core.codegen import CompiledFunction
+from mobmanip_planner.core.base.codegen import CompiledFunction
 
 
 def test_compiled_function_matches_casadi_and_handles_sparse_outputs(rng):

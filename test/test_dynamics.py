@@ -1,4 +1,4 @@
-"""Dynamics (8)/(29) of the paper robot against references that do not use core/dynamics.py.
+"""Dynamics (8)/(29) of the paper robot against references that do not use core/sim/dynamics.py.
 
 References: numerical derivatives of the model's T and V (plain CasADi evaluation of
 RobotModel.kinetic_energy / potential_energy), the hand-derived static holding forces of
@@ -8,8 +8,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from mobmanip_planner.core.dynamics import Dynamics
-from mobmanip_planner.core.robots.paper_robot import PaperRobot
+from mobmanip_planner.core.sim.dynamics import Dynamics
+from mobmanip_planner.core.model.paper_robot import PaperRobot
 
 G = 9.81
 M2 = M3 = 20.0  # paper: link masses

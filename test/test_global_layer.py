@@ -1,9 +1,9 @@
 """Global layer: A* routes, the C^2 moving target, stall detection."""
 import numpy as np
 
-from mobmanip_planner.core.global_layer import (Disc, StallDetector, TargetTrajectory, end_effector_waypoints,
+from mobmanip_planner.core.planning.global_layer import (Disc, StallDetector, TargetTrajectory, end_effector_waypoints,
                                                 floor_discs, route_platform)
-from mobmanip_planner.core.scenario import ObstacleSpec
+from mobmanip_planner.core.io.scenario import ObstacleSpec
 
 
 def test_route_avoids_inflated_discs_and_ends_within_reach_of_the_goal():

@@ -6,10 +6,10 @@ import pytest
 from conftest import GOAL, Q0
 from test_paper_robot import paper_f
 
-from mobmanip_planner.core.law import Gains, PlanningLaw
-from mobmanip_planner.core.robots.paper_robot import PaperRobot
+from mobmanip_planner.core.law.planning_law import Gains, PlanningLaw
+from mobmanip_planner.core.model.paper_robot import PaperRobot
 from mobmanip_planner.core.runner import RunObserver, run_case
-from mobmanip_planner.core.scenario import load_scenario
+from mobmanip_planner.core.io.scenario import load_scenario
 
 Z3 = np.zeros(3)
 
@@ -169,7 +169,7 @@ def test_posture_term_makes_the_final_configuration_well_posed(law, free_space_r
 
 
 def test_compiled_rk4_step_equals_the_python_integrator(law, rng):
-    from mobmanip_planner.core.integrator import rk4_step
+    from mobmanip_planner.core.base.integrator import rk4_step
 
     gains = Gains.uniform(law.model, 2.2, 1.1, 1.0)
     q, q_dot, q_ddot_o = Q0 + rng.normal(0, 0.1, 8), rng.normal(0, 0.2, 8), rng.normal(0, 1, 8)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from conftest import GOAL, Q0
 
-from mobmanip_planner.core.scenario import ObstacleSpec, load_scenario
+from mobmanip_planner.core.io.scenario import ObstacleSpec, load_scenario
 from mobmanip_planner.recording import MarkerSpec, RunRecorder, read_run
 from mobmanip_planner.visual.markers import (
     COLORS,

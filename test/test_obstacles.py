@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import PchipInterpolator
 
-from mobmanip_planner.core.obstacles import (
+from mobmanip_planner.core.obstacles.shapes import (
     Cylinder,
     ObstacleSet,
     RevolutionSolid,

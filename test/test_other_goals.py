@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from mobmanip_planner.core.runner import run_case
-from mobmanip_planner.core.scenario import ObstacleSpec, Scenario, load_scenario
+from mobmanip_planner.core.io.scenario import ObstacleSpec, Scenario, load_scenario
 
 GOALS = [(3.0, 1.0, 0.8), (3.5, -0.5, 1.2), (1.5, 2.5, 0.9)]
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from mobmanip_planner.core.runner import RunObserver, run_case
-from mobmanip_planner.core.scenario import load_scenario
+from mobmanip_planner.core.io.scenario import load_scenario
 
 
 class Controls(RunObserver):

@@ -9,9 +9,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from mobmanip_planner.core.dynamics import Dynamics
-from mobmanip_planner.core.plant import Disturbance, MeasurementNoise, Plant, actuated_mask
-from mobmanip_planner.core.robots.paper_robot import PaperRobot
+from mobmanip_planner.core.sim.dynamics import Dynamics
+from mobmanip_planner.core.sim.plant import Disturbance, MeasurementNoise, Plant, actuated_mask
+from mobmanip_planner.core.model.paper_robot import PaperRobot
 
 G = 9.81
 Q0 = np.array([0, 0, np.pi / 2, 0, 0, 0, 0.5, 0.3])  # paper's q_0

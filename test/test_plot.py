@@ -7,7 +7,7 @@ import pytest
 
 from mobmanip_planner import plot
 from mobmanip_planner.core.runner import RunObserver, run_case
-from mobmanip_planner.core.scenario import load_scenario
+from mobmanip_planner.core.io.scenario import load_scenario
 from mobmanip_planner.recording import RunRecorder
 from mobmanip_planner.visual.markers import obstacle_markers
 
@@ -122,7 +122,7 @@ def test_distances_figure_matches_an_independent_computation(single, law):
 
 
 def test_obstacle_distance_conventions():
-    from mobmanip_planner.core.scenario import ObstacleSpec
+    from mobmanip_planner.core.io.scenario import ObstacleSpec
 
     cyl = ObstacleSpec(type="cylinder", center=(1.0, 0.0, 0.1), radius=0.25, height=0.2)
     sph = ObstacleSpec(type="sphere", center=(0.0, 0.0, 1.0), radius=0.25)

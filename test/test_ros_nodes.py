@@ -157,7 +157,7 @@ def assert_commands_safe(bus, model, start: int = 0) -> None:
 
 
 def end_effector_start(law, scenario_path=FREE_SPACE):
-    from mobmanip_planner.core.scenario import load_scenario
+    from mobmanip_planner.core.io.scenario import load_scenario
 
     return np.asarray(law.kinematics(np.array(load_scenario(scenario_path).start_q))[0], dtype=float)
 

@@ -2,9 +2,9 @@
 import numpy as np
 from conftest import GOAL, Q0
 
-from mobmanip_planner.core.law import Gains
-from mobmanip_planner.core.runner import dynamics_of
-from mobmanip_planner.core.scaling import OnlineScaling, scaled_gains
+from mobmanip_planner.core.law.planning_law import Gains
+from mobmanip_planner.core.assemble import dynamics_of
+from mobmanip_planner.core.planning.scaling import OnlineScaling, scaled_gains
 
 Z3 = np.zeros(3)
 
@@ -57,8 +57,8 @@ def test_paper_procedure_finds_the_largest_constant_time_scale(config_dir):
     from dataclasses import replace
 
     from mobmanip_planner.core.runner import run_case
-    from mobmanip_planner.core.scaling import largest_constant_scale
-    from mobmanip_planner.core.scenario import load_scenario
+    from mobmanip_planner.core.gain_search import largest_constant_scale
+    from mobmanip_planner.core.io.scenario import load_scenario
 
     scene = load_scenario(config_dir / "free_space_scenario.yaml")
     case = scene.case("sim1")

@@ -2,7 +2,7 @@
 import pytest
 import yaml
 
-from mobmanip_planner.core.scenario import BUILTIN_CASES, ScenarioError, load_scenario, parse_scenario
+from mobmanip_planner.core.io.scenario import BUILTIN_CASES, ScenarioError, load_scenario, parse_scenario
 
 MINIMAL = """
 start_q: [0.0, 0.0, 1.5707963267948966, 0.0, 0.0, 0.0, 0.5, 0.3]

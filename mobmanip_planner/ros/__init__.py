@@ -2,8 +2,8 @@
 
 Nodes (one class per module, each with ``main()``; console scripts in ``setup.py``):
 
-* :mod:`.planner_node` (``mobmanip-planner``): the planner of ``core/planner.py`` at the control rate.
-* :mod:`.plant_node` (``mobmanip-plant``): the simulated robot of ``core/plant.py`` in wall time.
+* :mod:`.planner_node` (``mobmanip-planner``): the planner of ``core/planning/planner.py`` at the control rate.
+* :mod:`.plant_node` (``mobmanip-plant``): the simulated robot of ``core/sim/plant.py`` in wall time.
 * :mod:`.scenario_node` (``mobmanip-scenario``): a scenario's obstacles (transient-local) and goal.
 * :mod:`.record_node` (``mobmanip-record``): serialized messages of the contract topics to MCAP.
 * :mod:`.replay_node` (``mobmanip-replay``): an MCAP file back onto its topics at recorded timing.

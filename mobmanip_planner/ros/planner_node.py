@@ -1,4 +1,4 @@
-"""``mobmanip-planner``: the planner of ``core/planner.py`` as a ROS 2 node.
+"""``mobmanip-planner``: the planner of ``core/planning/planner.py`` as a ROS 2 node.
 
 A wall-clock timer at ``control_rate_hz`` calls ``Planner.step`` with the latest measurement
 from ``/joint_states`` and publishes the controls (``/effort_controller/commands``), the
@@ -26,10 +26,11 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
-from ..core.avoidance import Avoidance, obstacle_set
-from ..core.planner import STATE_LEVEL, State, status_values
-from ..core.runner import build_planner, paper_robot_law
-from ..core.scenario import load_scenario
+from ..core.io.scenario import obstacle_set
+from ..core.obstacles.avoidance import Avoidance
+from ..core.planning.planner import STATE_LEVEL, State, status_values
+from ..core.assemble import build_planner, paper_robot_law
+from ..core.io.scenario import load_scenario
 from ..visual.markers import apply_marker_array, obstacle_markers, obstacles_from_markers, robot_markers
 from . import qos
 from .conversions import (ACTUATOR_NAMES, JOINT_NAMES, InputError, all_finite, float64_array_msg,
@@ -250,7 +251,7 @@ class PlannerNode(Node):
             referee = obstacle_set(specs, zone, self.scenario.delta, self.case.rho)
         self._obstacles, self._zone, self._referee = specs, zone, referee
         avoid = self.case.collision_avoidance
-        # as core/runner.build_planner does for a scenario's obstacles
+        # as core/assemble.build_planner does for a scenario's obstacles
         self.planner.obstacle_specs = specs if avoid else ()
         self.planner.perturbation = Avoidance(self.law, referee) if avoid and referee is not None else None
 

@@ -1,4 +1,4 @@
-"""``mobmanip-plant``: the simulated robot of ``core/plant.py`` as a ROS 2 node, in wall time.
+"""``mobmanip-plant``: the simulated robot of ``core/sim/plant.py`` as a ROS 2 node, in wall time.
 
 The plant starts at rest in the scenario's ``start_q``. A wall-clock timer at ``rate_hz``
 integrates the dynamics (8) over the wall time elapsed since the previous tick (at most
@@ -25,8 +25,8 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from ..core.runner import build_plant, paper_robot_law
-from ..core.scenario import load_scenario
+from ..core.assemble import build_plant, paper_robot_law
+from ..core.io.scenario import load_scenario
 from . import qos
 from .conversions import ACTUATOR_NAMES, JOINT_NAMES, InputError, controls_from_float64_array, joint_state_msg
 from .params import declare_number, declare_string

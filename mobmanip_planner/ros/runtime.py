@@ -10,7 +10,7 @@ import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 
-from ..core.scenario import ScenarioError
+from ..core.io.scenario import ScenarioError
 from .params import ParameterError
 
 #: Errors of a node's set-up that end ``main`` with status 2 (bad scenario or parameters).

@@ -29,7 +29,7 @@ from rclpy.parameter import Parameter
 from rclpy.utilities import remove_ros_args
 from visualization_msgs.msg import MarkerArray
 
-from ..core.scenario import load_scenario
+from ..core.io.scenario import load_scenario
 from ..visual.markers import obstacle_markers
 from . import qos
 from .conversions import marker_array_msg, point_stamped_msg

@@ -26,7 +26,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from ..core.scenario import ObstacleSpec
+from ..core.io.scenario import ObstacleSpec
 from ..recording.mcap_io import MARKER_TYPES, MarkerSpec
 
 __all__ = [
@@ -130,7 +130,7 @@ def _rotate(quat: Sequence[float], v: Sequence[float]) -> np.ndarray:
 # writing: obstacles
 def _zone_height(spec: ObstacleSpec, height: float, zone_m: float) -> float:
     """Height of the cylinder drawn as a zone: the zone encloses the obstacle by (zone - radius)
-    above and below (the rounded enlargement of core/obstacles.py, drawn as its bounding cylinder)."""
+    above and below (the rounded enlargement of core/obstacles/shapes.py, drawn as its bounding cylinder)."""
     radius = _spec_radius(spec)
     return height + 2.0 * max(zone_m - radius, 0.0)
 
@@ -144,7 +144,7 @@ def _spec_radius(spec: ObstacleSpec) -> float:
 def _revolution_mesh(profile: Sequence[Sequence[float]], segments: int = REVOLUTION_SEGMENTS) -> list[tuple]:
     """TRIANGLE_LIST points of a solid of revolution about the marker's z axis, heights from 0.
 
-    The side is the profile's samples joined linearly (core/obstacles.py interpolates them
+    The side is the profile's samples joined linearly (core/obstacles/shapes.py interpolates them
     smoothly); flat caps close the ends."""
     ang = np.linspace(0.0, 2.0 * np.pi, segments + 1)
     cos, sin = np.cos(ang), np.sin(ang)

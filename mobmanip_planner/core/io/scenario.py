@@ -13,32 +13,17 @@ from typing import Any
 
 import yaml
 
+from ..base.errors import InputError
+from ..base.paths import config_dir
+from ..obstacles.shapes import Cylinder, ObstacleSet, RevolutionSolid, Sphere
 
-class ScenarioError(ValueError):
+
+class ScenarioError(InputError):
     """A scenario file or value that cannot be used; the message says which key and why."""
 
 
-def installed_config_dir() -> Path:
-    """``config/`` of the source tree, else ``share/mobmanip_planner/config`` of an install."""
-    source = Path(__file__).resolve().parents[2] / "config"
-    if source.is_dir():
-        return source
-    import sys
-
-    for prefix in (Path(sys.prefix), Path(sys.base_prefix)):
-        candidate = prefix / "share" / "mobmanip_planner" / "config"
-        if candidate.is_dir():
-            return candidate
-    try:  # colcon install: ament index
-        from ament_index_python.packages import get_package_share_directory
-
-        return Path(get_package_share_directory("mobmanip_planner")) / "config"
-    except Exception:  # noqa: BLE001 - not installed with ament: report the source path
-        return source
-
-
 def default_scenario_path() -> Path:
-    return installed_config_dir() / "paper_scenario.yaml"
+    return config_dir() / "paper_scenario.yaml"
 
 
 @dataclass(frozen=True)
@@ -251,3 +236,18 @@ def load_scenario(path: str | Path | None = None) -> Scenario:
     except yaml.YAMLError as exc:
         raise ScenarioError(f"{path}: not valid YAML: {exc}") from None
     return parse_scenario(data, source=str(path))
+
+
+def obstacle_from_spec(spec: ObstacleSpec):
+    """The core obstacle object of a scenario / marker obstacle."""
+    if spec.type == "sphere":
+        return Sphere(center=spec.center, radius_m=spec.radius)
+    if spec.type == "cylinder":
+        return Cylinder(center=spec.center, radius_m=spec.radius, height_m=spec.height)
+    if spec.type == "revolution":
+        return RevolutionSolid(base=spec.center, profile=spec.profile)
+    raise ValueError(f"unknown obstacle type {spec.type!r}")
+
+
+def obstacle_set(specs, safety_zone_m: float, delta_m: float, rho: float) -> ObstacleSet:
+    return ObstacleSet([obstacle_from_spec(s) for s in specs], safety_zone_m=safety_zone_m, delta_m=delta_m, rho=rho)

@@ -15,7 +15,7 @@ import ctypes
 
 import numpy as np
 
-from .codegen import compile_c_source, generate_c
+from ..base.codegen import compile_c_source, generate_c
 
 KERNEL = r"""
 #include <math.h>

@@ -1,5 +1,5 @@
 """Collision avoidance for the law: perturbation (21)-(22) from the robot's collision points,
-with a joint-limit guard, and the conversion of scenario obstacles into obstacle objects.
+with a joint-limit guard.
 
 The guard: the push of (21) is an acceleration on all coordinates, so near an obstacle it can
 drive a joint through its limit (q0 starts the prismatic joint at q2 = q_min; with the literal
@@ -13,25 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .law import PlanningLaw
+from ..law.planning_law import PlanningLaw
 from . import pair_kernel
-from .obstacles import Cylinder, ObstacleSet, RevolutionSolid, Sphere
-from .scenario import ObstacleSpec
-
-
-def obstacle_from_spec(spec: ObstacleSpec):
-    """The core obstacle object of a scenario / marker obstacle."""
-    if spec.type == "sphere":
-        return Sphere(center=spec.center, radius_m=spec.radius)
-    if spec.type == "cylinder":
-        return Cylinder(center=spec.center, radius_m=spec.radius, height_m=spec.height)
-    if spec.type == "revolution":
-        return RevolutionSolid(base=spec.center, profile=spec.profile)
-    raise ValueError(f"unknown obstacle type {spec.type!r}")
-
-
-def obstacle_set(specs, safety_zone_m: float, delta_m: float, rho: float) -> ObstacleSet:
-    return ObstacleSet([obstacle_from_spec(s) for s in specs], safety_zone_m=safety_zone_m, delta_m=delta_m, rho=rho)
+from .shapes import ObstacleSet
 
 
 _KERNELS: dict[int, object] = {}

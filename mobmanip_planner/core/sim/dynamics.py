@@ -22,9 +22,9 @@ eta (q_dot = N(q) eta, so q_ddot = N eta_dot + N_dot eta):
 
 where N_dot eta = d(N(q) eta)/dq * q_dot with eta held constant, and D(q, q_dot, t) is an
 extra generalised force on the left-hand side of (8) (the disturbance of the paper's
-simulation 3, see ``core/plant.py``). The constraints A q_dot = 0 then hold by construction.
+simulation 3, see ``core/sim/plant.py``). The constraints A q_dot = 0 then hold by construction.
 
-All numeric entry points are compiled C (``core/codegen.py``); their CasADi functions are
+All numeric entry points are compiled C (``core/base/codegen.py``); their CasADi functions are
 built lazily on first use, so code that only needs the symbolic pieces (e.g. the control
 scaling (31)) pays no compile time.
 """
@@ -33,8 +33,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .codegen import CompiledFunction
-from .robot_model import RobotModel
+from ..base.codegen import CompiledFunction
+from ..model.robot_model import RobotModel
 
 
 class Dynamics:
@@ -62,7 +62,7 @@ class Dynamics:
     ``eta_dot_sx``         reduced-coordinate acceleration (function of q, eta, u, d)
 
     ``reduced_rhs_function`` is the CasADi ``Function`` (q, eta, u, d) -> (q_dot, eta_dot),
-    callable with SX/MX arguments to compose integrators (``core/plant.py`` does).
+    callable with SX/MX arguments to compose integrators (``core/sim/plant.py`` does).
 
     Compiled numeric methods: :meth:`mass_matrix`, :meth:`bias`, :meth:`controls`,
     :meth:`energy`, :meth:`reduced_rhs`, :meth:`eta_from_q_dot`.

@@ -9,7 +9,7 @@ time scale c: (3.6, 3.0) -> (2.2, 1.1) is lambda_v' = c lambda_v, lambda_l' = c^
 c = 0.61 (2.2 / 3.6 = 0.611, 1.1 / 3.0 = 0.367 = 0.61^2). This module keeps that one-parameter
 family, which preserves the shape (damping ratio) of the error dynamics (14):
 
-* :func:`largest_constant_scale` — the paper's procedure: the largest c for which (7) holds
+* ``core/gain_search.largest_constant_scale`` — the paper's procedure: the largest c for which (7) holds
   along the whole planned motion (bisection over offline runs), to be rounded down.
 * :class:`OnlineScaling` — beyond the paper: c chosen at every control step from (31) as the
   largest value in [c_min, 1] for which the planned controls of that step stay within a margin
@@ -17,11 +17,11 @@ family, which preserves the shape (damping ratio) of the error dynamics (14):
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
-from .law import Gains
+from ..law.planning_law import Gains
 
 
 def scaled_gains(nominal: Gains, c: float) -> Gains:
@@ -63,31 +63,3 @@ class OnlineScaling:
         else:
             self.c = float(np.clip(wanted, self.c - self.fall_per_s * period_s, self.c + self.rise_per_s * period_s))
         return scaled_gains(self.nominal, self.c)
-
-
-def largest_constant_scale(scenario, case, tolerance: float = 0.01, law=None) -> tuple[float, float]:
-    """The paper's procedure: the largest c in (0, 1] such that the planned controls of the
-    whole motion with ``scaled_gains(case gains, c)`` stay within the limits.
-
-    Returns (c, peak control ratio at c); (0.0, inf) when no c > ``tolerance`` keeps the
-    limits (in the paper's scene the obstacle push of (21) alone exceeds them, whatever the
-    gains). Each trial is a full offline run of the plan.
-    """
-    from .runner import run_case  # the runner builds on this module's classes
-
-    def peak(c):
-        trial = replace(case, lambda_v=case.lambda_v * c, lambda_l=case.lambda_l * c * c,
-                        control_limits=False, online_scaling=False)
-        summary = run_case(scenario, trial, law=law, kinematic=True)
-        return summary.max_control_ratio if summary.reached else np.inf
-
-    lo, hi = 0.0, 1.0
-    if peak(hi) <= 1.0:
-        return 1.0, peak(hi)
-    while hi - lo > tolerance:
-        mid = 0.5 * (lo + hi)
-        if peak(mid) <= 1.0:
-            lo = mid
-        else:
-            hi = mid
-    return (lo, peak(lo)) if lo > 0.0 else (0.0, float("inf"))

@@ -3,7 +3,7 @@
 A mobile manipulator is described once, symbolically (CasADi ``SX``), by a subclass of
 :class:`RobotModel`. The law never looks inside: it asks for f(q), A(q), N(q), B, the
 manipulability, limits and collision points, and differentiates them itself. A second robot
-is a new subclass in ``core/robots/``, nothing more.
+is a new subclass in ``core/model/``, nothing more.
 
 Notation (paper, Sec. 2): q in R^n are the generalised coordinates, m the task-space
 dimension, k the number of nonholonomic (Pfaffian) constraints, n - k the number of
@@ -82,7 +82,7 @@ class RobotModel(abc.ABC):
     def posture_term(self, q: ca.SX) -> ca.SX:
         """Small secondary term of the index (10) that makes the final configuration unique.
 
-        See ``core/index.py`` for why the index needs one. Default: none.
+        See ``core/model/index.py`` for why the index needs one. Default: none.
         """
         return ca.SX(0)
 

@@ -1,6 +1,6 @@
 """A simulated mobile manipulator (no ROS): the "true robot" the planner drives.
 
-The plant integrates the dynamics (8) in the reduced coordinates of ``core/dynamics.py``:
+The plant integrates the dynamics (8) in the reduced coordinates of ``core/sim/dynamics.py``:
 state (q, eta), q_dot = N(q) eta, so the nonholonomic constraints A(q) q_dot = 0 hold by
 construction (to rounding), and
 
@@ -9,7 +9,7 @@ construction (to rounding), and
 Integration: classical fixed-step RK4. :meth:`Plant.step` holds u constant over the whole
 call (zero-order hold) and splits ``duration_s`` into ceil(duration_s / step_s) equal
 sub-steps (exactly ``step_s`` when the duration is a multiple of it). One RK4 sub-step is one
-generated-C call (``core/codegen.py``).
+generated-C call (``core/base/codegen.py``).
 
 The disturbance D of the paper's simulation 3 (Sec. 4, "real case") enters the left-hand
 side of (8) like F; see :class:`Disturbance`. Measurement noise is optional and seeded.
@@ -24,9 +24,9 @@ from typing import Sequence
 import casadi as ca
 import numpy as np
 
-from .codegen import CompiledFunction
+from ..base.codegen import CompiledFunction
 from .dynamics import Dynamics
-from .robot_model import RobotModel
+from ..model.robot_model import RobotModel
 
 
 def actuated_mask(model: RobotModel) -> np.ndarray:

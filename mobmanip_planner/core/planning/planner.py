@@ -19,8 +19,8 @@ import numpy as np
 
 from .global_layer import (StallDetector, TargetTrajectory, end_effector_waypoints, floor_discs,
                            route_platform)
-from .integrator import rk4_step
-from .law import Gains, PlanningLaw
+from ..base.integrator import rk4_step
+from ..law.planning_law import Gains, PlanningLaw
 
 
 class State:
@@ -59,7 +59,7 @@ class TrackingGains:
 
 @dataclass(frozen=True)
 class GlobalLayerSettings:
-    """Escape from stops short of the goal (``core/global_layer.py``)."""
+    """Escape from stops short of the goal (``core/planning/global_layer.py``)."""
 
     enabled: bool = True
     kick_accel: float = 0.5          # magnitude of the random acceleration kick (SI units)

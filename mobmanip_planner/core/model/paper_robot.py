@@ -13,19 +13,15 @@ import casadi as ca
 import numpy as np
 import yaml
 
-from ..robot_model import CollisionGeometry, RobotModel
+from ..base.paths import config_dir
+from .robot_model import CollisionGeometry, RobotModel
 
 GRAVITY_M_S2 = 9.81
-DEFAULT_CONFIG = Path(__file__).resolve().parents[3] / "config" / "paper_robot.yaml"
 
 
 def default_config_path() -> Path:
     """``config/paper_robot.yaml`` of the source tree, or of the installed share folder."""
-    if DEFAULT_CONFIG.exists():
-        return DEFAULT_CONFIG
-    from ..scenario import installed_config_dir  # installed with colcon / pip
-
-    return installed_config_dir() / "paper_robot.yaml"
+    return config_dir() / "paper_robot.yaml"
 
 
 @dataclass(frozen=True)

@@ -33,10 +33,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .codegen import CompiledFunction
-from .integrator import rk4_step
-from .index import JointLimitPenalty, performance_index
-from .robot_model import RobotModel
+from ..base.codegen import CompiledFunction
+from ..base.integrator import rk4_step
+from ..model.index import JointLimitPenalty, performance_index
+from ..model.robot_model import RobotModel
 
 
 @dataclass(frozen=True)

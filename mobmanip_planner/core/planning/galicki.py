@@ -16,8 +16,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .codegen import CompiledFunction
-from .law import PlanningLaw
+from ..base.codegen import CompiledFunction
+from ..law.planning_law import PlanningLaw
 
 
 class GalickiController:

@@ -1,0 +1,62 @@
+"""The factories: a scenario's case -> the law, the planner with its strategies, the plant.
+
+The one place where core objects are put together; the offline runner (``runner.py``) and the
+ROS nodes both build through it, so an offline run and a live run use the same objects.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+from .io.scenario import Case, Scenario, obstacle_set
+from .law.planning_law import Gains, PlanningLaw
+from .model.paper_robot import PaperRobot
+from .obstacles.avoidance import Avoidance
+from .planning.galicki import GalickiController
+from .planning.planner import GlobalLayerSettings, Planner
+from .planning.scaling import OnlineScaling
+from .sim.dynamics import Dynamics
+from .sim.plant import Disturbance, MeasurementNoise, Plant
+
+__all__ = ["paper_robot_law", "dynamics_of", "build_planner", "build_plant", "obstacle_set", "SIM3_NOISE"]
+
+
+@lru_cache(maxsize=None)
+def paper_robot_law() -> PlanningLaw:
+    """The paper robot's compiled law (built once per process; C code cached on disk)."""
+    return PlanningLaw(PaperRobot())
+
+
+@lru_cache(maxsize=None)
+def dynamics_of(law: PlanningLaw) -> Dynamics:
+    """The compiled dynamics (8) of a law's robot (built once per process)."""
+    return Dynamics(law.model)
+
+
+#: measurement noise of simulation 3 (the paper gives none): 1 mm / 1 mrad, 5 mm/s / 5 mrad/s
+SIM3_NOISE = MeasurementNoise(position_std=1e-3, velocity_std=5e-3, seed=3)
+
+
+def build_planner(scenario: Scenario, case: Case, law: PlanningLaw | None = None) -> Planner:
+    """The planner of a case: law (26), gains, controls (29), obstacles, limits."""
+    law = law or paper_robot_law()
+    gains = Gains.uniform(law.model, case.lambda_v, case.lambda_l, case.lambda_ll)
+    planner = Planner(law, gains, dynamics=dynamics_of(law), control_rate_hz=case.control_rate_hz,
+                      time_limit_s=case.time_limit_s, clip_controls=case.control_limits,
+                      global_layer=GlobalLayerSettings(enabled=case.global_layer))
+    planner.obstacle_specs = scenario.obstacles if case.collision_avoidance else ()
+    if case.controller == "galicki":
+        planner.galicki = GalickiController(law, case.sigma, case.mu, case.alpha)
+    elif case.online_scaling:
+        planner.scaling = OnlineScaling(gains)
+    if case.collision_avoidance and scenario.obstacles:
+        planner.perturbation = Avoidance(law, obstacle_set(scenario.obstacles, scenario.safety_zone,
+                                                           scenario.delta, case.rho))
+    return planner
+
+
+def build_plant(case: Case, law: PlanningLaw | None = None) -> Plant:
+    """The simulated plant of a case: dynamics (8), disturbance and noise of simulation 3."""
+    law = law or paper_robot_law()
+    return Plant(law.model, dynamics_of(law), step_s=case.plant_step_s,
+                 disturbance=Disturbance() if case.disturbance else None,
+                 noise=SIM3_NOISE if case.noise else None, saturate=case.control_limits)
