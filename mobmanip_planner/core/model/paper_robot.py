@@ -198,6 +198,10 @@ class PaperRobot(RobotModel):
     def platform_half_width(self):
         return float(max(abs(y) for y in self.params.body_y_m))
 
+    def platform_box_m(self):
+        p = self.params
+        return (float(p.body_x_m[0]), float(p.body_x_m[1])), (float(p.body_y_m[0]), float(p.body_y_m[1]))
+
     def platform_top_m(self):
         return float(self.params.body_z_m[1])
 

@@ -99,6 +99,12 @@ class RobotModel(abc.ABC):
         """Half the platform's width across its direction of travel (global layer)."""
         return self.footprint_radius()
 
+    def platform_box_m(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The platform's footprint as a box in its own frame: ((x_min, x_max), (y_min, y_max)),
+        x forward from the axle midpoint (route planning). Default: the footprint disc's square."""
+        r = self.footprint_radius()
+        return (-r, r), (-r, r)
+
     def platform_top_m(self) -> float:
         """Height of the platform's top: obstacles above it can only meet the arm."""
         return 0.0

@@ -1,0 +1,54 @@
+"""The planner's settings, in sections (each settable from a scenario case, ``msg_docs/scenario.md``).
+
+All are frozen dataclasses with SI units; :mod:`..io.scenario` fills them from a case's nested
+sections (``stop:``, ``tracking:``, ``route:``), field by field.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class StopCriterion:
+    """The task is reached when the planned end-effector error and joint speed are below
+    these tolerances and the measured end-effector error is below ``tracking_tolerance_m``,
+    all of them for ``dwell_s`` without interruption."""
+
+    position_tolerance_m: float = 1e-3
+    speed_tolerance: float = 1e-2          # |q_dot| (mixed units: m/s and rad/s)
+    tracking_tolerance_m: float = 5e-3
+    dwell_s: float = 0.3                   # ... continuously for this long (noisy measurements)
+
+
+@dataclass(frozen=True)
+class TrackingGains:
+    """PD feedback on the actuated coordinates, as accelerations: Kp (1/s^2), Kd (1/s), and the
+    divergence between measured and planned state beyond which the plan restarts from the
+    measured state (honest tracking)."""
+
+    kp: float = 400.0
+    kd: float = 40.0
+    replan_end_effector_m: float = 0.05    # |f(q_measured) - f(q_planned)|
+    replan_base_m: float = 0.05            # platform position error
+    replan_heading_rad: float = 0.1        # platform heading error
+
+
+@dataclass(frozen=True)
+class RouteSettings:
+    """Route planning before the motion (``route_planner.py``): when the direct motion of law
+    (26) is not free, a route of the whole robot around the obstacles, walked as fast as the
+    control limits allow; kicks and re-plans when a motion stalls."""
+
+    enabled: bool = True
+    footprint_margin_m: float = 0.10       # clearance of the platform's box to floor obstacles
+    arm_clearance_m: float = 0.10          # end-effector path above/beside arm-level obstacles
+    planning_time_s: float = 0.5           # OMPL's time budget for one route
+    max_routes: int = 3                    # re-plans after a stall before `stuck`
+    stall_window_s: float = 2.0            # no progress for this long is a stall
+    stall_progress_m: float = 0.02
+    kick_accel: float = 0.5                # random acceleration kick (SI units), first remedy
+    kick_duration_s: float = 0.5
+    max_path_speed_m_s: float = 0.8        # ceiling of the route's speed (time law from the limits below it)
+    path_accel_m_s2: float = 0.4           # ceiling of its acceleration
+    control_headroom: float = 0.85         # the route slows down when planned controls pass this share of a limit
+    seed: int = 0
