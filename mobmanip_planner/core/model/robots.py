@@ -1,0 +1,106 @@
+"""The robots a scenario can name: ``robot: paper`` (default), ``robot: tiago``, or a robot file.
+
+One call for the wiring: :func:`robot_model` turns the scenario's ``robot`` value into a
+:class:`RobotModel`, :func:`home_configuration` gives the start q when a scenario omits
+``start_q`` (the robot's home posture at the world origin, heading +x).
+
+* ``paper``: the hand-written model of Sec. 4 (``paper_robot.py``); its URDF path
+  (``config/robots/paper.yaml``) is equivalent and used by the tests.
+* ``tiago`` (or any other name): ``config/robots/<name>.yaml``.
+* a path to a robot file (``*.yaml``), relative to the working directory.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from ..base.errors import InputError
+from ..base.paths import config_dir
+from .robot_model import RobotModel
+
+#: the scenario's default ``robot``
+DEFAULT_ROBOT = "paper"
+
+
+def robots_dir() -> Path:
+    """``config/robots/`` of the source tree or of the install."""
+    return config_dir() / "robots"
+
+
+def robot_names() -> tuple[str, ...]:
+    """Names accepted besides a path: ``paper`` and every ``config/robots/<name>.yaml``."""
+    return tuple(sorted({DEFAULT_ROBOT, *(p.stem for p in robots_dir().glob("*.yaml"))}))
+
+
+def robot_file_path(name_or_path: str | Path) -> Path | None:
+    """The robot file of a name or path; None for the hand-written paper robot."""
+    text = str(name_or_path)
+    if text == DEFAULT_ROBOT:
+        return None
+    candidate = Path(text).expanduser()
+    if candidate.suffix in (".yaml", ".yml"):
+        if not candidate.is_file():
+            raise InputError(f"robot: {text!r}: no such robot file")
+        return candidate.resolve()
+    named = robots_dir() / f"{text}.yaml"
+    if not named.is_file():
+        raise InputError(f"robot: {text!r}: unknown robot; use one of {list(robot_names())} or a path to a robot file")
+    return named
+
+
+@lru_cache(maxsize=None)
+def _cached(key: str) -> RobotModel:
+    path = robot_file_path(key)
+    if path is None:
+        from .paper_robot import PaperRobot
+
+        return PaperRobot()
+    from .urdf_robot import UrdfRobot
+
+    return UrdfRobot(path)
+
+
+def robot_model(name_or_path: str | Path = DEFAULT_ROBOT) -> RobotModel:
+    """The :class:`RobotModel` of ``paper``, ``tiago``, another ``config/robots/`` name, or a
+    robot-file path (one instance per process and name: the law's compiled code is keyed on it)."""
+    path = robot_file_path(name_or_path)
+    return _cached(DEFAULT_ROBOT if path is None else str(path))
+
+
+def home_configuration(model: RobotModel) -> np.ndarray:
+    """q of the robot's home posture at the world origin, heading +x.
+
+    The robot file's ``home`` values for the planned joints; a joint without one sits at 0,
+    or at the middle of its limits when 0 lies outside them. The paper robot: the paper's q0
+    arm posture (q2 = 0.5, q3 = 0.3)."""
+    q = np.zeros(model.n)
+    rf = getattr(model, "robot_file", None)
+    if rf is None:  # the hand-written paper robot: q0 of Sec. 4 without the platform heading
+        q[5:] = (0.0, 0.5, 0.3)
+        return q
+    for i in range(5, model.n):
+        name = model.joint_names[i]
+        lo, hi = model.q_min[i], model.q_max[i]
+        value = float(rf.home.get(name, 0.0))
+        if name not in rf.home and not lo <= value <= hi:
+            value = 0.5 * (lo + hi)
+        if not lo <= value <= hi:
+            raise InputError(f"robot file {rf.path}: home.{name} = {value} lies outside its limits [{lo}, {hi}]")
+        q[i] = value
+    unknown = set(rf.home) - set(model.joint_names[5:])
+    if unknown:
+        raise InputError(f"robot file {rf.path}: home names joints that are not planned: {sorted(unknown)}")
+    return q
+
+
+def robot_urdf(model: RobotModel) -> str:
+    """The URDF text of a model (for ``/robot_description``): the robot file's URDF, or the
+    generated paper-robot URDF."""
+    text = getattr(model, "urdf_text", None)
+    if text is not None:
+        return text
+    from ...description.paper_urdf import paper_robot_urdf
+
+    return paper_robot_urdf(getattr(model, "params", None))
