@@ -1,0 +1,90 @@
+"""The paper robot through the URDF path (config/robots/paper.yaml: the generated URDF read by
+adam) against the hand-written model of Sec. 4: f, A, N, M and F of (8) to 1e-9."""
+import casadi as ca
+import numpy as np
+import pytest
+
+from mobmanip_planner.core.model.paper_robot import PaperRobot
+from mobmanip_planner.core.model.robots import home_configuration, robot_file_path, robot_model
+from mobmanip_planner.core.model.urdf_robot import UrdfRobot
+from mobmanip_planner.core.sim.dynamics import Dynamics
+
+TOL = 1e-9
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20161)
+
+
+@pytest.fixture(scope="module")
+def pair():
+    return PaperRobot(), UrdfRobot(robot_file_path("config/robots/paper.yaml"))
+
+
+@pytest.fixture(scope="module")
+def functions(pair):
+    """(hand-written, URDF) CasADi functions q, q_dot -> (f, A, N, M, F, w)."""
+    out = []
+    for model in pair:
+        dyn = Dynamics(model, include_friction=False, compile_c=False)
+        q, qd = dyn.q, dyn.q_dot
+        out.append(ca.Function("all", [q, qd], [model.end_effector(q), model.pfaffian(q), model.null_space(q),
+                                                dyn.M_sx, dyn.F_sx, model.manipulability(q)]))
+    return out
+
+
+def random_state(rng, model):
+    lo = np.where(np.isfinite(model.q_min), model.q_min, -5.0)
+    hi = np.where(np.isfinite(model.q_max), model.q_max, 5.0)
+    return rng.uniform(lo, hi), rng.uniform(-2.0, 2.0, model.n)
+
+
+def test_urdf_robot_has_the_paper_robots_names_limits_and_inputs(pair):
+    hand, urdf = pair
+    assert urdf.joint_names == hand.joint_names
+    assert urdf.actuator_names == hand.actuator_names
+    assert urdf.free_columns == hand.free_columns
+    np.testing.assert_array_equal(urdf.q_min, hand.q_min)
+    np.testing.assert_array_equal(urdf.q_max, hand.q_max)
+    np.testing.assert_array_equal(urdf.u_min, hand.u_min)
+    np.testing.assert_array_equal(urdf.u_max, hand.u_max)
+    np.testing.assert_array_equal(urdf.input_matrix(), hand.input_matrix())
+    p = hand.params
+    assert (urdf.wheel_radius_m, urdf.half_track_m) == pytest.approx((p.r, p.a), abs=1e-15)
+
+
+@pytest.mark.parametrize("index, name", list(enumerate(["f(q)", "A(q)", "N(q)", "M(q)", "F(q, q_dot)"])))
+def test_urdf_path_equals_the_hand_written_model_at_random_states(functions, pair, rng, index, name):
+    """200 random states: each of f, A, N, M, F (8) equal to 1e-9 (absolute, SI units)."""
+    hand_fn, urdf_fn = functions
+    worst = 0.0
+    for _ in range(200):
+        q, qd = random_state(rng, pair[0])
+        a, b = np.array(hand_fn(q, qd)[index]), np.array(urdf_fn(q, qd)[index])
+        worst = max(worst, float(np.max(np.abs(a - b))))
+    assert worst <= TOL, f"{name}: max |hand-written - URDF| = {worst:.3e}"
+
+
+def test_urdf_manipulability_is_w_r_where_the_arm_is_below_horizontal(functions, pair, rng):
+    """sqrt(det(J J^T)) of the relative position Jacobian = l3 sin q3 (l2 + l3 cos q3) for q3 in (0, pi)."""
+    hand_fn, urdf_fn = functions
+    for _ in range(100):
+        q, qd = random_state(rng, pair[0])
+        q[7] = rng.uniform(0.05, np.pi - 0.05)
+        assert float(urdf_fn(q, qd)[5]) == pytest.approx(float(hand_fn(q, qd)[5]), abs=TOL)
+
+
+def test_factory_names_and_home_configuration():
+    assert isinstance(robot_model("paper"), PaperRobot)
+    assert robot_model("paper") is robot_model("paper")
+    model = UrdfRobot(robot_file_path("config/robots/paper.yaml"))
+    np.testing.assert_array_equal(home_configuration(model), [0, 0, 0, 0, 0, 0.0, 0.5, 0.3])
+    np.testing.assert_array_equal(home_configuration(PaperRobot()), [0, 0, 0, 0, 0, 0.0, 0.5, 0.3])
+
+
+def test_unknown_robot_is_an_input_error():
+    from mobmanip_planner.core.base.errors import InputError
+
+    with pytest.raises(InputError, match="unknown robot"):
+        robot_model("no_such_robot")
