@@ -1,4 +1,4 @@
-"""The RK4 plant: conservation laws, constraints, disturbance, saturation, noise.
+"""The RK4 plant: conservation laws, constraints, disturbance, saturation, noise, end stops, faults.
 
 Energies, constraint matrices and the disturbance are recomputed here from the model
 (plain CasADi) and from the paper's formula, not taken from the plant.
@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from mobmanip_planner.core.sim.dynamics import Dynamics
-from mobmanip_planner.core.sim.plant import Disturbance, MeasurementNoise, Plant, actuated_mask
+from mobmanip_planner.core.sim.plant import (Disturbance, MeasurementNoise, Plant, PlantDiverged, PlantFault,
+                                             PlantInputFault, actuated_mask)
 from mobmanip_planner.core.model.paper_robot import PaperRobot
 
 G = 9.81
@@ -27,14 +28,15 @@ def dyn(robot):
     return Dynamics(robot, include_friction=False)
 
 
+# the conservation tests need the free dynamics (8): end stops off (an inelastic stop dissipates)
 @pytest.fixture(scope="module")
 def plant(robot, dyn):
-    return Plant(robot, dyn, step_s=0.001)
+    return Plant(robot, dyn, step_s=0.001, end_stops=False)
 
 
 @pytest.fixture(scope="module")
 def disturbed(robot, dyn):
-    return Plant(robot, dyn, step_s=0.001, disturbance=Disturbance())
+    return Plant(robot, dyn, step_s=0.001, disturbance=Disturbance(), end_stops=False)
 
 
 #: for finite differences of the energy: a smoother Coulomb term than the default
@@ -46,7 +48,7 @@ SMOOTH_STEP_S = 0.00025
 
 @pytest.fixture(scope="module")
 def smooth_disturbed(robot, dyn):
-    return Plant(robot, dyn, step_s=SMOOTH_STEP_S, disturbance=SMOOTH)
+    return Plant(robot, dyn, step_s=SMOOTH_STEP_S, disturbance=SMOOTH, end_stops=False)
 
 
 @pytest.fixture(scope="module")
@@ -242,3 +244,74 @@ def test_measurement_noise_seeded(robot, dyn):
     np.testing.assert_array_equal(p1.measure()[0], m1[0][0])
     q, q_dot = Plant(robot, dyn).measure()
     np.testing.assert_array_equal(q, np.zeros(8))
+
+
+# --- the plant never runs away: end stops, torque ceiling, faults -------------------------
+@pytest.fixture(scope="module")
+def sim3_plant(robot):
+    """Simulation 3's plant (friction, disturbance), with its end stops."""
+    return Plant(robot, Dynamics(robot), step_s=0.002, disturbance=Disturbance())
+
+
+def test_end_stops_are_the_arm_joints(sim3_plant, robot):
+    assert [(i, lo, hi) for i, _, lo, hi, _ in sim3_plant.stops] == [
+        (i, robot.q_min[i], robot.q_max[i]) for i in (5, 6, 7)]
+
+
+@pytest.mark.parametrize("u, joint, side", [
+    ([0, 0, 0, 0, 0], 6, "min"),            # u4 = 0: the arm falls onto the lower stop of q2
+    ([0, 0, 0, 450, 0], 6, "max"),          # full prismatic force upwards: q2 against its upper stop
+    ([0, 0, 30, 450, 0], 5, "max"),         # full joint-1 torque: the arm yaw against +pi
+    ([0, 0, 0, 450, 20], 7, "min"),         # full joint-3 torque (B column -1): q3 against -pi/2
+])
+def test_pushing_into_a_limit_never_passes_it(sim3_plant, robot, model_fns, u, joint, side):
+    """Like simulation 3 (disturbance, friction) but with a constant control that drives one
+    joint into its stop for 4 s: the joint stays within 1e-6 of the limit, comes to rest
+    there, and the nonholonomic constraints still hold."""
+    _, A = model_fns
+    limit = robot.q_min[joint] if side == "min" else robot.q_max[joint]
+    q = Q0.copy()
+    q[5] = 0.5 if joint == 5 else 0.0
+    q[7] = -1.0 if joint == 7 else q[7]     # link 3 raised: the torque beats gravity from there
+    sim3_plant.reset(q, np.array([0.3, 0.2, 0.0, 0.0, 0.0]))
+    before = sim3_plant.stop_count
+    worst = -np.inf
+    for _ in range(400):
+        s = sim3_plant.step(u, 0.01)
+        beyond = (limit - s.q[joint]) if side == "min" else (s.q[joint] - limit)
+        worst = max(worst, beyond)
+        assert np.all(s.q[5:] >= robot.q_min[5:] - 1e-6) and np.all(s.q[5:] <= robot.q_max[5:] + 1e-6)
+        assert np.abs(A(s.q) @ s.q_dot).max() < 1e-9
+    assert worst <= 1e-6
+    assert s.q[joint] == pytest.approx(limit, abs=1e-6)      # it did reach the stop ...
+    assert abs(s.q_dot[joint]) < 0.05                        # ... and rests there (disturbance aside)
+    assert sim3_plant.stop_count > before
+
+
+def test_without_end_stops_the_same_push_passes_the_limit(robot, dyn):
+    """The check above can fail: the free dynamics pass the stop."""
+    free = Plant(robot, dyn, step_s=0.002, end_stops=False)
+    free.reset(Q0)
+    for _ in range(100):
+        s = free.step(np.zeros(5), 0.01)
+    assert s.q[6] < robot.q_min[6] - 0.1
+
+
+def test_torques_saturate_at_the_physical_ceiling_even_unsaturated(robot, dyn):
+    free = Plant(robot, dyn, saturate=False)
+    free.reset(Q0)
+    free.step([1e300, -1e300, 1e300, 1e300, -1e300], 0.01)
+    np.testing.assert_array_equal(free.last_u_applied, [250.0, -250.0, 300.0, 4500.0, -180.0])
+
+
+def test_non_finite_input_and_divergence_are_plant_faults(robot, dyn, plant):
+    plant.reset(Q0)
+    with pytest.raises(PlantInputFault, match="finite"):
+        plant.step([np.nan, 0, 0, 0, 0], 0.01)
+    with pytest.raises(PlantInputFault):
+        plant.step([0, 0, 0], 0.01)
+    fast = Plant(robot, dyn, step_s=0.001, max_speed=5.0, end_stops=False)
+    fast.reset(Q0, np.array([0.0, 0.0, 6.0, 0.0, 0.0]))            # arm yaw at 6 rad/s
+    with pytest.raises(PlantDiverged, match="arm_joint1") as info:
+        fast.step(np.zeros(5), 0.01)
+    assert isinstance(info.value, PlantFault) and isinstance(info.value, FloatingPointError)

@@ -14,6 +14,11 @@ Messages are built and CDR-serialised with the ``rosbags`` typestore for ROS 2 J
 this module imports neither rclpy nor any generated ``*_msgs`` package. Timestamps are
 simulated time: ``t_s`` (float seconds) becomes the MCAP ``log_time``/``publish_time`` in
 nanoseconds and the message's ``header.stamp``.
+
+Crash safety: the writer ends its chunk and flushes the file every ``flush_period_s`` of wall
+time (0.25 s), so a recorder killed with SIGKILL loses at most that much; the data written
+before is recovered by :func:`read_run` / :func:`scan_mcap`, which read a file without its
+summary (a run that never finished) with ``mcap``'s stream reader and say what was lost.
 """
 
 from __future__ import annotations
@@ -21,7 +26,8 @@ from __future__ import annotations
 import math
 import os
 import struct
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -33,9 +39,19 @@ __all__ = [
     "MarkerSpec",
     "MARKER_TYPES",
     "RunRecorder",
+    "RecordingError",
+    "McapScan",
     "read_run",
+    "read_run_report",
+    "scan_mcap",
     "typestore",
 ]
+
+_MAGIC = b"\x89MCAP0\r\n"
+
+
+class RecordingError(ValueError):
+    """A file that is not a readable recording (empty, not MCAP, nothing recoverable)."""
 
 _NS_PER_S = 1_000_000_000
 
@@ -147,6 +163,7 @@ _TIME = struct.Struct("<iI")
 _I32X3 = struct.Struct("<iii")
 _F64X3 = struct.Struct("<3d")
 _F64X7 = struct.Struct("<7d")
+_F64X4 = struct.Struct("<4d")
 _F32X4 = struct.Struct("<4f")
 _ZEROS = bytes(8)
 
@@ -259,10 +276,11 @@ class RunRecorder:
         path: str | os.PathLike,
         world_frame: str = "world",
         *,
-        latched_topics: Iterable[str] = ("/obstacles",),
+        latched_topics: Iterable[str] = ("/obstacles", "/robot_description"),
         compression: str = "zstd",
         chunk_size: int = 1 << 20,
         metadata: Mapping[str, str] | None = None,
+        flush_period_s: float | None = 0.25,
     ) -> None:
         from mcap.writer import CompressionType, Writer
 
@@ -295,6 +313,10 @@ class RunRecorder:
         self._frame_cache: dict[str | None, bytes] = {}
         self.message_count = 0
         self._closed = False
+        # end the chunk and flush every flush_period_s of wall time (loss on SIGKILL)
+        self.flush_period_s = flush_period_s
+        self.flush_count = 0
+        self._next_flush = time.monotonic() + flush_period_s if flush_period_s else math.inf
 
     # -- context manager -------------------------------------------------------------
     def __enter__(self) -> "RunRecorder":
@@ -337,6 +359,18 @@ class RunRecorder:
         self._seq[cid] = seq + 1
         self._writer.add_message(channel_id=cid, log_time=ns, data=data, publish_time=ns, sequence=seq)
         self.message_count += 1
+        if self.message_count & 15 == 0 and time.monotonic() >= self._next_flush:
+            self.flush()
+
+    def flush(self) -> None:
+        """End the current chunk and hand everything written so far to the operating system
+        (what is flushed survives a SIGKILL of the process)."""
+        if self._closed:
+            return
+        self._writer.flush()
+        self.flush_count += 1
+        if self.flush_period_s:
+            self._next_flush = time.monotonic() + self.flush_period_s
 
     def write_raw(
         self, topic: str, typename: str, t_s: float, data: bytes | bytearray | memoryview, msgdef: str | None = None
@@ -492,6 +526,29 @@ class RunRecorder:
             _str(b, str(v))
         self._put(topic, "diagnostic_msgs/msg/DiagnosticStatus", ns, b)
 
+    def string(self, topic: str, t_s: float, text: str) -> None:
+        """std_msgs/msg/String (e.g. the URDF on ``/robot_description``)."""
+        ns = _to_ns(t_s)
+        b = bytearray(_ENCAP)
+        _str(b, str(text))
+        self._put(topic, "std_msgs/msg/String", ns, b)
+
+    def tf(self, topic: str, t_s: float,
+           transforms: Iterable[tuple[str, str, Sequence[float], Sequence[float]]]) -> None:
+        """tf2_msgs/msg/TFMessage: ``(parent, child, (x, y, z), (qx, qy, qz, qw))`` per transform,
+        each stamped ``t_s`` (``parent`` None: the world frame)."""
+        ns = _to_ns(t_s)
+        transforms = list(transforms)
+        b = bytearray(_ENCAP)
+        b += _U32.pack(len(transforms))
+        for parent, child, xyz, quat in transforms:
+            self._header(b, ns, parent)
+            _str(b, str(child))
+            _pad(b, 8)
+            b += _F64X3.pack(*(float(v) for v in xyz))
+            b += _F64X4.pack(*(float(v) for v in quat))
+        self._put(topic, "tf2_msgs/msg/TFMessage", ns, b)
+
     def close(self) -> None:
         """Write the summary and footer and close the file (idempotent)."""
         if self._closed:
@@ -528,13 +585,132 @@ def read_run(path: str | os.PathLike, topics: Iterable[str] | None = None) -> di
     ``AnyReader``), so fields are attributes named as in the ``.msg`` files
     (``msg.position``, ``msg.header.stamp.sec``); numeric arrays come back as numpy arrays.
     ``path`` is a bare ``.mcap`` file or a rosbag2 directory with ``metadata.yaml``.
-    ``topics`` restricts the result to those topics.
+    ``topics`` restricts the result to those topics. A file without its summary (a writer
+    that crashed or was killed) is salvaged: see :func:`read_run_report`, which also says
+    what was lost. An empty or non-MCAP file raises :class:`RecordingError`.
     """
+    return read_run_report(path, topics)[0]
+
+
+@dataclass
+class McapScan:
+    """What a stream scan of an MCAP file recovered (:func:`scan_mcap`)."""
+
+    path: Path
+    complete: bool                       # summary and footer present: nothing lost
+    schemas: dict = field(default_factory=dict)      # id -> mcap Schema record
+    channels: dict = field(default_factory=dict)     # id -> mcap Channel record
+    messages: list = field(default_factory=list)     # mcap Message records, log-time order
+    size_bytes: int = 0
+    readable_bytes: int = 0              # bytes up to the end of the last complete record
+    problem: str = ""                    # why the scan stopped early
+
+    @property
+    def lost(self) -> str:
+        """One line on what is missing ('' for a complete file)."""
+        if self.complete:
+            return ""
+        span = ""
+        if self.messages:
+            span = f" up to t = {self.messages[-1].log_time / _NS_PER_S:.3f} s"
+        return (f"{self.path}: incomplete recording (no summary: the writer did not finish; {self.problem}); "
+                f"recovered {len(self.messages)} messages{span}, "
+                f"{self.size_bytes - self.readable_bytes} trailing bytes unreadable")
+
+
+def _check_magic(path: Path) -> int:
+    """Size of the file; :class:`RecordingError` when it is empty or not MCAP."""
+    try:
+        size = path.stat().st_size
+        with open(path, "rb") as f:
+            head = f.read(len(_MAGIC))
+    except OSError as exc:
+        raise RecordingError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if size == 0:
+        raise RecordingError(f"{path}: empty file, not an MCAP recording")
+    if head != _MAGIC[:len(head)] or len(head) < len(_MAGIC):
+        if head == _MAGIC[:len(head)]:
+            raise RecordingError(f"{path}: only {size} bytes, nothing recorded")
+        raise RecordingError(f"{path}: not an MCAP file (starts with {head[:8]!r})")
+    return size
+
+
+def scan_mcap(path: str | os.PathLike) -> McapScan:
+    """Read every record an MCAP file still holds, in file order, with ``mcap``'s stream reader
+    (no summary needed): a crashed or truncated file yields what precedes the damage."""
+    from mcap.records import Channel, Footer, Message, Schema
+    from mcap.stream_reader import StreamReader
+
+    path = Path(path)
+    size = _check_magic(path)
+    scan = McapScan(path=path, complete=False, size_bytes=size)
+    with open(path, "rb") as f:
+        reader = StreamReader(f, record_size_limit=size)
+        try:
+            for record in reader.records:
+                if isinstance(record, Message):
+                    scan.messages.append(record)
+                elif isinstance(record, Schema):
+                    scan.schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    scan.channels[record.id] = record
+                elif isinstance(record, Footer):
+                    scan.complete = True
+                scan.readable_bytes = f.tell()
+        except Exception as exc:  # noqa: BLE001 - any damage ends the scan; what came before is kept
+            scan.problem = f"stopped at byte {scan.readable_bytes}: {type(exc).__name__}"
+    if scan.complete:
+        scan.readable_bytes = size
+    elif not scan.problem:
+        scan.problem = "no footer"
+    scan.messages.sort(key=lambda m: m.log_time)
+    return scan
+
+
+def read_run_report(path: str | os.PathLike, topics: Iterable[str] | None = None
+                    ) -> tuple[dict[str, list[tuple[float, object]]], str]:
+    """:func:`read_run` and one line on what was lost ('' when the file is complete)."""
+    path = Path(path)
+    wanted = None if topics is None else set(topics)
+    if path.is_dir():
+        return _read_any(path, wanted), ""
+    _check_magic(path)
+    try:
+        return _read_any(path, wanted), ""
+    except Exception:  # noqa: BLE001 - no summary or a damaged index: salvage with the stream reader
+        pass
+    scan = scan_mcap(path)
+    out: dict[str, list[tuple[float, object]]] = {}
+    channels = {cid: ch for cid, ch in scan.channels.items() if wanted is None or ch.topic in wanted}
+    for ch in channels.values():
+        out.setdefault(ch.topic, [])
+    ts = typestore()
+    skipped: dict[str, int] = {}
+    for message in scan.messages:
+        ch = channels.get(message.channel_id)
+        if ch is None:
+            continue
+        schema = scan.schemas.get(ch.schema_id)
+        typename = schema.name if schema is not None else ""
+        try:
+            msg = ts.deserialize_cdr(bytes(message.data), typename)
+        except Exception:  # noqa: BLE001 - unknown type or damaged bytes
+            skipped[ch.topic] = skipped.get(ch.topic, 0) + 1
+            continue
+        out[ch.topic].append((message.log_time / _NS_PER_S, msg))
+    lost = scan.lost
+    if skipped:
+        lost += "; undecodable: " + ", ".join(f"{t} {n}" for t, n in sorted(skipped.items()))
+    if not scan.messages and not scan.complete:
+        raise RecordingError(f"{lost}: nothing to read")
+    return out, lost
+
+
+def _read_any(path: Path, wanted) -> dict[str, list[tuple[float, object]]]:
     from rosbags.highlevel import AnyReader
 
-    wanted = None if topics is None else set(topics)
     out: dict[str, list[tuple[float, object]]] = {}
-    with AnyReader([Path(path)], default_typestore=typestore()) as reader:
+    with AnyReader([path], default_typestore=typestore()) as reader:
         conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
         for c in conns:
             out.setdefault(c.topic, [])

@@ -114,6 +114,20 @@ class RobotModel(abc.ABC):
         index prefers (global layer: where the platform must stand to reach a goal)."""
         return 0.0
 
+    def end_effector_height_range(self) -> tuple[float, float]:
+        """(z_min, z_max): the lowest and highest end-effector height any configuration
+        within the joint limits reaches (feasibility of a goal, ``core/planning/feasibility.py``).
+
+        Computed from f(q): the height over a grid of the limited coordinates (unlimited ones
+        other than the planar base pose sampled over one turn), each extreme then refined by a
+        bounded quasi-Newton search (L-BFGS-B) from the best grid point. Cached per model.
+        """
+        cached = getattr(self, "_height_range_cache", None)
+        if cached is None:
+            cached = _height_range(self)
+            self._height_range_cache = cached
+        return cached
+
     # --- dynamics (8) ------------------------------------------------------------------
     @abc.abstractmethod
     def kinetic_energy(self, q: ca.SX, q_dot: ca.SX) -> ca.SX:
@@ -126,3 +140,55 @@ class RobotModel(abc.ABC):
     def friction(self, q_dot: ca.SX) -> ca.SX:
         """Nominal friction forces of the model, part of F in (8). Default: none."""
         return ca.SX.zeros(self.n)
+
+
+def _height_range(model: RobotModel, grid_points: int = 20000) -> tuple[float, float]:
+    """Extremes of the end-effector height f_z(q) over the joint-limit box (see
+    :meth:`RobotModel.end_effector_height_range`). The planar base pose (the first three
+    coordinates of a mobile manipulator) does not change the height and is held at 0."""
+    from scipy.optimize import minimize
+
+    n = model.n
+    q = ca.SX.sym("q", n)
+    z = model.end_effector(q)[model.m - 1]
+    z_fn = ca.Function("ee_height", [q], [z, ca.gradient(z, q)])
+    lo = np.asarray(model.q_min, dtype=float).copy()
+    hi = np.asarray(model.q_max, dtype=float).copy()
+    depends = [i for i in range(n) if ca.depends_on(z, q[i])]
+    free = []
+    for i in depends:
+        if not np.isfinite(lo[i]) or not np.isfinite(hi[i]):
+            lo[i], hi[i] = -np.pi, np.pi   # an unlimited coordinate the height depends on: a turning joint
+        free.append(i)
+    base = np.zeros(n)
+    for i in range(n):
+        if i not in free and np.isfinite(lo[i]) and np.isfinite(hi[i]):
+            base[i] = 0.5 * (lo[i] + hi[i])
+        elif i not in free:
+            base[i] = 0.0 if not np.isfinite(lo[i]) else lo[i]
+    if not free:
+        value = float(z_fn(base)[0])
+        return value, value
+    per_axis = max(3, int(round(grid_points ** (1.0 / len(free)))))
+    axes = [np.linspace(lo[i], hi[i], per_axis) for i in free]
+    mesh = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(free))
+    Q = np.tile(base, (mesh.shape[0], 1))
+    Q[:, free] = mesh
+    values = np.asarray(z_fn.map(Q.shape[0])(Q.T)[0]).reshape(-1)
+    bounds = [(lo[i], hi[i]) for i in free]
+
+    def extreme(sign: float, start: np.ndarray) -> float:
+        def objective(x):
+            qq = base.copy()
+            qq[free] = x
+            value, grad = z_fn(qq)
+            return sign * float(value), sign * np.asarray(grad).reshape(-1)[free]
+
+        result = minimize(objective, start, jac=True, method="L-BFGS-B", bounds=bounds)
+        grid_best = float(np.min(sign * values))          # sign * z, smaller is better
+        refined = float(result.fun) if np.isfinite(result.fun) else grid_best
+        return sign * min(grid_best, refined)
+
+    z_min = extreme(1.0, mesh[int(np.argmin(values))])
+    z_max = extreme(-1.0, mesh[int(np.argmax(values))])
+    return float(z_min), float(z_max)

@@ -11,6 +11,19 @@ call (zero-order hold) and splits ``duration_s`` into ceil(duration_s / step_s) 
 sub-steps (exactly ``step_s`` when the duration is a multiple of it). One RK4 sub-step is one
 generated-C call (``core/base/codegen.py``).
 
+The plant never runs away (issue "Bad input and faults"):
+
+* **end stops** at the model's joint limits q_min/q_max, for every limited coordinate whose
+  velocity is one reduced velocity (q_dot_i = +-eta_j; the arm joints of the paper robot, which
+  the constraints A do not involve): an inelastic stop, the position is clamped to the limit
+  and the velocity component into the stop set to zero, after every RK4 sub-step in which the
+  joint would pass it (q_dot = N(q) eta is recomputed, so A(q) q_dot = 0 still holds);
+* **torques saturate** at the control limits (``saturate=True``) and, in every case, at the
+  actuators' physical ceiling of ``max_control_ratio`` (10) times those limits: a case that
+  records violations (simulation 1) still cannot apply 1e300 N m;
+* a **non-finite** control, a non-finite state or a speed beyond ``max_speed`` (1000 m/s or
+  rad/s) raise a :class:`PlantFault` subclass that the runner turns into the state ``fault``.
+
 The disturbance D of the paper's simulation 3 (Sec. 4, "real case") enters the left-hand
 side of (8) like F; see :class:`Disturbance`. Measurement noise is optional and seeded.
 """
@@ -27,6 +40,18 @@ import numpy as np
 from ..base.codegen import CompiledFunction
 from .dynamics import Dynamics
 from ..model.robot_model import RobotModel
+
+
+class PlantFault(RuntimeError):
+    """The simulated plant cannot go on; the message says why (the run ends ``fault``)."""
+
+
+class PlantInputFault(PlantFault, ValueError):
+    """A control the plant cannot apply (wrong size, not finite)."""
+
+
+class PlantDiverged(PlantFault, FloatingPointError):
+    """The state became non-finite or faster than any real robot moves."""
 
 
 def actuated_mask(model: RobotModel) -> np.ndarray:
@@ -117,9 +142,11 @@ class Plant:
 
     def __init__(self, model: RobotModel, dynamics: Dynamics | None = None, step_s: float = 0.001,
                  disturbance: Disturbance | None = None, noise: MeasurementNoise | None = None,
-                 saturate: bool = True, compile_c: bool = True):
-        if step_s <= 0:
-            raise ValueError("step_s must be positive")
+                 saturate: bool = True, compile_c: bool = True, end_stops: bool = True,
+                 max_control_ratio: float = 10.0, max_speed: float = 1e3):
+        if not step_s > 0 or not math.isfinite(step_s):
+            raise ValueError(f"step_s must be positive, got {step_s!r}")
+        self.max_speed = float(max_speed)
         self.model = model
         self.dynamics = dynamics if dynamics is not None else Dynamics(model)
         self.step_s = float(step_s)
@@ -130,13 +157,41 @@ class Plant:
         self.u_min = np.asarray(model.u_min, dtype=float)
         self.u_max = np.asarray(model.u_max, dtype=float)
         self.mask = actuated_mask(model)
+        # the actuators' physical ceiling, whatever ``saturate`` says
+        ratio = float(max_control_ratio)
+        self.u_ceiling_min = np.where(self.u_min < 0, ratio * self.u_min, self.u_min - (ratio - 1) * (self.u_max - self.u_min))
+        self.u_ceiling_max = np.where(self.u_max > 0, ratio * self.u_max, self.u_max + (ratio - 1) * (self.u_max - self.u_min))
         self._compile_c = compile_c
         self._kernels = self._build_rk4()
         self._p = np.zeros(self.nu + 1)
+        self._p_rest = np.zeros(self.nu + 1)
+        self.stops = self._end_stops() if end_stops else ()
+        self.stop_count = 0               # RK4 sub-steps in which an end stop acted
         self.last_clipped = np.zeros(self.nu, dtype=bool)
         self.last_u_applied = np.zeros(self.nu)
         self.clip_count = 0
         self.reset(np.zeros(self.n))
+
+    def _end_stops(self) -> tuple[tuple[int, int, float, float, float], ...]:
+        """(i, j, q_min_i, q_max_i, s) for each limited coordinate i with q_dot_i = s eta_j
+        (a row of N(q) that is +-e_j at any q: checked at three random configurations)."""
+        dyn = self.dynamics
+        N_fn = ca.Function("plant_null_space", [dyn.q], [dyn.N_sx])
+        rng = np.random.default_rng(0)
+        samples = [np.asarray(N_fn(rng.uniform(-1.0, 1.0, self.n))) for _ in range(3)]
+        stops = []
+        lo_all, hi_all = np.asarray(self.model.q_min, dtype=float), np.asarray(self.model.q_max, dtype=float)
+        for i in range(self.n):
+            if not (np.isfinite(lo_all[i]) or np.isfinite(hi_all[i])):
+                continue
+            row = samples[0][i]
+            j = int(np.argmax(np.abs(row)))
+            s = float(np.sign(row[j]))
+            unit = np.zeros(self.nu)
+            unit[j] = s
+            if s != 0 and all(np.allclose(N[i], unit, atol=1e-12) for N in samples):
+                stops.append((i, j, float(lo_all[i]), float(hi_all[i]), s))
+        return tuple(stops)
 
     #: sub-step counts of the generated RK4 kernels (a call runs `count` sub-steps in C)
     CHUNKS = (100, 10, 5, 1)
@@ -209,14 +264,18 @@ class Plant:
     # --- simulation ------------------------------------------------------------------------
     def step(self, u, duration_s: float | None = None) -> PlantState:
         """Apply u (held constant) for ``duration_s`` (default one ``step_s``); new true state."""
-        u = np.array(u, dtype=float).reshape(-1)
+        try:
+            u = np.array(u, dtype=float).reshape(-1)
+        except (TypeError, ValueError, OverflowError):
+            raise PlantInputFault(f"u must be {self.nu} finite values") from None
         if u.size != self.nu or not math.isfinite(u.sum()):
-            raise ValueError(f"u must be {self.nu} finite values, got {u}")
+            raise PlantInputFault(f"u must be {self.nu} finite values, got {np.array2string(u[:8], precision=4)}")
         if self.saturate:
             u, self.last_clipped = self.saturate_controls(u)
             self.clip_count += int(self.last_clipped.any())
         else:
             self.last_clipped = np.zeros(self.nu, dtype=bool)
+        u = np.minimum(np.maximum(u, self.u_ceiling_min), self.u_ceiling_max)
         self.last_u_applied = u
         duration = self.step_s if duration_s is None else float(duration_s)
         if duration < 0:
@@ -227,18 +286,53 @@ class Plant:
         p = self._p
         p[:self.nu] = u
         p[self.nu] = duration / count
-        x, q_dot = self._x, self._q_dot
+        x, q_dot = self._advance(self._x, self._q_dot, p, count)
+        if self.stops and self._beyond_stop(x):
+            # a joint would pass its stop during this call: again, one sub-step at a time
+            x, q_dot = self._advance_with_stops(self._x, self._q_dot, p, count)
+        if not math.isfinite(x.sum()) or not math.isfinite(q_dot.sum()):
+            raise PlantDiverged(f"plant state is not finite at t = {self._t + duration:.4g} s")
+        speed = float(np.max(np.abs(q_dot)))
+        if speed > self.max_speed:
+            i = int(np.argmax(np.abs(q_dot)))
+            raise PlantDiverged(f"plant diverged at t = {self._t + duration:.4g} s: speed of "
+                                f"{self.model.joint_names[i]} {q_dot[i]:.3g} beyond {self.max_speed:g}")
+        self._t += duration
+        x[-1] = self._t
+        self._x, self._q_dot = x, q_dot
+        return self.state
+
+    def _advance(self, x, q_dot, p, count: int):
         for K in self.CHUNKS:
             kernel = self._kernels[K]
             for _ in range(count // K):
                 x, q_dot = kernel(x, p)
             count %= K
-        if not math.isfinite(x.sum()):
-            raise FloatingPointError("plant state is not finite")
-        self._t += duration
-        x[-1] = self._t
-        self._x, self._q_dot = x, q_dot
-        return self.state
+        return x, q_dot
+
+    def _beyond_stop(self, x) -> bool:
+        return any(not lo <= x[i] <= hi for i, _, lo, hi, _ in self.stops)
+
+    def _advance_with_stops(self, x, q_dot, p, count: int):
+        kernel, n = self._kernels[1], self.n
+        for _ in range(count):
+            x, q_dot = kernel(x, p)
+            hit = False
+            for i, j, lo, hi, s in self.stops:
+                v = s * x[n + j]                      # q_dot_i
+                if x[i] < lo or (x[i] == lo and v < 0):
+                    x[i], hit = lo, True
+                    if v < 0:
+                        x[n + j] = 0.0
+                elif x[i] > hi or (x[i] == hi and v > 0):
+                    x[i], hit = hi, True
+                    if v > 0:
+                        x[n + j] = 0.0
+            if hit:
+                self.stop_count += 1
+                self._p_rest[:self.nu] = p[:self.nu]
+                x, q_dot = kernel(x, self._p_rest)     # h = 0: q_dot = N(q) eta of the clamped state
+        return x, q_dot
 
     def measure(self) -> tuple[np.ndarray, np.ndarray]:
         """(q, q_dot) as a sensor would report them: true state plus the optional noise."""
