@@ -1,8 +1,12 @@
-"""Scenario files: the contract's minimal schema, the shipped files, clear errors."""
+"""Scenario files: the contract's minimal schema, the shipped files, sections, strict YAML, clear errors."""
+import dataclasses
+
 import pytest
 import yaml
 
-from mobmanip_planner.core.io.scenario import BUILTIN_CASES, ScenarioError, load_scenario, parse_scenario
+from mobmanip_planner.core.io.scenario import (BUILTIN_CASES, SECTIONS, ScenarioError, load_scenario,
+                                               load_yaml_text, parse_scenario)
+from mobmanip_planner.core.planning.settings import RouteSettings, StopCriterion, TrackingGains
 
 MINIMAL = """
 start_q: [0.0, 0.0, 1.5707963267948966, 0.0, 0.0, 0.0, 0.5, 0.3]
@@ -53,7 +57,15 @@ def test_shipped_paper_scenario_has_the_contract_cases(config_dir):
     (lambda d: d["obstacles"].append({"type": "sphere", "center": [0, 0, 0]}), "missing key(s) radius"),
     (lambda d: d["obstacles"].append({"type": "sphere", "center": [0, 0, 0], "radius": -1}), "radius must be positive"),
     (lambda d: d.update(safety_zone=0.2), "does not exceed the size"),
-    (lambda d: d.pop("start_q"), "missing required key 'start_q'"),
+    (lambda d: d.pop("goal"), "missing required key 'goal'"),
+    (lambda d: d["cases"]["sim1"].update(stop={"dwell": 1.0}), "stop: unknown key(s) dwell"),
+    (lambda d: d["cases"]["sim1"].update(tracking={"kp": "high"}), "tracking.kp must be a finite number"),
+    (lambda d: d["cases"]["sim1"].update(route={"enabled": 1}), "route.enabled must be true or false"),
+    (lambda d: d["cases"]["sim1"].update(route={"max_routes": 2.5}), "route.max_routes must be an integer"),
+    (lambda d: d["cases"]["sim1"].update(stop=[1, 2]), "stop must be a mapping of StopCriterion fields"),
+    (lambda d: d["cases"]["sim1"].update(plant={"step": 0.001}), "plant: unknown key(s) step"),
+    (lambda d: d["cases"]["sim1"].update(plant={"disturbance": True}), "plant.disturbance and disturbance disagree"),
+    (lambda d: d.update(robot="ur5"), "robot 'ur5' is neither"),
 ])
 def test_bad_scenarios_are_rejected_with_a_clear_message(mutate, message):
     data = yaml.safe_load(MINIMAL)
@@ -72,3 +84,69 @@ def test_unknown_case_and_missing_file(tmp_path):
     bad.write_text("goal: [1, 2\n")
     with pytest.raises(ScenarioError, match="not valid YAML"):
         load_scenario(bad)
+
+
+def test_start_q_may_be_omitted_and_robot_defaults_to_paper(law):
+    data = yaml.safe_load(MINIMAL)
+    del data["start_q"]
+    s = parse_scenario(data)
+    assert s.start_q is None and s.robot == "paper"
+    home = s.start_configuration(law.model)
+    assert len(home) == 8
+    assert all(lo <= v <= hi for v, lo, hi in zip(home, law.model.q_min, law.model.q_max))
+    assert parse_scenario(yaml.safe_load(MINIMAL)).start_configuration(law.model)[6] == 0.5
+
+
+def test_robot_is_paper_tiago_or_an_existing_file(tmp_path):
+    data = yaml.safe_load(MINIMAL)
+    assert parse_scenario({**data, "robot": "tiago"}).robot == "tiago"
+    robot_file = tmp_path / "my_robot.yaml"
+    robot_file.write_text("urdf: x.urdf\n")
+    scenario_file = tmp_path / "scene.yaml"
+    scenario_file.write_text(yaml.safe_dump({**data, "robot": "my_robot.yaml"}))
+    assert load_scenario(scenario_file).robot == str(robot_file.resolve())   # relative to the scenario
+
+
+def test_case_sections_fill_the_settings_classes_field_by_field():
+    data = yaml.safe_load(MINIMAL)
+    data["cases"]["sim1"].update(stop={"position_tolerance_m": 0.002, "dwell_s": 0.5},
+                                 tracking={"kp": 100.0, "kd": 20},
+                                 route={"enabled": False, "max_routes": 5},
+                                 plant={"step_s": 0.001, "noise": True})
+    c = parse_scenario(data).case("sim1")
+    assert isinstance(c.stop, StopCriterion) and isinstance(c.tracking, TrackingGains)
+    assert isinstance(c.route, RouteSettings)
+    assert c.stop == dataclasses.replace(StopCriterion(), position_tolerance_m=0.002, dwell_s=0.5)
+    assert c.tracking == dataclasses.replace(TrackingGains(), kp=100.0, kd=20)
+    assert c.route.max_routes == 5 and not c.route.enabled and not c.global_layer
+    assert c.plant_step_s == 0.001 and c.noise and not c.disturbance
+    # absent sections: the classes' defaults; every field of every section is a key
+    plain = parse_scenario(yaml.safe_load(MINIMAL)).case("sim1")
+    assert (plain.stop, plain.tracking, plain.route) == (StopCriterion(), TrackingGains(), RouteSettings())
+    for key, cls in SECTIONS.items():
+        for f in dataclasses.fields(cls):
+            value = getattr(cls(), f.name)
+            data = yaml.safe_load(MINIMAL)
+            data["cases"]["sim1"][key] = {f.name: value}
+            assert getattr(getattr(parse_scenario(data).case("sim1"), key), f.name) == value
+
+
+def test_flat_global_layer_and_route_enabled_agree():
+    assert not BUILTIN_CASES["sim1_no_avoidance"]["global_layer"]
+    s = parse_scenario({"start_q": None, "goal": [3.5, 2.0, 1.0]})
+    assert not s.case("sim1_no_avoidance").route.enabled and s.case("sim2").route.enabled
+
+
+def test_yaml_12_numbers_and_strict_mappings():
+    data = load_yaml_text("a: 1e-3\nb: 010\nc: yes\nd: 1:20\ne: .inf\nf: 0x10\n", "t.yaml")
+    assert data == {"a": 1e-3, "b": 10, "c": "yes", "d": "1:20", "e": float("inf"), "f": 16}
+    with pytest.raises(ScenarioError, match=r"duplicate key 'goal' \(line 2"):
+        load_yaml_text("goal: [1, 2, 3]\ngoal: [3, 2, 1]\n", "t.yaml")
+    with pytest.raises(ScenarioError, match="anchors and aliases"):
+        load_yaml_text("a: &x [1, 2]\nb: *x\n", "t.yaml")
+
+
+def test_a_case_gain_written_1e_minus_3_style_is_a_number(tmp_path):
+    f = tmp_path / "s.yaml"
+    f.write_text(MINIMAL.replace("lambda_ll: 1.0", "lambda_ll: 5e-1"))
+    assert load_scenario(f).case("sim1").lambda_ll == 0.5
