@@ -16,6 +16,11 @@ writes into DIR (PNG, 120 dpi):
 ``errors.png``           end-effector error |f(q) - P_f| and constraint residual |A(q) q_dot| (log)
 
 Several recordings give the same figures with one labelled series per run (label = file stem).
+A figure whose data no run holds is not drawn (no empty figures): :func:`figure_gaps` says
+which and why, and ``mobmanip-plot`` prints it (``controls_*`` need ``/effort_controller/commands``
+or the efforts of ``/planner/reference``; ``distances`` needs ``/obstacles``). A recording that
+was not closed (a crashed or killed writer, a truncated file) is read as far as it goes and
+the command says what was lost; an empty or non-MCAP file is one line and exit status 2.
 Only the recorded plant state (``/joint_states``), controls (``/effort_controller/commands``),
 goal (``/goal``) and obstacles (``/obstacles``) are read; collision points, manipulability,
 error and residual are recomputed from q with the paper robot's law.
@@ -47,7 +52,7 @@ import numpy as np
 from .core.io.scenario import ObstacleSpec
 from .visual.markers import apply_marker_array, obstacles_from_markers
 
-__all__ = ["RunData", "Derived", "FIGURE_NAMES", "load_run", "derive", "make_figures", "main",
+__all__ = ["RunData", "Derived", "FIGURE_NAMES", "load_run", "derive", "make_figures", "figure_gaps", "main",
            "obstacle_distances"]
 
 JOINT_NAMES = ("base_x", "base_y", "base_theta", "wheel_right", "wheel_left",
@@ -78,6 +83,7 @@ class RunData:
     goals: np.ndarray              # (K, 3)
     obstacles: list[ObstacleSpec] = field(default_factory=list)  # the last set on /obstacles
     safety_zone_m: float | None = None
+    lost: str = ""                 # what an incomplete recording lost ('' when complete)
 
     @property
     def goal(self) -> np.ndarray | None:
@@ -115,12 +121,12 @@ def _joint_order(names: Sequence[str], wanted: Sequence[str], where: str) -> np.
 
 def load_run(path: str | Path, name: str | None = None) -> RunData:
     """Read a recorded run (MCAP file or rosbag2 directory) into :class:`RunData`."""
-    from .recording.mcap_io import read_run
+    from .recording.mcap_io import read_run_report
 
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"{path}: no such recording")
-    data = read_run(path, topics=TOPICS)
+    data, lost = read_run_report(path, topics=TOPICS)
     js = data.get("/joint_states", [])
     if not js:
         raise ValueError(f"{path}: no /joint_states messages; cannot plot a run without the robot's state")
@@ -154,18 +160,14 @@ def load_run(path: str | Path, name: str | None = None) -> RunData:
     obstacles, zone = obstacles_from_markers(current) if current else ([], None)
 
     return RunData(name=name or path.stem, path=path, t0_s=t0, t=t - t0, q=q, q_dot=q_dot, t_u=t_u - t0,
-                   u=u.reshape(-1, 5), goal_t=goal_t, goals=goal_xyz, obstacles=obstacles, safety_zone_m=zone)
+                   u=u.reshape(-1, 5), goal_t=goal_t, goals=goal_xyz, obstacles=obstacles, safety_zone_m=zone,
+                   lost=lost)
 
 
 def _axis_segment(spec: ObstacleSpec) -> tuple[np.ndarray, float, float, float]:
     """(axis point xy, z_low, z_high, radius) of an obstacle; a sphere is a zero-length segment."""
-    c = np.asarray(spec.center, dtype=float)
-    if spec.type == "sphere":
-        return c[:2], c[2], c[2], float(spec.radius)
-    if spec.type == "cylinder":
-        return c[:2], c[2] - 0.5 * spec.height, c[2] + 0.5 * spec.height, float(spec.radius)
-    # revolution: centre = base of the axis, profile heights measured up from it
-    return c[:2], c[2] + spec.profile[0][0], c[2] + spec.profile[-1][0], float(max(r for _, r in spec.profile))
+    xy, z_low, z_high, radius = spec.shape.axis_segment()
+    return np.asarray(xy), z_low, z_high, radius
 
 
 def obstacle_distances(points: np.ndarray, obstacles: Sequence[ObstacleSpec]) -> np.ndarray:
@@ -403,8 +405,14 @@ def _errors_figure(runs, derived):
                   label=label or "$|f(q) - P_f|$", gid=f"{run.name}/error")
         ax_r.plot(run.t, _positive_or_nan(d.residual), color=colors[r % 10], lw=1.2,
                   label=label or r"$|A(q)\,\dot q|$", gid=f"{run.name}/residual")
-    for ax in (ax_e, ax_r):
-        ax.set_yscale("log")
+    has_error = any(np.any(np.isfinite(_positive_or_nan(d.error))) for d in derived)
+    has_residual = any(np.any(np.isfinite(_positive_or_nan(d.residual))) for d in derived)
+    for ax, drawn, why in ((ax_e, has_error, "no /goal recorded: no end-effector error"),
+                           (ax_r, has_residual, "the constraint residual is exactly 0")):
+        if drawn:
+            ax.set_yscale("log")
+        else:
+            ax.text(0.5, 0.5, why, transform=ax.transAxes, ha="center")
         ax.legend(fontsize=8, loc="best")
     ax_e.set_ylabel("end-effector error [m]")
     ax_r.set_ylabel(r"residual $|A\dot q|$ [m/s, rad/s]")
@@ -430,20 +438,36 @@ def make_figures(runs: Iterable[RunData | str | Path], out_dir: str | Path | Non
         law = paper_robot_law()
     model = law.model
     derived = [derive(run, law) for run in runs]
-    figures = {
-        "distances": _distances_figure(runs, derived),
-        "controls_wheels": _controls_wheels_figure(runs, model.u_min, model.u_max),
-        "controls_arm": _controls_arm_figure(runs, model.u_min, model.u_max),
-        "manipulability": _manipulability_figure(runs, derived, model.manipulability_max()),
-        "top_view": _top_view_figure(runs, derived, model.params, outline_every_s),
-        "errors": _errors_figure(runs, derived),
+    gaps = figure_gaps(runs)
+    makers = {
+        "distances": lambda: _distances_figure(runs, derived),
+        "controls_wheels": lambda: _controls_wheels_figure(runs, model.u_min, model.u_max),
+        "controls_arm": lambda: _controls_arm_figure(runs, model.u_min, model.u_max),
+        "manipulability": lambda: _manipulability_figure(runs, derived, model.manipulability_max()),
+        "top_view": lambda: _top_view_figure(runs, derived, model.params, outline_every_s),
+        "errors": lambda: _errors_figure(runs, derived),
     }
+    figures = {name: make() for name, make in makers.items() if name not in gaps}
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         for name, fig in figures.items():
             fig.savefig(out / f"{name}.png", dpi=DPI)
+        for name in gaps:  # no stale figure of an earlier run under the name of one not drawn
+            (out / f"{name}.png").unlink(missing_ok=True)
     return figures
+
+
+def figure_gaps(runs: Sequence[RunData]) -> dict[str, str]:
+    """Figures of :data:`FIGURE_NAMES` that cannot be drawn because no run holds their data:
+    ``{name: why}`` (the others are drawn; a run without the data is simply absent from it)."""
+    gaps = {}
+    if not any(len(run.t_u) for run in runs):
+        why = "no controls recorded (/effort_controller/commands, or efforts on /planner/reference)"
+        gaps["controls_wheels"] = gaps["controls_arm"] = why
+    if not any(run.obstacles for run in runs):
+        gaps["distances"] = "no obstacles recorded on /obstacles"
+    return gaps
 
 
 def _unique_names(runs: list[RunData]) -> None:
@@ -470,14 +494,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     out = args.out or args.runs[0].with_name(f"{args.runs[0].stem}_figures")
     try:
         runs = [load_run(p) for p in args.runs]
-        make_figures(runs, out, outline_every_s=args.outline_every)
-    except (OSError, ValueError) as exc:
-        print(f"mobmanip-plot: {exc}", file=sys.stderr)
+    except (OSError, ValueError, KeyError, IndexError, TypeError) as exc:
+        print(f"mobmanip-plot: {_one_line(exc)}", file=sys.stderr)
         return 2
+    for run in runs:
+        if run.lost:
+            print(f"mobmanip-plot: {_one_line(run.lost)}", file=sys.stderr)
+    try:
+        figures = make_figures(runs, out, outline_every_s=args.outline_every)
+    except OSError as exc:
+        print(f"mobmanip-plot: cannot write the figures in {out}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    for name, why in figure_gaps(runs).items():
+        print(f"mobmanip-plot: {name}.png not drawn: {why}", file=sys.stderr)
     print(f"figures of {', '.join(r.name for r in runs)} in {out}/:")
     for name in FIGURE_NAMES:
-        print(f"  {out / (name + '.png')}")
+        if name in figures:
+            print(f"  {out / (name + '.png')}")
     return 0
+
+
+def _one_line(message, limit: int = 400) -> str:
+    text = " ".join(str(message).split())
+    return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
 if __name__ == "__main__":

@@ -1,75 +1,146 @@
 """``mobmanip-run``: one offline run of a scenario case, recorded to MCAP, with a summary.
 
-Planner and simulated plant run in one process in simulated time (no DDS). Exit status 0
-when the goal was reached, 1 when the run ended otherwise (stuck, fault, time limit),
-2 for bad input (scenario file, case name, arguments).
+Planner and simulated plant run in one process in simulated time (no DDS). Exit status:
+
+* 0 the goal was reached;
+* 1 the run ended otherwise (``stuck``, ``fault``, ``rejected``, time limit);
+* 2 bad input (scenario file, case name, arguments, output paths): one line on stderr,
+  nothing written;
+* 130 interrupted (SIGINT or SIGTERM): the recording is closed with its summary and the
+  summary JSON says ``state: interrupted``.
+
+Every output path is checked before the run starts. Whatever ends the run (the end, an
+error, a signal), the MCAP file is closed readable and the summary JSON is written.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
+import signal
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
 
-from .core.planning.planner import STATE_LEVEL, status_values
-from .core.assemble import paper_robot_law
-from .core.runner import RunObserver, run_case
-from .core.io.scenario import ScenarioError, default_scenario_path, load_scenario
+from .core.base.errors import InputError
+from .core.io.scenario import ScenarioError, default_scenario_path, load_scenario, obstacle_set, one_line
+from .core.planning.feasibility import check_goal, check_start
 
 STATUS_PERIOD_S = 0.1      # /planner/status and /planner/robot_markers are recorded at 10 Hz
+INTERRUPTED = "interrupted"
+EXIT_REACHED, EXIT_NOT_REACHED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
-class BagObserver(RunObserver):
-    """Records a run on the contract's topics (message stamps in simulated time)."""
+class Interrupted(BaseException):
+    """SIGINT or SIGTERM during a run (raised at the next control step, or at once on a second signal)."""
+
+
+def _text(state) -> str:
+    """A state as its contract string (the planner's states may be an Enum)."""
+    return str(getattr(state, "value", state))
+
+
+def _status_level(state: str) -> int:
+    return {"idle": 0, "moving": 0, "reached": 0, "stuck": 1, "rejected": 1, INTERRUPTED: 1}.get(state, 2)
+
+
+def robot_description(scenario, model) -> str | None:
+    """The robot's URDF for ``/robot_description``: the model's own (``urdf_text``), or the
+    paper robot's generated one; None when neither is available."""
+    text = getattr(model, "urdf_text", None)
+    text = text() if callable(text) else text
+    if isinstance(text, str) and text:
+        return text
+    if getattr(scenario, "robot", "paper") != "paper":
+        return None
+    try:
+        from .description import paper_robot_urdf
+    except ImportError:
+        return None
+    return paper_robot_urdf()
+
+
+def base_transform(q) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+    """world -> base_link of the planar base pose (x_c, y_c, theta): translation and quaternion."""
+    x, y, theta = float(q[0]), float(q[1]), float(q[2])
+    return (x, y, 0.0), (0.0, 0.0, math.sin(theta / 2), math.cos(theta / 2))
+
+
+class BagObserver:
+    """Records a run on the contract's topics (message stamps in simulated time).
+
+    ``prepare`` writes what is known before the run (``/robot_description``, ``/goal``,
+    ``/obstacles``); ``step`` the state, reference, commands and ``/tf`` of every control
+    step and ``/planner/status`` + ``/planner/robot_markers`` at 10 Hz; ``finish`` the last
+    status and closes the file (also after an error or a signal).
+    """
 
     def __init__(self, path: Path):
         from .recording.mcap_io import RunRecorder
 
-        super().__init__(on_start=self.start, on_step=self.step, on_end=self.end)
         self.path = path
         self.recorder = RunRecorder(path)
         self._next_status_t = 0.0
         self._last_state = None
+        self.scenario = self.law = None
 
-    def start(self, scenario, case, planner):
+    def prepare(self, scenario, model) -> None:
         from .visual.markers import obstacle_markers
 
-        self.scenario, self.planner, self.law = scenario, planner, planner.law
-        self.model = planner.model
-        self.names = list(self.model.joint_names)
-        self._effort_pad = np.zeros(self.model.n - len(self.model.actuator_names))
+        self.scenario = scenario
         self.frame = scenario.world_frame
+        self.names = list(model.joint_names)
+        self._effort_pad = np.zeros(model.n - len(model.actuator_names))
+        urdf = robot_description(scenario, model)
+        if urdf:
+            self.recorder.string("/robot_description", 0.0, urdf)
         self.recorder.point("/goal", 0.0, scenario.goal, frame_id=self.frame)
-        self._obstacle_markers = obstacle_markers(scenario.obstacles, scenario.safety_zone, frame_id=self.frame)
-        self.recorder.markers("/obstacles", 0.0, self._obstacle_markers)
+        self.recorder.markers("/obstacles", 0.0, obstacle_markers(scenario.obstacles, scenario.safety_zone,
+                                                                  frame_id=self.frame))
 
-    def step(self, command, q, q_dot):
+    def start(self, scenario, case, planner) -> None:
+        self.planner, self.law = planner, planner.law
+
+    def step(self, command, q, q_dot) -> None:
+        from .core.planning.planner import status_values
         from .visual.markers import robot_markers
 
         rec, t = self.recorder, command.t_s
         rec.joint_state("/joint_states", t, self.names, q, q_dot)
+        xyz, quat = base_transform(q)
+        rec.tf("/tf", t, [(self.frame, "base_link", xyz, quat)])
         rec.joint_state("/planner/reference", t, self.names, command.q_ref, command.q_dot_ref,
                         np.concatenate([self._effort_pad, command.u]))
         rec.float64_array("/effort_controller/commands", t, command.u)
-        if t >= self._next_status_t or command.state != self._last_state:
-            rec.status("/planner/status", t, STATE_LEVEL[command.state], "mobmanip_planner", command.state,
+        state = _text(command.state)
+        if t >= self._next_status_t or state != self._last_state:
+            rec.status("/planner/status", t, _status_level(state), "mobmanip_planner", state,
                        status_values(command, self.scenario.goal))
             rec.markers("/planner/robot_markers", t, robot_markers(
-                self.law, q, self.scenario.goal, self.scenario.obstacles, self.scenario.safety_zone, frame_id=self.frame))
+                self.law, q, self.scenario.goal, self.scenario.obstacles, self.scenario.safety_zone,
+                frame_id=self.frame))
             self._next_status_t = t + STATUS_PERIOD_S
-            self._last_state = command.state
+            self._last_state = state
 
-    def end(self, summary):
-        self.recorder.close()
+    def finish(self, t_s: float, state: str, reason: str) -> None:
+        """The final ``/planner/status`` (when it is not the last one recorded) and close."""
+        try:
+            if self.scenario is not None and state != self._last_state:
+                goal = self.scenario.goal
+                self.recorder.status("/planner/status", max(t_s, 0.0), _status_level(state), "mobmanip_planner",
+                                     state, {"state": state, "goal_x": f"{goal[0]:.6f}", "goal_y": f"{goal[1]:.6f}",
+                                             "goal_z": f"{goal[2]:.6f}", "reason": reason})
+        finally:
+            self.recorder.close()
 
 
-class ProgressObserver(RunObserver):
+class ProgressObserver:
     """A progress bar on a terminal (simulated time against the time limit), log lines otherwise."""
 
     def __init__(self, time_limit_s: float, stream=sys.stderr):
-        super().__init__(on_step=self.step, on_end=self.end)
         self.stream = stream
         self.time_limit_s = time_limit_s
         self.interactive = hasattr(stream, "isatty") and stream.isatty()
@@ -91,25 +162,68 @@ class ProgressObserver(RunObserver):
                   file=self.stream, flush=True)
             self._next_log_t += 5.0
 
-    def end(self, summary):
+    def close(self):
         if self.bar is not None:
             self.bar.close()
+            self.bar = None
 
 
-def combine(observers: list[RunObserver]) -> RunObserver:
-    return RunObserver(
-        on_start=lambda *a: [o.on_start(*a) for o in observers],
-        on_step=lambda *a: [o.on_step(*a) for o in observers],
-        on_end=lambda *a: [o.on_end(*a) for o in observers],
-    )
+class RunTracker:
+    """The last step seen (for the summary of a run that did not finish) and the signal check."""
+
+    def __init__(self):
+        self.t_s = 0.0
+        self.steps = 0
+        self.q = None
+        self.command = None
+        self.stop_requested = ""
+
+    def step(self, command, q, q_dot):
+        self.t_s, self.q, self.command = command.t_s, np.array(q, dtype=float), command
+        self.steps += 1
+        if self.stop_requested:
+            raise Interrupted(self.stop_requested)
+
+
+def _observer(bag: BagObserver | None, progress: ProgressObserver | None, tracker: RunTracker):
+    from .core.runner import RunObserver
+
+    steppers = [o.step for o in (bag, progress) if o is not None] + [tracker.step]
+
+    def on_step(command, q, q_dot):
+        for step in steppers:
+            step(command, q, q_dot)
+
+    def on_start(scenario, case, planner):
+        if bag is not None:
+            bag.start(scenario, case, planner)
+
+    return RunObserver(on_start=on_start, on_step=on_step)
+
+
+class _OneLineParser(argparse.ArgumentParser):
+    """argparse with one line (no usage block) and exit 2 for a bad argument."""
+
+    def error(self, message):
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: {one_line(message)} (see --help)\n")
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text[:40]!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text[:40]!r}")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="mobmanip-run", description=__doc__.splitlines()[0])
+    parser = _OneLineParser(prog="mobmanip-run", description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", type=Path, default=None,
                         help=f"scenario YAML (default: the paper's, {default_scenario_path()})")
     parser.add_argument("--case", default="sim2", help="case name in the scenario (default: sim2)")
-    parser.add_argument("--goal", type=float, nargs=3, metavar=("X", "Y", "Z"),
+    parser.add_argument("--goal", type=_finite_float, nargs=3, metavar=("X", "Y", "Z"),
                         help="override the scenario's goal (world frame, m)")
     parser.add_argument("--bag", type=Path, default=None, help="record the run to this .mcap file")
     parser.add_argument("--summary-json", type=Path, default=None, help="write the summary as JSON here")
@@ -117,33 +231,137 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def check_output_path(path: Path, option: str, suffix: str | None = None) -> None:
+    """An output file that can be written: not a directory, in a folder that exists (or can be
+    made) and is writable. Raises :class:`InputError` with one line."""
+    if suffix is not None and path.suffix != suffix:
+        raise InputError(f"{option} {path}: the file must end in '{suffix}'")
+    if path.is_dir():
+        raise InputError(f"{option} {path}: is a directory, not a file")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise InputError(f"{option} {path}: the file exists and is not writable")
+    parent = path.absolute().parent
+    ancestor = parent
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise InputError(f"{option} {path}: {ancestor} is not a directory")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise InputError(f"{option} {path}: cannot write in {ancestor}")
+
+
+def _prepare(args):
+    """Everything that can be checked before the run: scenario, case, goal, output paths."""
+    scenario = load_scenario(args.scenario)
+    if args.goal is not None:
+        scenario = scenario.with_goal(args.goal)
+    case = scenario.case(args.case)
+    if args.bag is not None:
+        check_output_path(args.bag, "--bag", ".mcap")
+    if args.summary_json is not None:
+        check_output_path(args.summary_json, "--summary-json")
+        if args.bag is not None and args.summary_json.absolute() == args.bag.absolute():
+            raise InputError(f"--summary-json {args.summary_json}: the same file as --bag")
+    return scenario, case
+
+
+def _summary_of_unfinished(scenario, case, law, tracker: RunTracker, state: str, reason: str, wall_s: float) -> dict:
+    """The contract's summary keys for a run that ended early (signal, error, rejection):
+    what is known, null for the statistics only a finished run has."""
+    final_error = None
+    if tracker.q is not None and law is not None:
+        final_error = float(np.linalg.norm(np.ravel(law.kinematics(tracker.q)[0]) - np.array(scenario.goal)))
+    return {
+        "reached": False, "state": state, "reason": reason, "case": case.name, "scenario": scenario.source,
+        "goal": list(scenario.goal), "final_time": tracker.t_s, "final_error": final_error,
+        "min_clearance": None, "max_constraint_residual": None, "max_control_ratio": None,
+        "manipulability_initial": None, "manipulability_final": None, "manipulability_max": None,
+        "max_joint_limit_violation": None, "steps": tracker.steps, "wall_time_s": wall_s,
+    }
+
+
+def _write_json(path: Path, data: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(data, indent=2) + "\n")
+
+
+def _start_configuration(scenario, model) -> np.ndarray:
+    return np.array(scenario.start_configuration(model), dtype=float)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        scenario = load_scenario(args.scenario)
-        if args.goal is not None:
-            scenario = scenario.with_goal(args.goal)
-        case = scenario.case(args.case)
-        if args.bag is not None and args.bag.suffix != ".mcap":
-            raise ScenarioError(f"--bag {args.bag}: the recording must be a .mcap file")
-    except ScenarioError as exc:
-        print(f"mobmanip-run: {exc}", file=sys.stderr)
-        return 2
-    observers = []
-    if args.bag is not None:
-        observers.append(BagObserver(args.bag))
-    if not args.quiet:
-        observers.append(ProgressObserver(case.time_limit_s))
-    paper_robot_law()  # build (or load) the generated code before the clock starts
-    summary = run_case(scenario, case, observer=combine(observers))
-    if args.bag is not None:
-        summary.bag = str(args.bag)
-    if not args.quiet:
-        print(summary.text())
+        scenario, case = _prepare(args)
+    except InputError as exc:
+        print(f"mobmanip-run: {one_line(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+    tracker = RunTracker()
+    handlers = {}
+
+    def on_signal(signum, frame):
+        name = signal.Signals(signum).name
+        if tracker.stop_requested:          # a second signal: stop at once
+            raise Interrupted(name)
+        tracker.stop_requested = name
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        handlers[sig] = signal.signal(sig, on_signal)
+    bag = progress = law = None
+    wall_start = time.perf_counter()
+    state, reason, summary = "fault", "", None
+    try:
+        from .core.assemble import paper_robot_law
+
+        law = paper_robot_law()  # build (or load) the generated code before the clock starts
+        if args.bag is not None:
+            bag = BagObserver(args.bag)
+            bag.prepare(scenario, law.model)
+        obstacles = obstacle_set(scenario.obstacles, scenario.safety_zone, scenario.delta, case.rho) \
+            if scenario.obstacles else None
+        # feasibility up front: an impossible task is rejected before any motion
+        q0 = _start_configuration(scenario, law.model)
+        rejection = check_start(law, q0, obstacles) or check_goal(law, scenario.goal, obstacles)
+        if rejection:
+            state, reason = "rejected", rejection
+        else:
+            from .core.runner import run_case
+
+            if not args.quiet:
+                progress = ProgressObserver(case.time_limit_s)
+            summary = run_case(scenario, case, observer=_observer(bag, progress, tracker), law=law)
+            state, reason = _text(summary.state), summary.reason
+    except (Interrupted, KeyboardInterrupt) as exc:
+        state, reason = INTERRUPTED, f"{exc.args[0] if exc.args else 'SIGINT'} at t = {tracker.t_s:.2f} s"
+    except Exception as exc:  # noqa: BLE001 - an error mid-run still finishes the files
+        state, reason = "fault", f"{type(exc).__name__}: {one_line(exc, 300)}"
+    finally:
+        for sig in handlers:                  # no signal may interrupt the closing of the files
+            signal.signal(sig, signal.SIG_IGN)
+        if progress is not None:
+            progress.close()
+        if bag is not None:
+            bag.finish(tracker.t_s, state, reason)
+    wall = time.perf_counter() - wall_start
+    if summary is not None:
+        if args.bag is not None:
+            summary.bag = str(args.bag)
+        data = summary.to_json_dict()
+        if not args.quiet:
+            print(summary.text())
+    else:
+        data = _summary_of_unfinished(scenario, case, law, tracker, state, reason, wall)
+        if args.bag is not None:
+            data["bag"] = str(args.bag)
+        print(f"mobmanip-run: case {case.name}: {state}: {reason}", file=sys.stderr)
     if args.summary_json is not None:
-        args.summary_json.parent.mkdir(parents=True, exist_ok=True)
-        args.summary_json.write_text(json.dumps(summary.to_json_dict(), indent=2) + "\n")
-    return 0 if summary.reached else 1
+        _write_json(args.summary_json, data)
+    for sig, handler in handlers.items():
+        signal.signal(sig, handler)
+    if state == INTERRUPTED:
+        return EXIT_INTERRUPTED
+    return EXIT_REACHED if data.get("reached") else EXIT_NOT_REACHED
 
 
 if __name__ == "__main__":

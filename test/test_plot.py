@@ -236,13 +236,66 @@ def test_command_line_reports_a_missing_file(tmp_path, capsys):
     assert "nope.mcap" in capsys.readouterr().err
 
 
-def test_a_bare_recording_still_gives_every_figure(tmp_path, law):
-    """Only /joint_states: no goal, no obstacles, no controls."""
+def test_a_bare_recording_draws_what_it_holds_and_says_what_not(tmp_path, law, capsys):
+    """Only /joint_states: no goal, no obstacles, no controls -> no empty control or distance
+    figures, and the command line says which figures are missing and why."""
     with RunRecorder(tmp_path / "bare.mcap") as rec:
         for i in range(5):
             rec.joint_state("/joint_states", 0.1 * i, JOINTS, [0.1 * i, 0, 0, 0, 0, 0, 0.5, 0.3], np.zeros(8))
-    figs = plot.make_figures([plot.load_run(tmp_path / "bare.mcap")], law=law)
-    assert tuple(figs) == plot.FIGURE_NAMES
-    assert lines(figs["distances"], "bare/distance/") == [] and lines(figs["top_view"], "goal") == []
+    run = plot.load_run(tmp_path / "bare.mcap")
+    assert set(plot.figure_gaps([run])) == {"controls_wheels", "controls_arm", "distances"}
+    figs = plot.make_figures([run], law=law)
+    assert tuple(figs) == ("manipulability", "top_view", "errors")
+    assert lines(figs["top_view"], "goal") == []
     (w,) = lines(figs["manipulability"], "bare/manipulability")
     assert len(w.get_ydata()) == 5
+    out = tmp_path / "figs"
+    (out).mkdir()
+    (out / "controls_arm.png").write_bytes(b"stale")
+    assert plot.main([str(tmp_path / "bare.mcap"), "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "controls_wheels.png not drawn: no controls recorded" in err
+    assert "distances.png not drawn: no obstacles recorded" in err
+    assert sorted(p.name for p in out.iterdir()) == ["errors.png", "manipulability.png", "top_view.png"]
+
+
+REFERENCE_BAG = Path(__file__).resolve().parents[1] / "bags" / "paper_sim2.mcap"
+
+
+@pytest.mark.skipif(not REFERENCE_BAG.is_file() or REFERENCE_BAG.stat().st_size < 10_000,
+                    reason="reference bag not present")
+def test_the_reference_bag_cut_at_half_is_drawn_from_its_readable_part(tmp_path, law, capsys):
+    data = REFERENCE_BAG.read_bytes()
+    half = tmp_path / "half.mcap"
+    half.write_bytes(data[:len(data) // 2])
+    full = plot.load_run(REFERENCE_BAG)
+    run = plot.load_run(half)
+    assert full.lost == "" and "incomplete recording" in run.lost
+    # a prefix of the full run, and a substantial one
+    assert 0.25 * len(full.t) < len(run.t) < len(full.t)
+    np.testing.assert_array_equal(run.q, full.q[:len(run.t)])
+    np.testing.assert_array_equal(run.u[:len(run.t_u)], full.u[:len(run.t_u)])
+    assert len(run.obstacles) == len(full.obstacles) == 6
+    out = tmp_path / "figs"
+    assert plot.main([str(half), "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "incomplete recording" in err and "recovered" in err
+    for name in plot.FIGURE_NAMES:
+        assert (out / f"{name}.png").stat().st_size > 10_000
+    (u1,) = lines(plot.make_figures([run], law=law)["controls_wheels"], "half/u/0")
+    assert len(u1.get_xdata()) == len(run.t_u) > 1000
+
+
+@pytest.mark.parametrize("content, message", [
+    (b"", "empty file"),
+    (b"not an mcap file at all\n", "not an MCAP file"),
+    (b"\x89MCAP0\r\n", "nothing"),
+    (bytes(range(256)) * 40, "not an MCAP file"),
+])
+def test_command_line_gives_one_line_for_a_file_that_is_not_a_recording(tmp_path, capsys, content, message):
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(content)
+    assert plot.main([str(bad), "--out", str(tmp_path / "figs")]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "figs").exists()
