@@ -44,6 +44,7 @@ __all__ = [
     "read_run",
     "read_run_report",
     "scan_mcap",
+    "check_mcap_file",
     "typestore",
 ]
 
@@ -633,6 +634,10 @@ def _check_magic(path: Path) -> int:
             raise RecordingError(f"{path}: only {size} bytes, nothing recorded")
         raise RecordingError(f"{path}: not an MCAP file (starts with {head[:8]!r})")
     return size
+
+
+check_mcap_file = _check_magic
+"""``check_mcap_file(path) -> size``: :class:`RecordingError` unless the file starts as an MCAP file."""
 
 
 def scan_mcap(path: str | os.PathLike) -> McapScan:

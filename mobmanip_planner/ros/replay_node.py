@@ -12,6 +12,10 @@ Usage::
 
     mobmanip-replay FILE.mcap [--rate R] [--topics /joint_states ...] [--wait S] [--linger S]
 
+A file that was not closed (a crashed or killed recorder, a truncated copy) is replayed as
+far as it can be read (``mcap``'s stream reader, ``recording.scan_mcap``); a warning says
+what was lost. An empty or non-MCAP file ends the command with one line and exit status 2.
+
 ``--wait``: before starting, wait up to S seconds until every topic has a subscriber (default 2).
 ``--linger``: after the last message, keep the publishers alive S seconds (default 1) so that
 reliable and latched data is delivered; ``--linger -1`` spins until Ctrl-C.
@@ -59,20 +63,25 @@ class ReplayNode(Node):
         self._stop = threading.Event()
         if not rate > 0:
             raise ValueError(f"rate must be positive, got {rate}")
-        from mcap.reader import make_reader
+        from ..recording.mcap_io import scan_mcap
 
         self.path = Path(path)
         self.rate = float(rate)
         wanted = None if not topics else {self.resolve_topic_name(t) for t in topics}
-        with open(self.path, "rb") as f:
-            summary = make_reader(f).get_summary()
+        self.scan = None                   # set when the file has no summary: replay what it holds
+        summary = _summary(self.path)
         if summary is None:
-            raise ValueError(f"{self.path}: no summary section (file not closed?)")
+            self.scan = scan_mcap(self.path)   # RecordingError (a ValueError) for empty / non-MCAP
+            if not self.scan.messages:
+                raise ValueError(f"{self.scan.lost}: nothing to replay")
+            self.get_logger().warn(self.scan.lost)
+        channels = summary.channels if summary is not None else self.scan.channels
+        schemas = summary.schemas if summary is not None else self.scan.schemas
         self.publishers_by_topic = {}
-        for channel in summary.channels.values():
+        for channel in channels.values():
             if wanted is not None and channel.topic not in wanted:
                 continue
-            schema = summary.schemas.get(channel.schema_id)
+            schema = schemas.get(channel.schema_id)
             if channel.message_encoding != "cdr" or schema is None:
                 self.get_logger().warn(f"{channel.topic}: encoding {channel.message_encoding!r} not replayed")
                 continue
@@ -97,16 +106,26 @@ class ReplayNode(Node):
         self._thread = threading.Thread(target=self._run, name="mobmanip_replay", daemon=True)
         self._thread.start()
 
-    def _run(self) -> None:
+    def _messages(self, f):
+        """(channel, message) of the replayed topics in log-time order."""
+        if self.scan is not None:
+            for message in self.scan.messages:
+                channel = self.scan.channels.get(message.channel_id)
+                if channel is not None and channel.topic in self.publishers_by_topic:
+                    yield channel, message
+            return
         from mcap.reader import make_reader
 
+        for _, channel, message in make_reader(f).iter_messages(topics=list(self.publishers_by_topic),
+                                                                log_time_order=True):
+            yield channel, message
+
+    def _run(self) -> None:
         try:
             with open(self.path, "rb") as f:
-                reader = make_reader(f)
                 start_wall = None
                 t0 = None
-                for _, channel, message in reader.iter_messages(topics=list(self.publishers_by_topic),
-                                                                log_time_order=True):
+                for channel, message in self._messages(f):
                     if self._stop.is_set():
                         break
                     if t0 is None:
@@ -130,6 +149,20 @@ class ReplayNode(Node):
     def destroy_node(self):
         self.stop()
         return super().destroy_node()
+
+
+def _summary(path: Path):
+    """The summary section of an MCAP file, or None when it has none (not closed, truncated)."""
+    from mcap.reader import make_reader
+
+    from ..recording.mcap_io import check_mcap_file
+
+    check_mcap_file(path)
+    try:
+        with open(path, "rb") as f:
+            return make_reader(f).get_summary()
+    except Exception:  # noqa: BLE001 - a damaged end of file: the stream scan decides
+        return None
 
 
 def _parse(argv):
