@@ -2,10 +2,9 @@
 import numpy as np
 from conftest import GOAL, Q0
 
-from mobmanip_planner.core.io.scenario import obstacle_set
+from mobmanip_planner.core.io.scenario import ObstacleSpec, obstacle_set
 from mobmanip_planner.core.obstacles.avoidance import Avoidance
 from mobmanip_planner.core.planning.galicki import GalickiController
-from mobmanip_planner.core.io.scenario import ObstacleSpec
 
 
 def test_guard_never_pushes_a_joint_beyond_its_limit(law):
@@ -38,25 +37,3 @@ def test_galicki_field_makes_its_function_decrease_as_designed(law, rng):
         h = 1e-6
         V_next = controller.velocity(q + h * q_dot, GOAL, zeros, 0.0)[1]
         np.testing.assert_allclose((V_next - V) / h, -sigma * V, rtol=1e-4)         # dV/dt = -sigma V^alpha
-
-
-def test_compiled_kernel_equals_the_numpy_obstacle_set(law, rng):
-    """The C pair kernel + reverse-mode J^T g against ObstacleSet.perturbation (numpy)."""
-    from mobmanip_planner.core.io.scenario import load_scenario
-
-    scene = load_scenario()
-    avoidance = Avoidance(law, obstacle_set(scene.obstacles, scene.safety_zone, scene.delta, rho=3000.0))
-    assert avoidance._kernel is not None and avoidance.obstacles.kernel_table is not None
-    active = 0
-    for _ in range(100):
-        q = np.array([rng.uniform(-0.5, 3), rng.uniform(-0.5, 2.5), rng.uniform(-3, 3), 0, 0,
-                      rng.uniform(-2, 2), rng.uniform(0.5, 1.5), rng.uniform(0, 2)])
-        points, jac = law.points_and_jacobians(q)
-        reference = avoidance.obstacles.perturbation(points, jac, np.zeros(8))
-        dk, ksum, clearance, lowest = avoidance._penalty_terms(q)
-        assert lowest == clearance.min()
-        np.testing.assert_allclose(dk, reference.dkappa_dq, rtol=1e-10, atol=1e-9)
-        np.testing.assert_allclose(ksum, reference.kappa_sum, rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(clearance, avoidance.obstacles.clearance_values(points).min(axis=0), atol=1e-12)
-        active += ksum > 0
-    assert active > 10

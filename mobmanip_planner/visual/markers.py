@@ -27,6 +27,7 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 
 from ..core.io.scenario import ObstacleSpec
+from ..core.obstacles.solid import MarkerGeometry
 from ..recording.mcap_io import MARKER_TYPES, MarkerSpec
 
 __all__ = [
@@ -128,24 +129,11 @@ def _rotate(quat: Sequence[float], v: Sequence[float]) -> np.ndarray:
 
 # ---------------------------------------------------------------------------------------
 # writing: obstacles
-def _zone_height(spec: ObstacleSpec, height: float, zone_m: float) -> float:
-    """Height of the cylinder drawn as a zone: the zone encloses the obstacle by (zone - radius)
-    above and below (the rounded enlargement of core/obstacles/shapes.py, drawn as its bounding cylinder)."""
-    radius = _spec_radius(spec)
-    return height + 2.0 * max(zone_m - radius, 0.0)
-
-
-def _spec_radius(spec: ObstacleSpec) -> float:
-    if spec.type == "revolution":
-        return float(max(r for _, r in spec.profile))
-    return float(spec.radius)
-
-
 def _revolution_mesh(profile: Sequence[Sequence[float]], segments: int = REVOLUTION_SEGMENTS) -> list[tuple]:
     """TRIANGLE_LIST points of a solid of revolution about the marker's z axis, heights from 0.
 
-    The side is the profile's samples joined linearly (core/obstacles/shapes.py interpolates them
-    smoothly); flat caps close the ends."""
+    The side is the profile's samples joined linearly (core/obstacles/revolution.py interpolates
+    them smoothly); flat caps close the ends."""
     ang = np.linspace(0.0, 2.0 * np.pi, segments + 1)
     cos, sin = np.cos(ang), np.sin(ang)
     tris: list[tuple] = []
@@ -169,15 +157,27 @@ def _revolution_mesh(profile: Sequence[Sequence[float]], segments: int = REVOLUT
     return tris
 
 
+def _marker(ns: str, i: int, geometry: MarkerGeometry, color, frame_id: str) -> MarkerSpec:
+    """The MarkerSpec of a shape's marker geometry; a profile makes a mesh with the profile as text."""
+    extra = {}
+    if geometry.profile:
+        extra = dict(points=_revolution_mesh(geometry.profile),
+                     text=json.dumps({"profile": [list(p) for p in geometry.profile]}))
+    return MarkerSpec(ns=ns, id=i, type=geometry.marker_type, position=tuple(float(v) for v in geometry.position),
+                      scale=tuple(float(v) for v in geometry.scale), color_rgba=color, frame_id=frame_id, **extra)
+
+
 def obstacle_markers(specs: Iterable[ObstacleSpec], safety_zone_m: float | None, frame_id: str = "world",
                      replace: bool = False) -> list[MarkerSpec]:
     """Markers of obstacles (ns ``obstacles``) and their safety zones (ns ``safety_zones``).
 
-    Obstacle i has id i in both namespaces. SPHERE: scale = (2r, 2r, 2r); CYLINDER: pose = the
-    centre of its volume, scale = (2r, 2r, h), identity orientation (vertical axis). A zone has
-    the obstacle's shape and centre, diameter 2 * ``safety_zone_m`` (a cylinder's zone is drawn
-    (zone - r) taller at each end). ``safety_zone_m=None`` writes no zones. ``replace=True``
-    starts with a DELETEALL of both namespaces, so the array replaces any earlier set.
+    Obstacle i has id i in both namespaces; each shape gives its own marker geometry
+    (``core/obstacles/solid.py``). SPHERE: scale = (2r, 2r, 2r); CYLINDER: pose = the centre of
+    its volume, scale = (2r, 2r, h), identity orientation (vertical axis). A zone has diameter
+    2 * ``safety_zone_m``: a sphere's is a SPHERE about its centre, any other's a CYLINDER
+    (zone - r) taller than the obstacle's axis at each end. ``safety_zone_m=None`` writes no
+    zones. ``replace=True`` starts with a DELETEALL of both namespaces, so the array replaces
+    any earlier set.
 
     A ``revolution`` solid is a TRIANGLE_LIST mesh at ``spec.center`` (taken as the base of its
     axis: profile heights are measured up from it) with ``text`` = ``{"profile": [[h, r], ...]}``.
@@ -192,38 +192,10 @@ def obstacle_markers(specs: Iterable[ObstacleSpec], safety_zone_m: float | None,
         if not (math.isfinite(zone) and zone > 0):
             raise ValueError(f"safety_zone_m must be a positive finite number, got {safety_zone_m!r}")
     for i, spec in enumerate(specs):
-        c = tuple(float(v) for v in spec.center)
-        if spec.type == "sphere":
-            d = 2.0 * spec.radius
-            out.append(MarkerSpec(ns=OBSTACLES_NS, id=i, type="sphere", position=c, scale=(d, d, d),
-                                  color_rgba=COLORS["obstacle"], frame_id=frame_id))
-            if safety_zone_m is not None:
-                z = 2.0 * zone
-                out.append(MarkerSpec(ns=SAFETY_ZONES_NS, id=i, type="sphere", position=c, scale=(z, z, z),
-                                      color_rgba=COLORS["safety_zone"], frame_id=frame_id))
-        elif spec.type == "cylinder":
-            d = 2.0 * spec.radius
-            out.append(MarkerSpec(ns=OBSTACLES_NS, id=i, type="cylinder", position=c, scale=(d, d, spec.height),
-                                  color_rgba=COLORS["obstacle"], frame_id=frame_id))
-            if safety_zone_m is not None:
-                z = 2.0 * zone
-                out.append(MarkerSpec(ns=SAFETY_ZONES_NS, id=i, type="cylinder", position=c,
-                                      scale=(z, z, _zone_height(spec, spec.height, zone)),
-                                      color_rgba=COLORS["safety_zone"], frame_id=frame_id))
-        elif spec.type == "revolution":
-            height = float(spec.profile[-1][0] - spec.profile[0][0])
-            out.append(MarkerSpec(ns=OBSTACLES_NS, id=i, type="triangle_list", position=c, scale=(1.0, 1.0, 1.0),
-                                  color_rgba=COLORS["obstacle"], points=_revolution_mesh(spec.profile),
-                                  text=json.dumps({"profile": [list(p) for p in spec.profile]}),
-                                  frame_id=frame_id))
-            if safety_zone_m is not None:
-                z = 2.0 * zone
-                mid = (c[0], c[1], c[2] + 0.5 * (spec.profile[0][0] + spec.profile[-1][0]))
-                out.append(MarkerSpec(ns=SAFETY_ZONES_NS, id=i, type="cylinder", position=mid,
-                                      scale=(z, z, _zone_height(spec, height, zone)),
-                                      color_rgba=COLORS["safety_zone"], frame_id=frame_id))
-        else:
-            raise ValueError(f"obstacle {i}: unknown type {spec.type!r} (sphere, cylinder, revolution)")
+        shape = spec.shape
+        out.append(_marker(OBSTACLES_NS, i, shape.marker_geometry(), COLORS["obstacle"], frame_id))
+        if safety_zone_m is not None:
+            out.append(_marker(SAFETY_ZONES_NS, i, shape.zone_marker_geometry(zone), COLORS["safety_zone"], frame_id))
     return out
 
 
@@ -346,8 +318,8 @@ def _parse_profile(where: str, text: str) -> tuple[tuple[float, float], ...]:
     return profile
 
 
-def _shape(v: dict) -> tuple[str, tuple[float, float, float], float, float, tuple]:
-    """(type, centre, radius, height, profile) of one validated ADD marker."""
+def _obstacle_of(v: dict) -> ObstacleSpec:
+    """The obstacle one ADD marker describes, after checking the marker (see obstacle_markers)."""
     where = f"{v['ns']}/{v['id']}"
     _check_finite(where, "pose position", v["position"])
     _check_finite(where, "pose orientation", v["orientation"])
@@ -359,7 +331,7 @@ def _shape(v: dict) -> tuple[str, tuple[float, float, float], float, float, tupl
         if abs(sx - sy) > _SIZE_TOL * max(1.0, sx) or abs(sx - sz) > _SIZE_TOL * max(1.0, sx):
             raise ValueError(f"marker {where}: SPHERE scale {v['scale']} must have equal x, y, z "
                              "(an ellipsoid is not an obstacle type)")
-        return "sphere", v["position"], 0.5 * sx, 0.0, ()
+        return ObstacleSpec(type="sphere", center=v["position"], radius=0.5 * sx)
     if mtype == CYLINDER:
         _check_finite(where, "scale", v["scale"])
         _positive(where, "scale.x (diameter)", sx)
@@ -367,11 +339,11 @@ def _shape(v: dict) -> tuple[str, tuple[float, float, float], float, float, tupl
         if abs(sx - sy) > _SIZE_TOL * max(1.0, sx):
             raise ValueError(f"marker {where}: CYLINDER scale.x {sx} != scale.y {sy} (elliptic cylinder)")
         _check_vertical(where, v["orientation"])
-        return "cylinder", v["position"], 0.5 * sx, sz, ()
+        return ObstacleSpec(type="cylinder", center=v["position"], radius=0.5 * sx, height=sz)
     if mtype == TRIANGLE_LIST:
         _check_vertical(where, v["orientation"])
         profile = _parse_profile(where, v["text"])
-        return "revolution", v["position"], max(r for _, r in profile), profile[-1][0] - profile[0][0], profile
+        return ObstacleSpec(type="revolution", center=v["position"], profile=profile)
     raise ValueError(f"marker {where}: type {_TYPE_NAMES.get(mtype, mtype)} is not an obstacle "
                      "(use SPHERE or CYLINDER)")
 
@@ -408,24 +380,24 @@ def obstacles_from_markers(markers: Any, world_frame: str | None = None,
             continue
         if world_frame is not None and v["frame_id"] not in (None, "", world_frame):
             raise ValueError(f"marker {where}: frame '{v['frame_id']}' is not the world frame '{world_frame}'")
-        kind, centre, radius, height, profile = _shape(v)
+        spec = _obstacle_of(v)
+        try:  # the shape's own checks (a revolution profile starts at height 0)
+            radius = spec.shape.characteristic_radius_m
+        except ValueError as exc:
+            raise ValueError(f"marker {where}: {exc}") from None
         if v["ns"] == SAFETY_ZONES_NS:
             if zone is not None and abs(radius - zone) > 1e-9 * max(1.0, zone):
                 raise ValueError(f"marker {where}: safety-zone radius {radius} differs from {zone} of "
                                  f"{zone_where}; all obstacles share one zone radius")
             zone, zone_where = radius, where
             continue
-        if kind == "sphere":
-            specs.append(ObstacleSpec(type="sphere", center=centre, radius=radius))
-        elif kind == "cylinder":
-            specs.append(ObstacleSpec(type="cylinder", center=centre, radius=radius, height=height))
-        else:
-            specs.append(ObstacleSpec(type="revolution", center=centre, profile=profile))
+        specs.append(spec)
     if zone is not None:
         for spec in specs:
-            if zone <= _spec_radius(spec):
+            radius = spec.shape.characteristic_radius_m
+            if zone <= radius:
                 raise ValueError(f"marker {zone_where}: safety-zone radius {zone} m does not exceed the radius "
-                                 f"{_spec_radius(spec)} m of an obstacle at {spec.center}")
+                                 f"{radius} m of an obstacle at {spec.center}")
     return specs, zone
 
 

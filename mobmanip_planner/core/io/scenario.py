@@ -10,6 +10,7 @@ import math
 import re
 import typing
 from dataclasses import dataclass, field, fields, replace
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +18,8 @@ import yaml
 
 from ..base.errors import InputError
 from ..base.paths import config_dir
-from ..obstacles.shapes import Cylinder, ObstacleSet, RevolutionSolid, Sphere
+from ..obstacles.obstacle_set import ObstacleSet
+from ..obstacles.shapes import SHAPE_TYPES, shape_from_spec
 from ..planning.settings import RouteSettings, StopCriterion, TrackingGains
 
 
@@ -272,7 +274,11 @@ BUILTIN_CASES: dict[str, dict[str, Any]] = {
 
 @dataclass(frozen=True)
 class ObstacleSpec:
-    """An obstacle as written in a scenario: ``type`` plus its parameters (SI units)."""
+    """An obstacle as written in a scenario: ``type`` plus its parameters (SI units).
+
+    Its behaviour is that of its :attr:`shape` (``core/obstacles``: Sphere, Cylinder,
+    RevolutionSolid), built on first use; :meth:`floor_footprint` and :meth:`contains` are the
+    shape's, so a spec serves wherever a shape does."""
 
     type: str
     center: tuple[float, float, float]
@@ -280,12 +286,22 @@ class ObstacleSpec:
     height: float = 0.0
     profile: tuple[tuple[float, float], ...] = ()
 
+    @cached_property
+    def shape(self):
+        """The obstacle object (raises ValueError for values the shape rejects)."""
+        return shape_from_spec(self)
 
-OBSTACLE_KEYS = {
-    "sphere": {"type", "center", "radius"},
-    "cylinder": {"type", "center", "radius", "height"},
-    "revolution": {"type", "center", "profile"},
-}
+    def floor_footprint(self, platform_top_m: float):
+        """``shape.floor_footprint``: (x, y, radius_m) on the floor, or None above the platform."""
+        return self.shape.floor_footprint(platform_top_m)
+
+    def contains(self, point_xyz, margin_m: float = 0.0) -> bool:
+        """``shape.contains``: S(P) (19) < margin_m."""
+        return self.shape.contains(point_xyz, margin_m)
+
+
+#: scenario keys of each obstacle type (the shapes' ``written_keys``)
+OBSTACLE_KEYS = {name: {"type", *cls.written_keys} for name, cls in SHAPE_TYPES.items()}
 
 
 @dataclass(frozen=True)
@@ -407,24 +423,37 @@ def _obstacle(raw, i: int, source: str) -> ObstacleSpec:
         raise ScenarioError(f"{where}: unknown key(s) {', '.join(sorted(unknown))} for a {kind}")
     if missing:
         raise ScenarioError(f"{where}: missing key(s) {', '.join(sorted(missing))} for a {kind}")
-    center = _vector(raw["center"], 3, f"obstacles[{i}].center", source)
-    if kind == "revolution":
-        profile = raw["profile"]
-        if not isinstance(profile, list) or len(profile) < 2:
-            raise ScenarioError(f"{where}: profile must be a list of at least two [height, radius] pairs")
-        pairs = tuple(_vector(p, 2, f"obstacles[{i}].profile[{j}]", source) for j, p in enumerate(profile))
-        if any(r < 0 for _, r in pairs) or any(b[0] <= a[0] for a, b in zip(pairs, pairs[1:])):
-            raise ScenarioError(f"{where}: profile heights must increase and radii be non-negative")
-        return ObstacleSpec(type=kind, center=center, profile=pairs)
-    radius = _number(raw["radius"], f"{where}.radius")
-    if radius <= 0:
-        raise ScenarioError(f"{where}: radius must be positive, got {radius}")
-    height = 0.0
-    if kind == "cylinder":
-        height = _number(raw["height"], f"{where}.height")
-        if height <= 0:
-            raise ScenarioError(f"{where}: height must be positive, got {height}")
-    return ObstacleSpec(type=kind, center=center, radius=radius, height=height)
+    values = {key: _OBSTACLE_FIELDS[key](raw[key], i, source) for key in SHAPE_TYPES[kind].written_keys}
+    return ObstacleSpec(type=kind, **values)
+
+
+def _obstacle_center(value, i: int, source: str) -> tuple[float, ...]:
+    return _vector(value, 3, f"obstacles[{i}].center", source)
+
+
+def _obstacle_length(key: str):
+    def parse(value, i: int, source: str) -> float:
+        where = f"{source}: obstacles[{i}]"
+        length = _number(value, f"{where}.{key}")
+        if length <= 0:
+            raise ScenarioError(f"{where}: {key} must be positive, got {length}")
+        return length
+    return parse
+
+
+def _obstacle_profile(profile, i: int, source: str) -> tuple[tuple[float, ...], ...]:
+    where = f"{source}: obstacles[{i}]"
+    if not isinstance(profile, list) or len(profile) < 2:
+        raise ScenarioError(f"{where}: profile must be a list of at least two [height, radius] pairs")
+    pairs = tuple(_vector(p, 2, f"obstacles[{i}].profile[{j}]", source) for j, p in enumerate(profile))
+    if any(r < 0 for _, r in pairs) or any(b[0] <= a[0] for a, b in zip(pairs, pairs[1:])):
+        raise ScenarioError(f"{where}: profile heights must increase and radii be non-negative")
+    return pairs
+
+
+#: how each obstacle key of a scenario is read (the keys of a type: ``written_keys`` of its shape)
+_OBSTACLE_FIELDS = {"center": _obstacle_center, "radius": _obstacle_length("radius"),
+                    "height": _obstacle_length("height"), "profile": _obstacle_profile}
 
 
 def _case(name: str, raw, source: str) -> Case:
@@ -539,15 +568,10 @@ def load_scenario(path: str | Path | None = None) -> Scenario:
 
 
 def obstacle_from_spec(spec: ObstacleSpec):
-    """The core obstacle object of a scenario / marker obstacle."""
-    if spec.type == "sphere":
-        return Sphere(center=spec.center, radius_m=spec.radius)
-    if spec.type == "cylinder":
-        return Cylinder(center=spec.center, radius_m=spec.radius, height_m=spec.height)
-    if spec.type == "revolution":
-        return RevolutionSolid(base=spec.center, profile=spec.profile)
-    raise ValueError(f"unknown obstacle type {spec.type!r}")
+    """The core obstacle object of a scenario / marker obstacle (``spec.shape``)."""
+    return spec.shape
 
 
 def obstacle_set(specs, safety_zone_m: float, delta_m: float, rho: float) -> ObstacleSet:
-    return ObstacleSet([obstacle_from_spec(s) for s in specs], safety_zone_m=safety_zone_m, delta_m=delta_m, rho=rho)
+    """The ObstacleSet (clearances (20), penalty (22), perturbation (21)) of obstacle specs."""
+    return ObstacleSet([spec.shape for spec in specs], safety_zone_m=safety_zone_m, delta_m=delta_m, rho=rho)

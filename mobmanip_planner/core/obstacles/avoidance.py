@@ -15,7 +15,7 @@ import numpy as np
 
 from ..law.planning_law import PlanningLaw
 from . import pair_kernel
-from .shapes import ObstacleSet
+from .obstacle_set import ObstacleSet
 
 
 _KERNELS: dict[int, object] = {}

@@ -2,12 +2,14 @@
 
 numpy spends most of the perturbation (21) on the fixed cost of its ~35 small operations; this
 loop in C visits every pair (97 x 6 in the paper's scene) in a few microseconds. It computes
-the same exact signed distance as ``obstacles.py`` (the "rounded cylinder": a core disc of
-radius a and half-height b, grown by r; a sphere is a = b = 0, a cylinder r = 0) and its
-analytic gradient, the penalty (22), and per point g_l = sum_j kappa'_lj grad S_lj, so that
-sum_j dkappa/dq = sum_l J_l^T g_l is one matrix product. Everything runs in one C call,
-:func:`build` (collision points and the reverse-mode product J^T g are CasADi-generated code
-in the same file). Without a C compiler ``build()`` returns None and the numpy path is used.
+the same exact signed distance as ``shapes.rounded_cylinder_distance`` (a core disc of radius
+a and half-height b, grown by r; a sphere is a = b = 0, a cylinder r = 0) and its analytic
+gradient, the penalty of ``penalty.py`` (its C source and coefficient), and per point
+g_l = sum_j kappa'_lj grad S_lj, so that sum_j dkappa/dq = sum_l J_l^T g_l is one matrix
+product. The table columns are the names of ``kernel_table.py``, as ``#define``s. Everything
+runs in one C call, :func:`build` (collision points and the reverse-mode product J^T g are
+CasADi-generated code in the same file). Without a C compiler ``build()`` returns None and
+the numpy ObstacleSet is used.
 """
 from __future__ import annotations
 
@@ -16,11 +18,11 @@ import ctypes
 import numpy as np
 
 from ..base.codegen import compile_c_source, generate_c
+from . import kernel_table, penalty
 
-KERNEL = r"""
-#include <math.h>
+PAIRS_SOURCE = r"""
 /* P: L points, column-major (x of all points, then y, then z), as CasADi returns an (L,3)
-   matrix; tab (J,11) rows: a, b, r + delta, -, -, -, eps, rho, cx, cy, cz (obstacles.py).
+   matrix; tab (J, MM_COL_COUNT) rows, columns MM_COL_* (kernel_table.py).
    out: g (L,3) row-major = sum_j kappa' grad S, cmin (J) min clearance per obstacle,
         sums[0] = sum kappa, sums[1] = number of pairs with kappa' != 0, sums[2] = min clearance */
 static void mm_pairs(const double *P, int L, const double *tab, int J, double *g, double *cmin, double *sums)
@@ -30,25 +32,26 @@ static void mm_pairs(const double *P, int L, const double *tab, int J, double *g
     for (int l = 0; l < L; ++l) {
         double gx = 0.0, gy = 0.0, gz = 0.0;
         for (int j = 0; j < J; ++j) {
-            const double *t = tab + 11 * j;
-            double dx = P[l] - t[8], dy = P[L + l] - t[9], dz = P[2 * L + l] - t[10];
+            const double *t = tab + MM_COL_COUNT * j;
+            double dx = P[l] - t[MM_COL_REFERENCE_X], dy = P[L + l] - t[MM_COL_REFERENCE_Y],
+                   dz = P[2 * L + l] - t[MM_COL_REFERENCE_Z];
             double rho = sqrt(dx * dx + dy * dy);
-            double a = rho - t[0], b = fabs(dz) - t[1];
+            double a = rho - t[MM_COL_CORE_RADIUS], b = fabs(dz) - t[MM_COL_CORE_HALF_HEIGHT];
             double c, da, db;               /* clearance and its derivatives along e_rho, e_z */
             if (a > 0.0 || b > 0.0) {
                 double ap = a > 0.0 ? a : 0.0, bp = b > 0.0 ? b : 0.0, n = sqrt(ap * ap + bp * bp);
-                c = n - t[2];
+                c = n - t[MM_COL_SURFACE_OFFSET];
                 da = ap / n; db = bp / n;
-            } else if (a > b) {
-                c = a - t[2]; da = 1.0; db = 0.0;
+            } else if (a >= b) {               /* inside the core: nearest face */
+                c = a - t[MM_COL_SURFACE_OFFSET]; da = 1.0; db = 0.0;
             } else {
-                c = b - t[2]; da = 0.0; db = 1.0;
+                c = b - t[MM_COL_SURFACE_OFFSET]; da = 0.0; db = 1.0;
             }
             if (c < cmin[j]) cmin[j] = c;
-            double e = c - t[6];
-            if (e < 0.0) {
-                double k1 = 2.0 * t[7] * e;  /* kappa' of (22) */
-                ksum += t[7] * e * e;
+            double depth = t[MM_COL_ZONE_EPS] - c;
+            if (depth > 0.0) {
+                double k1;                  /* kappa' of (22) */
+                ksum += mm_penalty(depth, t[MM_COL_PENALTY_COEFFICIENT], &k1);
                 active += 1.0;
                 if (rho > 0.0) { gx += k1 * da * dx / rho; gy += k1 * da * dy / rho; }
                 else if (da > 0.0) { gx += k1 * da; }   /* on the axis: any horizontal direction */
@@ -76,6 +79,8 @@ int mm_avoid(const double *q, const double *tab, int J, double *dkappa_dq, doubl
     return mm_points_vjp(arg_vjp, res_vjp, iw, w, 0);
 }
 """
+
+KERNEL = "#include <math.h>\n" + kernel_table.c_defines() + penalty.C_SOURCE + PAIRS_SOURCE
 
 
 class FusedAvoidance:

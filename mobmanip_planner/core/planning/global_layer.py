@@ -58,19 +58,10 @@ class Disc:
 
 
 def floor_discs(obstacles, platform_top_m: float) -> list[Disc]:
-    """Footprints of the obstacles (ObstacleSpec) that reach down to the platform's height."""
-    discs = []
-    for spec in obstacles:
-        cx, cy, cz = spec.center
-        if spec.type == "sphere":
-            bottom, radius = cz - spec.radius, spec.radius
-        elif spec.type == "cylinder":
-            bottom, radius = cz - spec.height / 2, spec.radius
-        else:  # revolution: base z and its widest radius
-            bottom, radius = cz, max(r for _, r in spec.profile)
-        if bottom <= platform_top_m:
-            discs.append(Disc(cx, cy, radius))
-    return discs
+    """Footprints of the obstacles (ObstacleSpec or shapes: their ``floor_footprint``) that reach
+    down to the platform's height."""
+    footprints = (obstacle.floor_footprint(platform_top_m) for obstacle in obstacles)
+    return [Disc(*footprint) for footprint in footprints if footprint is not None]
 
 
 def route_platform(start_xy, goal_xy, reach_m: float, discs: list[Disc], inflation_m: float,
