@@ -258,6 +258,10 @@ def test_encoders_match_rosbags_serializer(tmp_path, rng, frame):
         lambda r: r.status("/s", 4.0, 3, "", "", {}),
         lambda r: r.markers("/m", 5.0, [MarkerSpec("ns" + frame, 4, "sphere", frame_id=frame), *_markers()]),
         lambda r: r.markers("/m", 5.0, []),
+        lambda r: r.string("/robot_description", 0.0, "<robot name='" + frame + "'/>"),
+        lambda r: r.tf("/tf", 6.5, [(frame or None, "base_link", (1.0, -2.0, 0.0), (0.0, 0.0, 0.6, 0.8)),
+                                    ("a", "b" + frame, (0.1, 0.2, 0.3), (0.5, 0.5, 0.5, 0.5))]),
+        lambda r: r.tf("/tf", 6.5, []),
     ]
     for write in cases:
         raw, typename = _encoded(tmp_path, write)
@@ -303,3 +307,89 @@ def test_close_is_idempotent_and_empty_run_readable(tmp_path):
     rec.close()
     assert read_run(path) == {}
 
+
+
+# --- crash safety and salvage ----------------------------------------------------------------
+_KILLED_WRITER = """
+import sys, time
+import numpy as np
+from mobmanip_planner.recording import RunRecorder
+rec = RunRecorder(sys.argv[1])            # default flush period
+names = [f"j{i}" for i in range(8)]
+start = time.time()
+print("started", flush=True)
+while True:                               # a live recorder: messages stamped with wall time
+    now = time.time()
+    rec.joint_state("/joint_states", now, names, np.full(8, now - start), np.zeros(8))
+    time.sleep(0.002)
+"""
+
+
+def test_a_recorder_killed_with_sigkill_loses_at_most_half_a_second(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    path = tmp_path / "killed.mcap"
+    child = subprocess.Popen([sys.executable, "-c", _KILLED_WRITER, str(path)], stdout=subprocess.PIPE, text=True,
+                             cwd=Path(__file__).resolve().parents[1])
+    assert child.stdout.readline().strip() == "started"
+    time.sleep(2.3)                       # the live recorder of the issue lost its last 2.3 s chunk
+    killed_at = time.time()
+    os.kill(child.pid, signal.SIGKILL)
+    child.wait(timeout=10)
+    scan = mcap_io.scan_mcap(path)
+    assert not scan.complete and scan.messages
+    last = scan.messages[-1].log_time / 1e9
+    assert killed_at - last <= 0.5, f"lost {killed_at - last:.3f} s"
+    data, lost = mcap_io.read_run_report(path)
+    assert "incomplete recording" in lost and len(data["/joint_states"]) == len(scan.messages) > 100
+
+
+def test_without_periodic_flushes_the_same_kill_loses_more(tmp_path):
+    """The check above can fail: one 1 MiB chunk holds every message of a short run."""
+    rec = RunRecorder(tmp_path / "open.mcap", flush_period_s=None)
+    for i in range(2000):
+        rec.joint_state("/joint_states", i * 0.002, JOINTS, np.zeros(8), np.zeros(8))
+    rec._file.flush()                    # what the OS has when the process dies now
+    with pytest.raises(mcap_io.RecordingError, match="nothing to read"):
+        mcap_io.read_run_report(tmp_path / "open.mcap")
+    rec.flush()
+    assert len(mcap_io.read_run(tmp_path / "open.mcap")["/joint_states"]) == 2000
+    rec.close()
+
+
+@pytest.mark.parametrize("content, message", [
+    (b"", "empty file"), (b"PK\x03\x04 zip", "not an MCAP file"), (b"\x89MCAP0\r", "nothing recorded"),
+])
+def test_readers_refuse_files_that_are_not_recordings(tmp_path, content, message):
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(content)
+    with pytest.raises(mcap_io.RecordingError, match=message):
+        read_run(bad)
+
+
+def test_truncated_file_yields_a_prefix_and_says_what_was_lost(tmp_path, rng):
+    path = tmp_path / "many_chunks.mcap"
+    with RunRecorder(path, chunk_size=4000) as rec:
+        rec.point("/goal", 0.0, (3.5, 2.0, 1.0))
+        for i in range(3000):
+            rec.joint_state("/joint_states", 0.01 * i, JOINTS, rng.normal(size=8), rng.normal(size=8))
+            rec.float64_array("/effort_controller/commands", 0.01 * i, rng.normal(size=5))
+    data = path.read_bytes()
+    full, lost = mcap_io.read_run_report(path)
+    assert lost == ""
+    for fraction in (0.5, 0.9):
+        cut = tmp_path / f"cut_{int(fraction * 100)}.mcap"
+        cut.write_bytes(data[:int(len(data) * fraction)])
+        part, lost = mcap_io.read_run_report(cut)
+        assert "incomplete recording" in lost and "recovered" in lost
+        n = len(part["/joint_states"])
+        assert 0.8 * fraction * 3000 < n < 3000
+        assert part["/goal"][0][1].point.x == 3.5
+        for topic, messages in part.items():
+            assert [t for t, _ in messages] == [t for t, _ in full[topic][:len(messages)]]
+        last = len(part["/joint_states"]) - 1
+        np.testing.assert_array_equal(part["/joint_states"][last][1].position, full["/joint_states"][last][1].position)
