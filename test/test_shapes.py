@@ -93,17 +93,17 @@ def test_rounded_cylinder_distance_broadcasts_over_points_and_obstacles():
     rng = np.random.default_rng(RNG_SEED)
     P = rng.uniform(-1, 1, (7, 3))
     a, b, r = np.array([0.0, 0.3, 0.0]), np.array([0.0, 0.1, 0.2]), np.array([0.25, 0.0, 0.05])
-    S, g = rounded_cylinder_distance(P[:, None, :], a, b, r)
+    S, g = rounded_cylinder_distance(*P.T[:, :, None], a, b, r)
     assert S.shape == (7, 3) and g.shape == (7, 3, 3)
     for j in range(3):
-        Sj, gj = rounded_cylinder_distance(P, a[j], b[j], r[j])
+        Sj, gj = rounded_cylinder_distance(*P.T, a[j], b[j], r[j])
         np.testing.assert_allclose(S[:, j], Sj, atol=0)
         np.testing.assert_allclose(g[:, j], gj, atol=0)
     # a = 0, b = 0.2, r = 0.05: distance to the vertical segment |z| <= 0.2, minus 0.05
     z = np.clip(P[:, 2], -0.2, 0.2)
     capsule = np.linalg.norm(P - np.column_stack([np.zeros(7), np.zeros(7), z]), axis=1) - 0.05
     np.testing.assert_allclose(S[:, 2], capsule, atol=1e-14)
-    assert rounded_cylinder_distance(P, 0.3, 0.1, 0.0, with_gradient=False)[1] is None
+    assert rounded_cylinder_distance(*P.T, 0.3, 0.1, 0.0, with_gradient=False)[1] is None
 
 
 def test_on_the_axis_the_gradient_is_a_unit_vector():

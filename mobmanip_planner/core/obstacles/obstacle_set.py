@@ -37,9 +37,9 @@ def perturbation_21(dkappa_dq: np.ndarray, kappa_sum: float, q_dot: np.ndarray) 
 
 
 def _rounded_clearance_of_table(offset, T, with_gradient: bool = True):
-    """c = S - delta (20) and dS/dP of offsets P - reference point (..., 3) to rounded cylinders
-    whose table rows T (..., N_COLUMNS) broadcast against ``offset[..., 0]``."""
-    return rounded_cylinder_distance(offset, T[..., col.CORE_RADIUS], T[..., col.CORE_HALF_HEIGHT],
+    """c = S - delta (20) (...) and dS/dP (..., 3) of offsets P - reference point (3, ...) to
+    rounded cylinders whose table rows T (..., N_COLUMNS) broadcast against ``offset[0]``."""
+    return rounded_cylinder_distance(*offset, T[..., col.CORE_RADIUS], T[..., col.CORE_HALF_HEIGHT],
                                      T[..., col.SURFACE_OFFSET], with_gradient)
 
 
@@ -138,6 +138,11 @@ class ObstacleSet:
         self._is_rounded = is_rounded
         self._rounded_idx = np.flatnonzero(is_rounded)
         self._other_idx = np.flatnonzero(~is_rounded)
+        rounded_rows = self._tab[self._rounded_idx]
+        # (3, K, 1) reference points and (K, 1) core parameters: all points against all rounded cylinders
+        self._rounded_columns = (np.ascontiguousarray(rounded_rows[:, col.REFERENCE].T[:, :, None]),
+                                 tuple(np.ascontiguousarray(rounded_rows[:, [k]]) for k in
+                                       (col.CORE_RADIUS, col.CORE_HALF_HEIGHT, col.SURFACE_OFFSET)))
         self._pair_cache: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
     @property
@@ -159,10 +164,12 @@ class ObstacleSet:
         return self.rho if rho is None else per_obstacle("rho", rho, self.n_obstacles, positive=True)
 
     # --- distances (exact) -----------------------------------------------------------------
-    def _rounded_clearance(self, P, obstacle_idx, with_gradient: bool):
+    def _rounded_clearance(self, P, with_gradient: bool):
         """c (L, K) and dc/dP (L, K, 3) (or None) of points P (L, 3) to rounded cylinders."""
-        T = self._tab[obstacle_idx]
-        return _rounded_clearance_of_table(P[:, None, :] - T[:, col.REFERENCE], T, with_gradient)
+        reference, core = self._rounded_columns
+        offset = P.T[:, None, :] - reference  # (3, K, L): one contiguous block per coordinate
+        c, grad = rounded_cylinder_distance(*offset, *core, with_gradient)
+        return c.T, None if grad is None else grad.transpose(1, 0, 2)
 
     def clearance(self, points) -> tuple[np.ndarray, np.ndarray]:
         """c_lj = S_j(P_l) - delta (20): (L, J), and its gradient dc/dP = dS/dP: (L, J, 3)."""
@@ -170,7 +177,7 @@ class ObstacleSet:
         c = np.empty((P.shape[0], self.n_obstacles))
         grad = np.empty((P.shape[0], self.n_obstacles, 3))
         if self._rounded_idx.size:
-            c[:, self._rounded_idx], grad[:, self._rounded_idx] = self._rounded_clearance(P, self._rounded_idx, True)
+            c[:, self._rounded_idx], grad[:, self._rounded_idx] = self._rounded_clearance(P, True)
         for j in self._other_idx:
             S, grad[:, j, :] = self.obstacles[j].signed_distance(P)
             c[:, j] = S - self.delta_m
@@ -184,9 +191,11 @@ class ObstacleSet:
     def clearance_values(self, points) -> np.ndarray:
         """c (L, J) without gradients (cheaper)."""
         P = as_points(points)
+        if self._rounded_only and self.n_obstacles:
+            return self._rounded_clearance(P, False)[0]
         c = np.empty((P.shape[0], self.n_obstacles))
         if self._rounded_idx.size:
-            c[:, self._rounded_idx] = self._rounded_clearance(P, self._rounded_idx, False)[0]
+            c[:, self._rounded_idx] = self._rounded_clearance(P, False)[0]
         for j in self._other_idx:
             c[:, j] = self.obstacles[j].signed_distance(P)[0] - self.delta_m
         return c
@@ -276,15 +285,15 @@ class ObstacleSet:
 
     def _pair_clearance(self, P, li, ji, T):
         """Exact clearance (K,) and dS/dP (K, 3) of the candidate pairs (l_k, j_k)."""
-        offset = P.take(li, axis=0)
-        offset -= T[:, col.REFERENCE]
+        offset = P.T.take(li, axis=1)  # (3, K)
+        offset -= T[:, col.REFERENCE].T
         if self._rounded_only:
             return _rounded_clearance_of_table(offset, T)
         c = np.empty(ji.size)
         G = np.empty((ji.size, 3))
         rounded = self._is_rounded.take(ji)
         if rounded.any():
-            c[rounded], G[rounded] = _rounded_clearance_of_table(offset[rounded], T[rounded])
+            c[rounded], G[rounded] = _rounded_clearance_of_table(offset[:, rounded], T[rounded])
         for j in np.unique(ji[~rounded]):
             sel = np.flatnonzero(ji == j)
             S, G[sel] = self.obstacles[j].signed_distance(P.take(li[sel], axis=0))

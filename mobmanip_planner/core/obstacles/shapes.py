@@ -35,10 +35,10 @@ __all__ = [
 ]
 
 
-def rounded_cylinder_distance(offset, core_radius_m, core_half_height_m, rounding_m, with_gradient: bool = True):
+def rounded_cylinder_distance(dx, dy, dz, core_radius_m, core_half_height_m, rounding_m, with_gradient: bool = True):
     """Signed distance S (...) to a rounded cylinder, and dS/dP (..., 3) (None without gradient).
 
-    ``offset`` (..., 3) = P - centre; the parameters broadcast against ``offset[..., 0]``. In
+    (dx, dy, dz) = P - centre, arrays of one shape (...); the parameters broadcast against it. In
     (rho, z) coordinates about the centre (rho the distance from the vertical axis) the core
     is the 2-D box of half-sizes (a, b) = (core_radius_m, core_half_height_m), grown by
     r = rounding_m:
@@ -50,14 +50,16 @@ def rounded_cylinder_distance(offset, core_radius_m, core_half_height_m, roundin
     cylinder, or a sphere's centre) it is the normal of the nearest face; on the axis the
     horizontal direction is +x. Passing r + delta gives the clearance c = S - delta (20).
     """
-    dx, dy, dz = offset[..., 0], offset[..., 1], offset[..., 2]
     radial = np.hypot(dx, dy)
     a = radial - core_radius_m
     b = np.abs(dz) - core_half_height_m
     a_out = np.maximum(a, 0.0)
     b_out = np.maximum(b, 0.0)
     to_core = np.hypot(a_out, b_out)
-    distance = to_core + np.minimum(np.maximum(a, b), 0.0) - rounding_m
+    distance = np.maximum(a, b)
+    np.minimum(distance, 0.0, out=distance)
+    distance += to_core
+    distance -= rounding_m
     if not with_gradient:
         return distance, None
     if to_core.size and to_core.min() > 0.0:  # the usual case: outside every core
@@ -83,6 +85,11 @@ class _RoundedCylinder(Solid):
     """S (19) of a sphere or a cylinder: :func:`rounded_cylinder_distance` about ``center``."""
 
     center: tuple[float, float, float]
+    radius_m: float
+
+    @property
+    def characteristic_radius_m(self) -> float:
+        return self.radius_m
 
     @property
     def reference_point(self) -> tuple[float, float, float]:
@@ -92,7 +99,7 @@ class _RoundedCylinder(Solid):
     def signed_distance(self, points) -> tuple[np.ndarray, np.ndarray]:
         """S(P) (19) (L,) and dS/dP (L, 3) for points (L, 3)."""
         offset = as_points(points) - np.asarray(self.center)
-        return rounded_cylinder_distance(offset, *self.rounded_cylinder_parameters())
+        return rounded_cylinder_distance(*offset.T, *self.rounded_cylinder_parameters())
 
 
 @dataclass(frozen=True)
@@ -112,10 +119,6 @@ class Sphere(_RoundedCylinder):
     @classmethod
     def from_spec(cls, spec) -> "Sphere":
         return cls(center=spec.center, radius_m=spec.radius)
-
-    @property
-    def characteristic_radius_m(self) -> float:
-        return self.radius_m
 
     @property
     def axis_z_range_m(self) -> tuple[float, float]:
@@ -163,10 +166,6 @@ class Cylinder(_RoundedCylinder):
     @classmethod
     def from_spec(cls, spec) -> "Cylinder":
         return cls(center=spec.center, radius_m=spec.radius, height_m=spec.height)
-
-    @property
-    def characteristic_radius_m(self) -> float:
-        return self.radius_m
 
     @property
     def axis_z_range_m(self) -> tuple[float, float]:
