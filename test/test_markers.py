@@ -121,6 +121,7 @@ def _bad(marker, match):
     (dict(orientation_xyzw=(np.sin(0.2), 0.0, 0.0, np.cos(0.2))), "must be vertical"),
     (dict(type="arrow"), "ARROW is not an obstacle"),
     (dict(type="triangle_list", text="no profile"), "profile"),
+    (dict(type="triangle_list", text='{"profile": [[0.1, 0.2], [0.5, 0.2]]}'), "start at h = 0"),
 ])
 def test_malformed_markers_raise_with_their_id(change, reason):
     base = MarkerSpec(ns="obstacles", id=7, type="cylinder", position=(1.0, 2.0, 0.1), scale=(0.5, 0.5, 0.2))
@@ -203,3 +204,14 @@ def test_rclpy_like_messages_are_read_by_duck_typing():
     assert zone is None
     with pytest.raises(ValueError, match="marker /4: .*equal x, y, z"):
         obstacles_from_markers([marker("", 4, 2, (0, 0, 0), (0.1, 0.2, 0.1))])
+
+
+def test_revolution_solid_is_a_mesh_with_its_profile_and_a_cylinder_zone():
+    ms = by_key(obstacle_markers([REVOLUTION], 0.5))
+    mesh, zone = ms[("obstacles", 0)], ms[("safety_zones", 0)]
+    assert mesh.type == "triangle_list" and tuple(mesh.position) == (3.0, -1.0, 0.0)
+    assert mesh.text == '{"profile": [[0.0, 0.2], [0.5, 0.1], [1.0, 0.3]]}'
+    assert len(mesh.points) % 3 == 0 and max(p[2] for p in mesh.points) == 1.0
+    # the zone: bounding cylinder of the 0.2 m thick zone about the axis, centred at mid-height
+    assert zone.type == "cylinder" and tuple(zone.position) == (3.0, -1.0, 0.5)
+    assert zone.scale == pytest.approx((1.0, 1.0, 1.4))

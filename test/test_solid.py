@@ -46,6 +46,17 @@ def test_axis_segment_of_each_shape():
     assert CYLINDER.axis_segment() == ((0.7, 0.4), 0.0, 0.2, 0.25)
 
 
+@pytest.mark.parametrize("shape, tightness", [(SPHERE, 0.95), (CYLINDER, 0.95), (vase(), 0.8)])
+def test_bounding_sphere_encloses_the_obstacle_and_touches_it(shape, tightness):
+    rng = np.random.default_rng(RNG_SEED)
+    P = np.array(shape.reference_point) + rng.uniform(-0.6, 0.6, (20000, 3))
+    inside = shape.signed_distance(P)[0] <= 0.0
+    distance = np.linalg.norm(P - shape.reference_point, axis=1)
+    assert np.all(distance[inside] <= shape.bounding_radius_m)
+    assert distance[inside].max() > tightness * shape.bounding_radius_m  # the vase is widest off its ends
+    assert SPHERE.bounding_radius_m == 0.25 and CYLINDER.bounding_radius_m == pytest.approx(np.hypot(0.25, 0.1))
+
+
 def test_marker_geometries_follow_msg_docs_markers():
     assert SPHERE.marker_geometry() == MarkerGeometry("sphere", (0.5, 1.3, 0.7), (0.5, 0.5, 0.5))
     assert SPHERE.zone_marker_geometry(0.5) == MarkerGeometry("sphere", (0.5, 1.3, 0.7), (1.0, 1.0, 1.0))

@@ -142,6 +142,12 @@ class Solid:
         x, y, _ = self.reference_point
         return FloorFootprint(x, y, self.characteristic_radius_m)
 
+    @property
+    def bounding_radius_m(self) -> float:
+        """Radius of the smallest sphere about ``reference_point`` that encloses the obstacle."""
+        low, high = self.axis_z_range_m
+        return math.hypot(self.characteristic_radius_m, 0.5 * (high - low))
+
     def axis_segment(self) -> AxisSegment:
         """The vertical axis and widest radius (the plots' Fig. 3 distance and top view)."""
         x, y, _ = self.reference_point
