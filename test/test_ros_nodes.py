@@ -1,8 +1,14 @@
-"""The ROS 2 nodes over real DDS (rclpy Jazzy): planner, plant, scenario, record, replay.
+"""The ROS 2 nodes over real DDS (rclpy Jazzy), each in its own process as a user runs them.
 
-Nodes run in this process on one executor (one rclpy context on a private domain id,
-localhost discovery only); one test starts ``python -m mobmanip_planner.ros.planner_node``
-as a subprocess to prove the entry point. The module is skipped when rclpy cannot start DDS.
+Every node is started as ``python -m mobmanip_planner.ros.<node>`` with its own DDS
+participant on a private domain id (localhost discovery only); a probe node in this process,
+spun in a thread of its own, publishes inputs and records every output with its DDS source
+timestamp, so gaps in the command stream are judged from the messages themselves (never from
+the node's own statistics, and never disturbed by this process's pauses). Processes are
+shared between tests in a module-scoped set, and every one of them is finally stopped with
+SIGINT: exit status 0, no traceback, within 2 s.
+
+The module is skipped when rclpy cannot start DDS.
 """
 from __future__ import annotations
 
@@ -11,6 +17,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -19,23 +26,181 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy", reason="rclpy (ROS 2 Jazzy) is not installed")
 
-from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
 from geometry_msgs.msg import PointStamped  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
-from std_msgs.msg import Float64MultiArray  # noqa: E402
-from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
+from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 
-from mobmanip_planner.recording.mcap_io import MarkerSpec, read_run  # noqa: E402
 from mobmanip_planner.ros import qos  # noqa: E402
-from mobmanip_planner.ros.conversions import (JOINT_NAMES, joint_state_msg, marker_array_msg,  # noqa: E402
-                                              point_stamped_msg)
+from mobmanip_planner.ros.conversions import JOINT_NAMES, point_stamped_msg  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 DOMAIN_ID = 100 + os.getpid() % 100
 FREE_SPACE = str(ROOT / "config" / "free_space_scenario.yaml")
-STATUS_TOPIC = "/planner/status"
+PAPER = str(ROOT / "config" / "paper_scenario.yaml")
+PAPER_GOAL = (3.5, 2.0, 1.0)
+PERIOD_S = 0.01                        # the planner's default control period (100 Hz)
+SHUTDOWN_LIMIT_S = 2.0
+#: seconds of the live run to the paper's goal watched for gaps (the route is planned at its start)
+PAPER_RUN_WATCH_S = 8.0
+PROBE_DEPTH = 2000
+
+
+def child_env(domain_id: int) -> dict[str, str]:
+    """The environment of a node process: the wheels' re-launch variables removed, private domain."""
+    env = {k: v for k, v in os.environ.items() if k not in ("_ROS_WHEELS_BOOTSTRAP_COMPLETE", "LD_LIBRARY_PATH")}
+    env.update(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1",
+               PYTHONPATH=os.pathsep.join(filter(None, [env.get("PYTHONPATH", ""), str(ROOT)])))
+    return env
+
+
+class NodeProcess:
+    """One node as a process: its output collected by a thread, stopped by a signal and timed."""
+
+    def __init__(self, module: str, domain_id: int, args=(), ros_args=(), params=None):
+        ros = list(ros_args) + [a for k, v in (params or {}).items() for a in ("-p", f"{k}:={v}")]
+        cmd = [sys.executable, "-m", f"mobmanip_planner.ros.{module}", *args]
+        if ros:
+            cmd += ["--ros-args", *ros]
+        self.module = module
+        self.proc = subprocess.Popen(cmd, cwd=ROOT, env=child_env(domain_id), stdout=subprocess.PIPE,
+                                     stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        self.lines: list[str] = []
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+        self.exit_s = None
+
+    def _read(self) -> None:
+        for line in self.proc.stdout:
+            self.lines.append(line)
+
+    @property
+    def output(self) -> str:
+        return "".join(self.lines)
+
+    def wait_line(self, text: str, timeout: float) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if any(text in line for line in self.lines):
+                return True
+            if self.proc.poll() is not None:
+                self._reader.join(1.0)
+                return any(text in line for line in self.lines)
+            time.sleep(0.02)
+        return False
+
+    def stop(self, sig=signal.SIGINT) -> tuple[int, float]:
+        """Send ``sig``; (exit status, seconds to exit). SIGKILL after 10 s (then the status is -9)."""
+        if self.proc.poll() is not None:
+            return self.proc.returncode, 0.0
+        start = time.monotonic()
+        self.proc.send_signal(sig)
+        try:
+            self.proc.wait(timeout=10.0)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        self.exit_s = time.monotonic() - start
+        self._reader.join(2.0)
+        return self.proc.returncode, self.exit_s
+
+    def kill(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+        self._reader.join(2.0)
+
+
+def assert_clean_exit(node: NodeProcess, sig=signal.SIGINT) -> float:
+    status, seconds = node.stop(sig)
+    out = node.output
+    assert status == 0, f"{node.module} exited {status} after {sig!r}:\n{out[-3000:]}"
+    assert "Traceback" not in out and "RCLError" not in out, f"{node.module} printed a traceback:\n{out[-3000:]}"
+    assert seconds < SHUTDOWN_LIMIT_S, f"{node.module} took {seconds:.2f} s to exit"
+    return seconds
+
+
+class Probe:
+    """A node in this process, spun by its own thread: publishes inputs, records outputs."""
+
+    def __init__(self, context, namespace: str = "/"):
+        self.context = context
+        self.node = rclpy.create_node("test_probe", namespace=namespace, context=context)
+        self.status: list[tuple[float, DiagnosticStatus]] = []
+        self.diagnostics: list[DiagnosticArray] = []
+        self.commands: list[tuple[float, float, np.ndarray]] = []     # (source s, received s, u)
+        self.joint_states: list[tuple[float, JointState]] = []
+        self.descriptions: list[str] = []
+        n = self.node
+        n.create_subscription(DiagnosticStatus, "planner/status",
+                              lambda m: self.status.append((time.monotonic(), m)), PROBE_DEPTH)
+        n.create_subscription(DiagnosticArray, "diagnostics", self.diagnostics.append, PROBE_DEPTH)
+        n.create_subscription(Float64MultiArray, "effort_controller/commands", self._on_command,
+                              QoSProfile(depth=PROBE_DEPTH, reliability=ReliabilityPolicy.RELIABLE))
+        n.create_subscription(JointState, "joint_states", lambda m: self.joint_states.append((time.monotonic(), m)),
+                              PROBE_DEPTH)
+        n.create_subscription(String, "robot_description", lambda m: self.descriptions.append(m.data),
+                              QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                                         durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self.goal = n.create_publisher(PointStamped, "goal", qos.RELIABLE)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(n)
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while self.context.ok():
+            try:
+                self.executor.spin_once(timeout_sec=0.05)
+            except Exception:  # noqa: BLE001 - shutting down
+                return
+
+    def _on_command(self, msg, info) -> None:
+        self.commands.append((info["source_timestamp"] * 1e-9, time.monotonic(), np.array(msg.data)))
+
+    def wait(self, predicate, timeout: float):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            result = predicate()
+            if result:
+                return result
+            time.sleep(0.01)
+        return predicate()
+
+    def wait_status(self, state: str, timeout: float, after: int = 0, where=None) -> dict | None:
+        """Values of the first status with message ``state`` received after index ``after``."""
+        def find():
+            for _, msg in list(self.status[after:]):
+                values = {kv.key: kv.value for kv in msg.values}
+                if msg.message == state and (where is None or where(values)):
+                    return values
+            return None
+        return self.wait(find, timeout)
+
+    def last_values(self) -> dict:
+        return {kv.key: kv.value for kv in self.status[-1][1].values} if self.status else {}
+
+    def publish_goal(self, xyz, frame: str = "world", timeout: float = 10.0) -> int:
+        assert self.wait(lambda: self.goal.get_subscription_count() > 0, timeout), "no subscriber on goal"
+        n = len(self.status)
+        self.goal.publish(point_stamped_msg(xyz, frame))
+        return n
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+
+
+def goal_is(xyz):
+    return lambda v: all(math.isclose(float(v[f"goal_{c}"]), float(x), abs_tol=1e-6) for c, x in zip("xyz", xyz))
+
+
+def command_gaps(commands, start_s: float, end_s: float) -> np.ndarray:
+    """Intervals between published commands (DDS source timestamps) within [start_s, end_s] (received time)."""
+    t = np.array([src for src, rcv, _ in commands if start_s <= rcv <= end_s])
+    return np.diff(np.sort(t))
 
 
 @pytest.fixture(scope="module")
@@ -57,303 +222,238 @@ def ros_context():
             os.environ[key] = value
 
 
-class Harness:
-    """An executor with a probe node that publishes inputs and records every output."""
+class Stack:
+    """Node processes of one test module, stopped (and checked) together at the end."""
 
-    def __init__(self, context):
-        self.context = context
-        self.executor = SingleThreadedExecutor(context=context)
-        self.probe = rclpy.create_node("test_probe", context=context)
-        self.executor.add_node(self.probe)
-        self.nodes = []
-        self.status: list[tuple[float, DiagnosticStatus]] = []
-        self.commands: list[tuple[float, np.ndarray]] = []
-        self.references: list[JointState] = []
-        self.joint_states: list[JointState] = []
-        p = self.probe
-        p.create_subscription(DiagnosticStatus, STATUS_TOPIC, lambda m: self.status.append((time.monotonic(), m)), 100)
-        p.create_subscription(Float64MultiArray, "/effort_controller/commands",
-                              lambda m: self.commands.append((time.monotonic(), np.array(m.data))), 100)
-        p.create_subscription(JointState, "/planner/reference", self.references.append, 100)
-        p.create_subscription(JointState, "/joint_states", self.joint_states.append, 100)
-        self.goal = p.create_publisher(PointStamped, "/goal", qos.RELIABLE)
-        self.goal_best_effort = p.create_publisher(PointStamped, "/goal", qos.PERMISSIVE)
-        # what a default `ros2 topic pub /obstacles ...` offers: reliable, volatile
-        self.obstacles = p.create_publisher(MarkerArray, "/obstacles", qos.RELIABLE)
+    def __init__(self):
+        self.nodes: dict[str, NodeProcess] = {}
+        self.exit_times: dict[str, float] = {}
 
-    def add(self, node):
-        self.executor.add_node(node)
-        self.nodes.append(node)
+    def start(self, name: str, module: str, ready: str | None = None, timeout: float = 60.0, **kwargs):
+        node = NodeProcess(module, **kwargs)
+        self.nodes[name] = node
+        if ready is not None:
+            assert node.wait_line(ready, timeout), f"{name} did not start:\n{node.output[-3000:]}"
         return node
 
-    def remove(self, node) -> None:
-        self.executor.remove_node(node)
-        self.nodes.remove(node)
-        node.destroy_node()
-
-    def spin_for(self, seconds: float) -> None:
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.01)
-
-    def spin_until(self, predicate, timeout: float):
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            result = predicate()
-            if result:
-                return result
-            self.executor.spin_once(timeout_sec=0.01)
-        return predicate()
-
-    def wait_status(self, state: str, timeout: float, after: int = 0, where=None) -> dict | None:
-        """Values of the first status with message ``state`` received after index ``after``."""
-        def find():
-            for _, msg in self.status[after:]:
-                values = {kv.key: kv.value for kv in msg.values}
-                if msg.message == state and (where is None or where(values)):
-                    return values
-            return None
-        return self.spin_until(find, timeout)
-
-    def wait_subscribers(self, publisher, timeout: float = 5.0) -> None:
-        assert self.spin_until(lambda: publisher.get_subscription_count() > 0, timeout), "no subscriber matched"
-
     def close(self) -> None:
-        for node in list(self.nodes):
-            self.remove(node)
-        self.executor.remove_node(self.probe)
-        self.probe.destroy_node()
-        self.executor.shutdown()
+        for node in self.nodes.values():
+            node.kill()
 
 
-@pytest.fixture
-def bus(ros_context):
-    harness = Harness(ros_context)
-    yield harness
-    harness.close()
+@pytest.fixture(scope="module")
+def stack(ros_context):
+    s = Stack()
+    yield s
+    s.close()
 
 
-def planner_node(bus, **params):
-    from mobmanip_planner.ros.planner_node import PlannerNode
-
-    return bus.add(PlannerNode(context=bus.context,
-                               parameter_overrides=[Parameter(k, value=v) for k, v in params.items()]))
-
-
-def plant_node(bus, **params):
-    from mobmanip_planner.ros.plant_node import PlantNode
-
-    return bus.add(PlantNode(context=bus.context,
-                             parameter_overrides=[Parameter(k, value=v) for k, v in params.items()]))
+@pytest.fixture(scope="module")
+def robot(stack, ros_context):
+    """Planner and plant on the paper's scene, at the root namespace, and a probe."""
+    probe = Probe(ros_context)
+    stack.start("plant", "plant_node", "plant up", domain_id=DOMAIN_ID, params={"scenario": PAPER})
+    stack.start("planner", "planner_node", "planner up", domain_id=DOMAIN_ID, params={"scenario": PAPER})
+    assert probe.wait_status("idle", 20.0), f"planner not idle: {probe.last_values()}"
+    yield probe
+    probe.close()
 
 
-def assert_commands_safe(bus, model, start: int = 0) -> None:
-    u = np.array([c for _, c in bus.commands[start:]])
-    assert u.size and u.shape[1] == 5
-    assert np.all(np.isfinite(u)), "a published control is not finite"
-    assert np.all(u >= model.u_min) and np.all(u <= model.u_max), "a published control exceeds its limit"
-    for ref in bus.references:
-        assert np.all(np.isfinite(ref.position)) and np.all(np.isfinite(ref.velocity)) and np.all(np.isfinite(ref.effort))
+# --- goals: published once, as `ros2 topic pub --once` does --------------------------------------
+def publish_once_like_ros2_topic_pub(xyz, timeout: float = 10.0) -> float:
+    """A new participant, a new publisher, wait for one matched subscription, publish, leave after 0.1 s."""
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=DOMAIN_ID)
+    try:
+        node = rclpy.create_node("ros2cli_pub", context=context)
+        pub = node.create_publisher(PointStamped, "goal", qos.RELIABLE)
+        start = time.monotonic()
+        while pub.get_subscription_count() < 1:
+            assert time.monotonic() - start < timeout, "no subscription matched"
+            time.sleep(0.01)
+        pub.publish(point_stamped_msg(xyz, "world"))
+        time.sleep(0.1)
+        matched = time.monotonic() - start
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+    return matched
 
 
-def end_effector_start(law, scenario_path=FREE_SPACE):
+def test_a_goal_published_once_starts_the_planner_every_time(robot, law):
+    """9 trials, each goal new: the planner answers each with `moving` and that goal's coordinates."""
     from mobmanip_planner.core.io.scenario import load_scenario
 
-    return np.asarray(law.kinematics(np.array(load_scenario(scenario_path).start_q))[0], dtype=float)
+    f0 = np.asarray(law.kinematics(np.array(load_scenario(PAPER).start_q))[0], dtype=float)
+    trials = 9
+    answered = 0
+    for i in range(trials):
+        goal = f0 + [0.05 * (i % 3 - 1), 0.1 + 0.02 * i, 0.0]
+        n = len(robot.status)
+        publish_once_like_ros2_topic_pub(goal)
+        values = robot.wait_status("moving", 3.0, after=n, where=goal_is(goal))
+        answered += values is not None
+    assert answered == trials, f"{trials - answered} of {trials} goals published once got no `moving`"
 
 
-# --- (a) reaching a goal, pre-emption, safe commands ------------------------------------------
-def test_planner_and_plant_reach_a_goal_after_preemption(bus, law):
-    planner = planner_node(bus, scenario=FREE_SPACE, case="sim1")
-    plant_node(bus, scenario=FREE_SPACE, case="sim1")
-    assert bus.wait_status("idle", 5.0), "planner did not see the plant's /joint_states"
-    bus.wait_subscribers(bus.goal)
-    f0 = end_effector_start(law)
-    first, second = f0 + [0.0, 0.4, 0.1], f0 + [0.3, 0.0, 0.0]
-    bus.goal.publish(point_stamped_msg(first, "world"))
-    assert bus.wait_status("moving", 2.0, where=lambda v: math.isclose(float(v["goal_y"]), first[1], abs_tol=1e-6))
-    bus.spin_for(1.0)
-    n_status = len(bus.status)
-    t_goal = time.monotonic()
-    bus.goal.publish(point_stamped_msg(second, "world"))            # pre-empts the first goal
-    assert bus.wait_status("moving", 2.0, after=n_status,
-                           where=lambda v: math.isclose(float(v["goal_x"]), second[0], abs_tol=1e-6))
-    reached = bus.wait_status("reached", 20.0, after=n_status)
-    wall_to_reach = time.monotonic() - t_goal
-    assert reached, f"not reached; last status {bus.status[-1][1].message}: {bus.status[-1][1].values}"
-    assert math.isclose(float(reached["goal_x"]), second[0], abs_tol=1e-6)
-    q = np.array(bus.joint_states[-1].position)
-    assert np.linalg.norm(law.kinematics(q)[0] - second) < 6e-3, "measured end-effector is not at the goal"
-    assert_commands_safe(bus, planner.model)
-    t = np.array([s for s, _ in bus.commands])
-    period = np.diff(t)
-    own = [{kv.key: float(kv.value) for kv in m.values if kv.key.startswith(("period", "step"))}
-           for _, m in bus.status]
-    own = [v for v in own if v]
-    print(f"\nreached {wall_to_reach:.2f} s (wall) after the pre-empting goal; command interval at the probe: "
-          f"mean {1e3 * period.mean():.2f} ms, std {1e3 * period.std():.2f} ms, max {1e3 * period.max():.2f} ms; "
-          f"timer period in the node: {min(v['period_ms_min'] for v in own):.2f}.."
-          f"{max(v['period_ms_max'] for v in own):.2f} ms, step <= {max(v['step_ms_max'] for v in own):.2f} ms")
-    assert 0.005 < period.mean() < 0.02, "control loop far from its 100 Hz"
+def test_a_goal_above_the_reach_is_rejected_within_one_second(robot):
+    goal = (1.0, 1.0, 5.0)
+    start = time.monotonic()
+    n = robot.publish_goal(goal)
+    values = robot.wait_status("rejected", 1.0, after=n, where=goal_is(goal))
+    took = time.monotonic() - start
+    assert values, f"no `rejected` within 1 s; last status {robot.last_values()}"
+    assert values["reason"], "rejected without a reason"
+    print(f"\nz = 5 m rejected after {1e3 * took:.0f} ms: {values['reason']}")
 
 
-# --- (b) rejected goals -----------------------------------------------------------------------
-def test_bad_goals_are_rejected_with_a_reason(bus, law):
-    planner_node(bus, scenario=FREE_SPACE, case="sim2")
-    plant_node(bus, scenario=FREE_SPACE, case="sim2")
-    assert bus.wait_status("idle", 5.0)
-    bus.wait_subscribers(bus.goal)
-    bus.wait_subscribers(bus.goal_best_effort)
-
-    n = len(bus.status)
-    bus.goal_best_effort.publish(point_stamped_msg([math.nan, 1.0, 1.0], "world"))   # best effort matches too
-    values = bus.wait_status("rejected", 2.0, after=n)
-    assert values and "not finite" in values["reason"], values
-
-    n = len(bus.status)
-    bus.goal.publish(point_stamped_msg(end_effector_start(law) + [0.2, 0, 0], "map"))
-    values = bus.wait_status("rejected", 2.0, after=n)
-    assert values and "'map'" in values["reason"] and "'world'" in values["reason"], values
-
-    # a sphere around a point, then that point as the goal: inside an obstacle
-    inside = [2.0, 2.0, 1.0]
-    sphere = MarkerSpec(ns="obstacles", id=0, type="sphere", position=inside, scale=(0.4, 0.4, 0.4), frame_id="world")
-    bus.wait_subscribers(bus.obstacles)
-    n = len(bus.status)
-    bus.obstacles.publish(marker_array_msg([sphere]))
-    assert bus.wait_status("rejected", 2.0, after=n, where=lambda v: v["obstacles"] == "1")
-    bus.goal.publish(point_stamped_msg(inside, "world"))
-    values = bus.wait_status("rejected", 2.0, after=n, where=lambda v: "inside obstacle" in v["reason"])
-    assert values, bus.status[-1][1].values
-
-    n = len(bus.status)                                     # and a valid goal still starts
-    bus.goal.publish(point_stamped_msg(end_effector_start(law) + [0.1, 0, 0], "world"))
-    assert bus.wait_status("moving", 2.0, after=n)
+def test_live_run_to_the_paper_goal_streams_commands_without_gaps(robot):
+    """While it plans the route to the paper's goal and starts along it, no command interval
+    (DDS source timestamps at the planner) exceeds 2 control periods."""
+    start = time.monotonic()
+    n = robot.publish_goal(PAPER_GOAL)
+    assert robot.wait_status("moving", 2.0, after=n, where=goal_is(PAPER_GOAL)), robot.last_values()
+    time.sleep(PAPER_RUN_WATCH_S)
+    gaps = command_gaps(robot.commands, start, time.monotonic())
+    assert gaps.size > 0.9 * PAPER_RUN_WATCH_S / PERIOD_S, f"only {gaps.size} commands in {PAPER_RUN_WATCH_S} s"
+    print(f"\npaper goal, first {PAPER_RUN_WATCH_S:g} s: {gaps.size + 1} commands, interval mean "
+          f"{1e3 * gaps.mean():.2f} ms, p99 {1e3 * np.percentile(gaps, 99):.2f} ms, max {1e3 * gaps.max():.2f} ms")
+    assert gaps.max() <= 2 * PERIOD_S, f"a gap of {1e3 * gaps.max():.1f} ms between commands (> 2 periods)"
+    q = np.array(robot.joint_states[-1][1].position)
+    assert np.hypot(q[0], q[1]) > 0.05 or robot.wait_status("reached", 0.1, after=n), "the robot did not move"
 
 
-# --- (c) obstacles: latched set for late joiners, malformed arrays ----------------------------
-def test_obstacles_latched_for_late_planner_and_malformed_array_ignored(bus, tmp_path):
-    from mobmanip_planner.ros.scenario_node import ScenarioNode
-
-    scenario = tmp_path / "one_cylinder.yaml"
-    scenario.write_text(FREE_SPACE_WITH_CYLINDER)
-    bus.add(ScenarioNode(context=bus.context, parameter_overrides=[Parameter("scenario", value=str(scenario))]))
-    bus.spin_for(0.2)
-    # the planner starts after the (transient-local) publication and without the scenario's obstacles
-    planner_node(bus, scenario=FREE_SPACE, use_scenario_obstacles=False)
-    plant_node(bus, scenario=FREE_SPACE)
-    values = bus.wait_status("idle", 5.0, where=lambda v: v["obstacles"] == "1")
-    assert values, f"late-joining planner did not get the latched /obstacles: {bus.status[-1][1].values}"
-
-    elliptic = Marker(ns="obstacles", id=7, type=Marker.CYLINDER, action=Marker.ADD)
-    elliptic.header.frame_id = "world"
-    elliptic.pose.position.x, elliptic.pose.position.z = 3.0, 0.1
-    elliptic.pose.orientation.w = 1.0
-    elliptic.scale.x, elliptic.scale.y, elliptic.scale.z = 0.5, 0.3, 0.2
-    bus.wait_subscribers(bus.obstacles)
-    n = len(bus.status)
-    bus.obstacles.publish(MarkerArray(markers=[elliptic]))
-    values = bus.wait_status("idle", 2.0, after=n, where=lambda v: v["obstacle_error"] != "")
-    assert values, "no status reported the malformed marker"
-    assert "scale" in values["obstacle_error"] and values["obstacles"] == "1"
-    assert "scale" in values["reason"]
-    n_cmd = len(bus.commands)
-    bus.spin_for(0.3)
-    assert len(bus.commands) - n_cmd > 10, "planner stopped publishing after a malformed array"
-
-    n = len(bus.status)
-    clear = MarkerSpec(ns="", id=0, type="delete_all", frame_id="world")
-    bus.obstacles.publish(marker_array_msg([clear]))
-    assert bus.wait_status("idle", 2.0, after=n, where=lambda v: v["obstacles"] == "0" and not v["obstacle_error"])
+def test_killing_the_plant_faults_and_restarting_it_resumes_the_goal(robot, stack):
+    """During the run to the paper's goal: SIGKILL the plant -> `fault`; a new plant -> `moving` again,
+    with the same goal, and the robot moves on."""
+    values = robot.wait_status("moving", 2.0, after=max(len(robot.status) - 5, 0))
+    assert values and goal_is(PAPER_GOAL)(values), f"not moving to the paper goal: {robot.last_values()}"
+    n = len(robot.status)
+    stack.nodes["plant"].kill()
+    killed = time.monotonic()
+    values = robot.wait_status("fault", 2.0, after=n)
+    assert values and "stale" in values["reason"], f"no stale fault: {robot.last_values()}"
+    latency = next(t for t, m in robot.status[n:] if m.message == "fault") - killed
+    n = len(robot.status)
+    n_js = len(robot.joint_states)
+    stack.start("plant", "plant_node", "plant up", domain_id=DOMAIN_ID, params={"scenario": PAPER})
+    values = robot.wait_status("moving", 20.0, after=n, where=goal_is(PAPER_GOAL))
+    assert values, f"the goal did not resume: {robot.last_values()}"
+    assert robot.wait(lambda: len(robot.joint_states) > n_js + 100, 5.0)
+    q0 = np.array(robot.joint_states[n_js][1].position)
+    time.sleep(2.0)
+    q1 = np.array(robot.joint_states[-1][1].position)
+    assert np.linalg.norm(q1[:2] - q0[:2]) > 0.02 or np.linalg.norm(q1[5:] - q0[5:]) > 0.02, \
+        "the resumed goal does not move the robot"
+    print(f"\nfault {1e3 * latency:.0f} ms after SIGKILL of the plant; resumed with the new plant")
 
 
-FREE_SPACE_WITH_CYLINDER = """
-start_q: [0.0, 0.0, 1.5707963267948966, 0.0, 0.0, 0.0, 0.5, 0.3]
-goal: [3.5, 2.0, 1.0]
-obstacles:
-  - {type: cylinder, center: [2.5, 0.5, 0.1], radius: 0.25, height: 0.2}
-safety_zone: 0.5
-"""
+def test_planner_and_plant_show_up_on_diagnostics(robot):
+    assert robot.wait(lambda: {s.name for d in robot.diagnostics for s in d.status} >= {
+        "mobmanip_planner: planner", "mobmanip_plant: simulation"}, 5.0), \
+        {s.name for d in robot.diagnostics for s in d.status}
+    entry = next(s for d in robot.diagnostics for s in d.status if "planner" in s.name)
+    keys = {kv.key for kv in entry.values}
+    assert {"state", "goal_x", "goal_y", "goal_z", "error_norm", "min_clearance", "manipulability", "reason"} <= keys
+    stamped = [d for d in robot.diagnostics if d.header.stamp.sec > 0]
+    assert stamped and abs(stamped[-1].header.stamp.sec - time.time()) < 60, "diagnostics are not stamped"
 
 
-# --- (d) stale measurements -------------------------------------------------------------------
-def test_stale_state_faults_holds_safely_and_recovers(bus):
-    planner = planner_node(bus, scenario=FREE_SPACE, state_timeout_s=0.2)
-    plant = plant_node(bus, scenario=FREE_SPACE)
-    assert bus.wait_status("idle", 5.0)
-    n, n_cmd = len(bus.status), len(bus.commands)
-    t_stop = time.monotonic()
-    bus.remove(plant)
-    values = bus.wait_status("fault", 2.0, after=n)
-    latency = next(t for t, msg in bus.status[n:] if msg.message == "fault") - t_stop
-    assert values and "stale" in values["reason"], values
-    assert latency < 0.2 + 0.3, f"fault reported {latency:.3f} s after the plant stopped"
-    bus.spin_for(0.5)
-    assert len(bus.commands) - n_cmd > 30, "no hold command while faulted"
-    assert_commands_safe(bus, planner.model, start=n_cmd)
-
-    # a malformed measurement is not a fresh one: still fault, and the status says why
-    bad = joint_state_msg(JOINT_NAMES[1:], np.zeros(7), np.zeros(7))
-    n = len(bus.status)
-    bus.probe.create_publisher(JointState, "/joint_states", qos.RELIABLE).publish(bad)
-    values = bus.wait_status("fault", 2.0, after=n, where=lambda v: "base_x" in v["reason"])
-    assert values, bus.status[-1][1].values
-    print(f"\nfault {latency * 1e3:.0f} ms after the plant stopped (state_timeout_s 0.2)")
-
-    n = len(bus.status)
-    plant = plant_node(bus, scenario=FREE_SPACE)
-    values = bus.wait_status("idle", 5.0, after=n)
-    assert values and "resumed" in values["reason"], "recovery does not hold idle"
-
-    # a goal received while stale is kept and starts with the next fresh measurement
-    n = len(bus.status)
-    bus.remove(plant)
-    assert bus.wait_status("fault", 2.0, after=n)
-    n = len(bus.status)
-    bus.goal.publish(point_stamped_msg([0.1, 0.7, 0.5], "world"))
-    assert bus.wait_status("fault", 2.0, after=n, where=lambda v: "pending" in v["reason"])
-    plant_node(bus, scenario=FREE_SPACE)
-    assert bus.wait_status("moving", 5.0, after=n, where=lambda v: v["goal_x"] == "0.100000")
+def test_the_plant_publishes_the_urdf_latched(robot):
+    assert robot.wait(lambda: robot.descriptions, 5.0), "no robot_description"
+    urdf = robot.descriptions[-1]
+    assert "<robot" in urdf and 'name="end_effector"' in urdf and 'name="base_link"' in urdf
 
 
-# --- (e) record and replay --------------------------------------------------------------------
-def test_record_then_replay(bus, tmp_path):
-    from mobmanip_planner.ros.record_node import RecordNode
-    from mobmanip_planner.ros.replay_node import ReplayNode
-    from mobmanip_planner.ros.scenario_node import ScenarioNode
+# --- a second robot: namespace, odometry ---------------------------------------------------------
+@pytest.fixture(scope="module")
+def robot1(stack, ros_context):
+    """Planner and plant under /robot1; the planner takes its base from odom and its joints from an
+    arm-only joint_states that this test's relay publishes (names shuffled, one extra joint)."""
+    probe = Probe(ros_context, namespace="/robot1")
+    relay_pub = probe.node.create_publisher(JointState, "arm_joint_states", qos.RELIABLE)
+    order = [7, 3, 6, 4, 5]                          # arm_joint3, wheel_right, arm_joint2, wheel_left, arm_joint1
 
-    bus.add(ScenarioNode(context=bus.context))           # latched obstacles before the recorder starts
-    plant = plant_node(bus, scenario=FREE_SPACE)
-    bus.spin_for(0.3)
-    path = tmp_path / "live.mcap"
-    recorder = bus.add(RecordNode(str(path), context=bus.context))
-    bus.spin_for(1.5)
-    bus.remove(recorder)                                  # closes the file
-    run = read_run(path)
-    assert len(run["/joint_states"]) > 50, {k: len(v) for k, v in run.items()}
-    t, first = run["/joint_states"][0]
-    assert list(first.name) == list(JOINT_NAMES) and abs(t - time.time()) < 60, "stamps are not receive (wall) time"
-    assert len(run["/obstacles"]) == 1 and len(run["/obstacles"][0][1].markers) == 14
+    def relay(msg: JointState) -> None:
+        out = JointState()
+        out.header = msg.header
+        out.name = [msg.name[i] for i in order] + ["gripper_finger"]
+        out.position = [msg.position[i] for i in order] + [0.01]
+        out.velocity = [msg.velocity[i] for i in order] + [0.0]
+        relay_pub.publish(out)
 
-    bus.remove(plant)
-    bus.spin_for(0.2)
-    n = len(bus.joint_states)
-    replay = bus.add(ReplayNode(str(path), rate=2.0, topics=["/joint_states"], context=bus.context))
-    assert bus.spin_until(replay.subscribers_matched, 5.0)
-    replay.start()
-    assert bus.spin_until(replay.finished.is_set, 5.0)
-    bus.spin_for(0.2)
-    received = len(bus.joint_states) - n
-    assert replay.published["/joint_states"] == len(run["/joint_states"])
-    assert received >= 0.8 * len(run["/joint_states"]), f"received {received} of {len(run['/joint_states'])}"
-    assert list(bus.joint_states[-1].name) == list(JOINT_NAMES)
+    probe.node.create_subscription(JointState, "joint_states", relay, 10)
+    ns = ["-r", "__ns:=/robot1"]
+    stack.start("plant1", "plant_node", "plant up", domain_id=DOMAIN_ID, ros_args=ns, params={"scenario": FREE_SPACE})
+    stack.start("planner1", "planner_node", "planner up", domain_id=DOMAIN_ID,
+                ros_args=ns + ["-r", "joint_states:=arm_joint_states"],
+                params={"scenario": FREE_SPACE, "case": "sim1", "base_from_odom": "true"})
+    assert probe.wait_status("idle", 20.0), f"/robot1 planner not idle: {probe.last_values()}"
+    yield probe
+    probe.close()
 
 
-# --- parameters from a params file: ranges are enforced ---------------------------------------
+def test_namespace_moves_all_traffic_under_robot1(robot1):
+    topics = dict(robot1.node.get_topic_names_and_types())
+    planner_topics = {"/robot1/goal", "/robot1/obstacles", "/robot1/effort_controller/commands",
+                      "/robot1/planner/reference", "/robot1/planner/status", "/robot1/planner/robot_markers",
+                      "/robot1/diagnostics", "/robot1/joint_states", "/robot1/odom", "/robot1/robot_description",
+                      "/robot1/arm_joint_states"}
+    assert planner_topics <= set(topics), sorted(planner_topics - set(topics))
+    for name in ("mobmanip_planner", "mobmanip_plant"):
+        ns_of = {n: s for n, s in robot1.node.get_node_names_and_namespaces()}
+        assert ns_of.get(name) in ("/robot1", "/"), name
+    pubs = {name: [i.node_namespace for i in robot1.node.get_publishers_info_by_topic(name)]
+            for name in ("/effort_controller/commands", "/planner/status", "/joint_states", "/diagnostics")}
+    robot1_nodes_at_root = {t: spaces for t, spaces in pubs.items() if "/robot1" in spaces}
+    assert not robot1_nodes_at_root, f"/robot1 nodes publish at the root: {robot1_nodes_at_root}"
+
+
+def test_odometry_and_arm_only_joint_states_drive_a_live_run(robot1, law):
+    """The /robot1 planner takes base_x, base_y, base_theta from odom and the rest by name from the relay."""
+    from mobmanip_planner.core.io.scenario import load_scenario
+
+    f0 = np.asarray(law.kinematics(np.array(load_scenario(FREE_SPACE).start_q))[0], dtype=float)
+    goal = f0 + [0.3, 0.25, 0.05]
+    n = robot1.publish_goal(goal)
+    assert robot1.wait_status("moving", 2.0, after=n, where=goal_is(goal)), robot1.last_values()
+    reached = robot1.wait_status("reached", 40.0, after=n, where=goal_is(goal))
+    assert reached, f"not reached through odom: {robot1.last_values()}"
+    q = np.array(robot1.joint_states[-1][1].position)
+    assert np.linalg.norm(law.kinematics(q)[0] - goal) < 0.01, "the measured end-effector is not at the goal"
+
+
+# --- shutdown of everything started above ---------------------------------------------------------
+def test_sigint_stops_every_node_cleanly(stack, robot, robot1):
+    """Ctrl-C: exit status 0, no traceback, within 2 s, for every node process of this module."""
+    from mobmanip_planner.ros import runtime
+
+    assert runtime.SHUTDOWN_DEADLINE_S < SHUTDOWN_LIMIT_S
+    times = {name: assert_clean_exit(node) for name, node in stack.nodes.items() if node.proc.poll() is None}
+    print("\nSIGINT to exit: " + ", ".join(f"{k} {1e3 * v:.0f} ms" for k, v in times.items()))
+    assert len(times) >= 4
+
+
+# --- parameters from the shipped params file and from a bad one ---------------------------------
 def test_params_file_ranges(ros_context, tmp_path):
     from rclpy.exceptions import ParameterException
 
     from mobmanip_planner.ros.planner_node import PlannerNode
+    from mobmanip_planner.ros.plant_node import PlantNode
+
+    shipped = ROOT / "config" / "params.yaml"
+    node = PlannerNode(context=ros_context, cli_args=["--ros-args", "--params-file", str(shipped)])
+    try:
+        assert node.control_rate_hz == 100.0 and node.case.name == "sim2"
+        for name in node._parameters:
+            descriptor = node.describe_parameter(name)
+            assert not (descriptor.floating_point_range and descriptor.integer_range), \
+                f"{name}: a descriptor carries both range types"
+    finally:
+        node.close()
+        node.destroy_node()
+    plant = PlantNode(context=ros_context, cli_args=["--ros-args", "--params-file", str(shipped)])
+    plant.destroy_node()
 
     good = tmp_path / "good.yaml"
     good.write_text("mobmanip_planner:\n  ros__parameters:\n    control_rate_hz: 50\n    case: sim3\n")
@@ -361,6 +461,7 @@ def test_params_file_ranges(ros_context, tmp_path):
     try:
         assert node.control_rate_hz == 50.0 and node.case.name == "sim3" and node.planner.period_s == 0.02
     finally:
+        node.close()
         node.destroy_node()
     bad = tmp_path / "bad.yaml"
     bad.write_text("mobmanip_planner:\n  ros__parameters:\n    state_timeout_s: 50.0\n")
@@ -368,23 +469,37 @@ def test_params_file_ranges(ros_context, tmp_path):
         PlannerNode(context=ros_context, cli_args=["--ros-args", "--params-file", str(bad)])
 
 
-# --- the entry point, in a subprocess ---------------------------------------------------------
-def test_planner_entry_point_publishes_status(bus):
-    env = {k: v for k, v in os.environ.items() if k not in ("_ROS_WHEELS_BOOTSTRAP_COMPLETE", "LD_LIBRARY_PATH")}
-    env.update(ROS_DOMAIN_ID=str(DOMAIN_ID), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               PYTHONPATH=os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")]))
-    proc = subprocess.Popen([sys.executable, "-m", "mobmanip_planner.ros.planner_node",
-                             "--ros-args", "-p", "case:=sim2"], cwd=ROOT, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+# --- the live recorder: /robot_description and /tf in the file ------------------------------------
+def test_a_live_recording_holds_the_urdf_and_tf_at_the_recorded_base_pose(ros_context, tmp_path):
+    """Plant and recorder as processes (own domain); the file has /robot_description and /tf, and
+    base_link sits at the recorded base pose; SIGINT finishes the file."""
+    from mobmanip_planner.recording.mcap_io import read_run
+
+    domain = DOMAIN_ID + 1 if DOMAIN_ID < 200 else DOMAIN_ID - 1
+    path = tmp_path / "live.mcap"
+    plant = NodeProcess("plant_node", domain, params={"scenario": FREE_SPACE})
+    record = None
     try:
-        values = bus.wait_status("fault", 25.0)       # no plant: fault, 'no valid /joint_states'
-        assert values and "joint_states" in values["reason"], values
+        assert plant.wait_line("plant up", 60.0), plant.output
+        record = NodeProcess("record_node", domain, args=["--output", str(path)])
+        assert record.wait_line("recording", 30.0), record.output
+        time.sleep(2.0)
+        assert_clean_exit(record)
     finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            out, _ = proc.communicate(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            out, _ = proc.communicate()
-    assert proc.returncode == 0, out
-    assert "planner up" in out
+        plant.kill()
+        if record is not None:
+            record.kill()
+    run = read_run(path)
+    assert run.get("/robot_description"), sorted(run)
+    assert "end_effector" in run["/robot_description"][0][1].data
+    assert len(run.get("/tf", [])) > 50 and len(run["/joint_states"]) > 50, {k: len(v) for k, v in run.items()}
+    t_js, js = run["/joint_states"][-1]
+    q = dict(zip(js.name, js.position))
+    tf_t, tf = min(run["/tf"], key=lambda item: abs(item[0] - t_js))
+    transform = tf.transforms[0]
+    assert transform.header.frame_id == "world" and transform.child_frame_id == "base_link"
+    assert abs(tf_t - t_js) < 0.05
+    assert math.isclose(transform.transform.translation.x, q["base_x"], abs_tol=1e-6)
+    assert math.isclose(transform.transform.translation.y, q["base_y"], abs_tol=1e-6)
+    r = transform.transform.rotation
+    assert math.isclose(2 * math.atan2(r.z, r.w), q["base_theta"], abs_tol=1e-6)

@@ -1,9 +1,12 @@
-"""Parameter declaration with descriptors (description, range, read-only) for the nodes.
+"""Parameter declaration with descriptors (description, one range, read-only) for the nodes.
 
-Numbers are declared with ``dynamic_typing`` and both an integer and a floating-point range,
-so ``-p control_rate_hz:=50`` (an INTEGER on the command line) is accepted as well as ``50.0``;
-rclpy still checks the range for either type, from the command line and from a params file.
-The value is then converted to float here and checked once more (strings, NaN).
+Each descriptor carries exactly one range, as ParameterDescriptor.msg requires (the
+floating-point and integer ranges are mutually exclusive): a number has a
+``floating_point_range``, a count an ``integer_range``. Numbers are declared with
+``dynamic_typing`` so ``-p control_rate_hz:=50`` (an INTEGER on the command line or in a params
+file) is accepted as well as ``50.0``; rclpy checks the range of a DOUBLE, and the value is
+then converted to float and checked here once more (integers, strings, NaN), so every value,
+whatever its type, meets the range.
 """
 from __future__ import annotations
 
@@ -23,7 +26,6 @@ def declare_number(node, name: str, default: float, description: str, lo: float,
     descriptor = ParameterDescriptor(
         description=text, read_only=True, dynamic_typing=True,
         floating_point_range=[FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)],
-        integer_range=[IntegerRange(from_value=int(math.ceil(lo)), to_value=int(math.floor(hi)), step=1)],
     )
     value = node.declare_parameter(name, float(default), descriptor).value
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
@@ -34,15 +36,31 @@ def declare_number(node, name: str, default: float, description: str, lo: float,
     return value
 
 
+def declare_int(node, name: str, default: int, description: str, lo: int, hi: int) -> int:
+    """Declare a read-only integer in [lo, hi]."""
+    descriptor = ParameterDescriptor(
+        description=f"{description} [{lo}, {hi}]", read_only=True,
+        integer_range=[IntegerRange(from_value=int(lo), to_value=int(hi), step=1)],
+    )
+    value = node.declare_parameter(name, int(default), descriptor).value
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise ParameterError(f"parameter '{name}' must be an integer in [{lo}, {hi}], got {value!r}")
+    return int(value)
+
+
 def declare_string(node, name: str, default: str, description: str, choices=None) -> str:
     """Declare a read-only string parameter (optionally one of ``choices``)."""
     text = description if not choices else f"{description} (one of: {', '.join(choices)})"
     value = node.declare_parameter(name, default, ParameterDescriptor(description=text, read_only=True)).value
+    if not isinstance(value, str):
+        raise ParameterError(f"parameter '{name}' must be a string, got {value!r}")
     if choices and value not in choices:
         raise ParameterError(f"parameter '{name}' = {value!r}: expected one of {', '.join(choices)}")
     return value
 
 
 def declare_bool(node, name: str, default: bool, description: str) -> bool:
-    return bool(node.declare_parameter(name, default, ParameterDescriptor(description=description,
-                                                                          read_only=True)).value)
+    value = node.declare_parameter(name, default, ParameterDescriptor(description=description, read_only=True)).value
+    if not isinstance(value, bool):
+        raise ParameterError(f"parameter '{name}' must be true or false, got {value!r}")
+    return value

@@ -1,45 +1,63 @@
 """``mobmanip-planner``: the planner of ``core/planning/planner.py`` as a ROS 2 node.
 
-A wall-clock timer at ``control_rate_hz`` calls ``Planner.step`` with the latest measurement
-from ``/joint_states`` and publishes the controls (``/effort_controller/commands``), the
-planned state (``/planner/reference``), the status (``/planner/status``, ~10 Hz and on every
-change) and the robot's markers (``/planner/robot_markers``, ~10 Hz).
+A wall-clock timer at ``control_rate_hz`` calls ``Planner.step`` with the latest plausible
+measurement and publishes the controls (``effort_controller/commands``), the planned state
+(``planner/reference``), the status (``planner/status`` and, stamped, ``diagnostics``; ~10 Hz
+and on every change) and, from a timer of its own, the robot's markers (``planner/robot_markers``).
 
-Bad input never stops the node (``msg_docs/nodes.md``): a goal that is not finite, not in the
-world frame or inside an obstacle is ``rejected`` with a reason; a malformed ``/obstacles``
-array is ignored as a whole (the previous set stays, the status says why); a missing or stale
-measurement gives ``fault`` and a hold command computed without feedback. Every published
-control is finite and inside [u_min, u_max].
+Threads: the control loop runs in a thread of its own (:class:`ControlLoop`, a deadline-driven
+loop that sleeps until the next period and never bursts to catch up); the executor
+(``runtime.run_node``) takes measurements, goals and ``/obstacles`` in their callback groups
+and draws the markers; obstacle arrays are processed by a worker thread (``obstacle_intake.py``);
+the route search runs in the planner's own worker. So nothing the control step waits for is
+on another thread's path. (rclpy's MultiThreadedExecutor was measured to cost twice the CPU of
+the single-threaded one for the same callbacks, 0.8 vs 0.37 of a core for the plant, and its
+timer shares the executor's dispatch with every other callback; a plain thread does not.)
+
+Every topic name is relative (``-r __ns:=/robot1`` moves them all). Bad input never stops the
+node (``msg_docs/nodes.md``): every goal gets a status ``moving`` or ``rejected`` with its
+coordinates; a missing, stale or implausible measurement gives ``fault`` and a safe hold, and
+the active goal resumes, re-planned from the measured state, once measurements are good again.
+Every published control is finite and inside [u_min, u_max].
 """
 from __future__ import annotations
 
+import copy
+import dataclasses
 import math
 import sys
+import threading
 import time
+from collections import deque
 from dataclasses import replace
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped
+from nav_msgs.msg import Odometry
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
-from diagnostic_msgs.msg import DiagnosticStatus
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
-from ..core.io.scenario import obstacle_set
-from ..core.obstacles.avoidance import Avoidance
-from ..core.planning.planner import STATE_LEVEL, State, status_values
-from ..core.assemble import build_planner, paper_robot_law
+from ..core.assemble import build_planner, obstacle_set, paper_robot_law
 from ..core.io.scenario import load_scenario
-from ..visual.markers import apply_marker_array, obstacle_markers, obstacles_from_markers, robot_markers
+from ..core.planning.planner import STATE_LEVEL, State, status_values
+from ..visual.markers import apply_marker_array, obstacle_markers, robot_markers
 from . import qos
 from .conversions import (ACTUATOR_NAMES, JOINT_NAMES, InputError, all_finite, float64_array_msg,
                           goal_from_point_stamped, joint_state_msg, marker_array_msg,
                           measurement_from_joint_state, status_msg)
-from .params import declare_bool, declare_number, declare_string
+from .measurement import Measurement, Plausibility, base_from_odometry
+from .obstacle_intake import ObstacleIntake
+from .params import declare_bool, declare_int, declare_number, declare_string
 from .runtime import guarded_setup, run_node
 
 STATUS_NAME = "mobmanip_planner"
+#: name of the planner's entry on /diagnostics
+DIAGNOSTIC_NAME = "mobmanip_planner: planner"
+BASE = slice(0, 3)
 
 
 class PlannerNode(Node):
@@ -47,6 +65,8 @@ class PlannerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("mobmanip_planner", **kwargs)
+        self._intake = None
+        self.planner = None
         guarded_setup(self, self._setup)
 
     # --- set-up ---------------------------------------------------------------------------
@@ -59,17 +79,36 @@ class PlannerNode(Node):
         self.world_frame = declare_string(
             self, "world_frame", "world", "frame id that goals and obstacle markers must be expressed in")
         self.state_timeout_s = declare_number(
-            self, "state_timeout_s", 0.2, "age of the latest valid /joint_states beyond which the planner "
-            "faults and holds", 0.001, 10.0, "s")
+            self, "state_timeout_s", 0.25, "age of the latest valid measurement beyond which the planner faults "
+            "and holds (at least 5 periods of the measured stream)", 0.001, 10.0, "s")
+        self.resume_after_s = declare_number(
+            self, "resume_after_s", 0.3, "good measurements needed for this long after an implausible one "
+            "before the planner resumes", 0.0, 10.0, "s")
         self.status_rate_hz = declare_number(
-            self, "status_rate_hz", 10.0, "rate of /planner/status (also published on every change)",
+            self, "status_rate_hz", 10.0, "rate of planner/status and diagnostics (also on every change)",
             0.1, 100.0, "Hz")
         self.markers_rate_hz = declare_number(
-            self, "markers_rate_hz", 10.0, "rate of /planner/robot_markers; 0 disables them", 0.0, 100.0, "Hz")
+            self, "markers_rate_hz", 10.0, "rate of planner/robot_markers; 0 disables them", 0.0, 100.0, "Hz")
         self.use_scenario_obstacles = declare_bool(
             self, "use_scenario_obstacles", True,
-            "start with the scenario's obstacles (then updated by /obstacles); false: no obstacles until "
-            "/obstacles arrives")
+            "start with the scenario's obstacles (then updated by obstacles); false: no obstacles until "
+            "obstacles arrives")
+        self.base_from_odom = declare_bool(
+            self, "base_from_odom", False, "take base_x, base_y, base_theta and their rates from nav_msgs/Odometry "
+            "on odom (joint_states then needs only the wheel and arm joints)")
+        self.limit_margin = declare_number(
+            self, "limit_margin", 0.1, "a measured position beyond a joint limit by more than this is implausible",
+            0.0, 10.0, "m or rad")
+        self.max_speed = declare_number(
+            self, "max_speed", 50.0, "a measured speed above this is implausible", 0.1, 1e4, "m/s or rad/s")
+        self.obstacle_range_m = declare_number(
+            self, "obstacle_range_m", 6.0, "obstacles farther than this from the way from the platform to the "
+            "goal are culled", 0.1, 1e4, "m")
+        self.obstacle_max_z_m = declare_number(
+            self, "obstacle_max_z_m", 3.0, "obstacles (with their zone) wholly above this height are culled",
+            0.0, 1e4, "m")
+        self.max_obstacles = declare_int(
+            self, "max_obstacles", 48, "obstacles kept after culling, nearest first", 0, 1000)
 
     def _setup(self) -> None:
         self._declare_parameters()
@@ -88,52 +127,72 @@ class PlannerNode(Node):
         self.u_min = np.asarray(self.model.u_min, dtype=float)
         self.u_max = np.asarray(self.model.u_max, dtype=float)
         self._n, self._nu = self.model.n, len(ACTUATOR_NAMES)
-        self._nan = np.full(self._n, np.nan)
         self._start_q = np.asarray(self.scenario.start_q, dtype=float)
         self._effort_pad = np.zeros(self._n - self._nu)
+        self._period = period
 
-        # obstacles: (ns, id) -> marker, the specs derived from them, the zone and the referee set
-        self._marker_state = {}
-        self._obstacles, self._zone, self._referee = (), self.scenario.safety_zone, None
-        if self.use_scenario_obstacles and self.scenario.obstacles:
-            initial = obstacle_markers(self.scenario.obstacles, self.scenario.safety_zone, frame_id=self.world_frame)
-            self._marker_state = apply_marker_array({}, initial)
-            self._apply_obstacles(self.scenario.obstacles, self.scenario.safety_zone)
-        else:
-            self._apply_obstacles((), self.scenario.safety_zone)
-        self._obstacle_error = ""
+        # measurements: written by the measurement callbacks, read by the control thread
+        self._joint_names = JOINT_NAMES[3:] if self.base_from_odom else JOINT_NAMES
+        self._plausible = Plausibility(JOINT_NAMES, self.model.q_min, self.model.q_max, self.limit_margin,
+                                       self.max_speed, fresh_s=max(self.state_timeout_s, 0.5))
+        self._meas: Measurement | None = None      # latest plausible measurement
+        self._joints = None                         # (q[3:] or q, q_dot ..., t) of the latest joint_states
+        self._odom = None                           # (pose, rates, t) of the latest odom
+        self._meas_error = ""                       # why the latest message was ignored
+        self._implausible = ("", -math.inf)         # (reason, time) of the latest implausible measurement
+        self._intervals = deque(maxlen=50)          # arrival intervals of the measurement stream
+        self._last_arrival = None
 
-        # measurement, goal and loop bookkeeping
-        self._meas = None                   # (q, q_dot) of the latest valid /joint_states
-        self._meas_time = -math.inf         # its receive time (time.monotonic)
-        self._meas_error = ""               # why the latest invalid /joint_states was ignored
-        self._ever_measured = False
-        self._stale = True                  # no valid measurement yet
-        self._pending_goal = None           # goal received while the measurement was stale
-        self._status_goal = None            # goal shown in the status (the last one received)
+        # goals: queued by the goal callback, processed by the control thread
+        self._goals: deque = deque()
+        self._status_goal = None                    # goal shown in the status (the last one received)
+        self._hold_reason = ""                      # why the node holds the planner in fault ('' = not)
+        self._last_command = None
         self._last_u = None
         self._t0 = time.monotonic()
         self._status_period = 1.0 / self.status_rate_hz
-        self._markers_period = 1.0 / self.markers_rate_hz if self.markers_rate_hz > 0 else math.inf
-        self._next_status = self._next_markers = -math.inf
+        self._next_status = -math.inf
         self._last_status_key = None
         self._last_tick = None
         self._stats = _LoopStats()
+        self._lock = threading.Lock()               # planner calls from the control and markers timers
 
-        self._pub_cmd = self.create_publisher(Float64MultiArray, "/effort_controller/commands", qos.RELIABLE)
-        self._pub_ref = self.create_publisher(JointState, "/planner/reference", qos.RELIABLE)
-        self._pub_status = self.create_publisher(DiagnosticStatus, "/planner/status", qos.RELIABLE)
-        self._pub_markers = self.create_publisher(MarkerArray, "/planner/robot_markers", qos.RELIABLE)
-        self._sub_goal = qos.AnySubscription(self, PointStamped, "/goal", self._guard(self._on_goal))
-        self._sub_obstacles = qos.AnySubscription(self, MarkerArray, "/obstacles", self._guard(self._on_obstacles),
-                                                  latched=True)
-        self._sub_state = self.create_subscription(JointState, "/joint_states", self._guard(self._on_joint_states),
-                                                   qos.LATEST)
-        self._timer = self.create_timer(1.0 / self.control_rate_hz, self._on_timer)
+        self._obstacles, self._zone, self._obstacle_update = (), self.scenario.safety_zone, None
+        initial = None
+        if self.use_scenario_obstacles and self.scenario.obstacles:
+            initial = apply_marker_array({}, obstacle_markers(self.scenario.obstacles, self.scenario.safety_zone,
+                                                              frame_id=self.world_frame))
+        self.planner.reset(self._start_q)
+        self._intake = ObstacleIntake(
+            lambda specs, zone: obstacle_set(specs, zone, self.scenario.delta, self.case.rho),
+            self.scenario.safety_zone, self.world_frame, self.obstacle_range_m, self.obstacle_max_z_m,
+            self.max_obstacles, self._where, self.get_logger(), initial_markers=initial)
+        self._apply_obstacles()
+
+        inputs = MutuallyExclusiveCallbackGroup()
+        measurements = MutuallyExclusiveCallbackGroup()
+        drawing = MutuallyExclusiveCallbackGroup()
+        self._pub_cmd = self.create_publisher(Float64MultiArray, "effort_controller/commands", qos.RELIABLE)
+        self._pub_ref = self.create_publisher(JointState, "planner/reference", qos.RELIABLE)
+        self._pub_status = self.create_publisher(DiagnosticStatus, "planner/status", qos.RELIABLE)
+        self._pub_diag = self.create_publisher(DiagnosticArray, "diagnostics", qos.RELIABLE)
+        self._pub_markers = self.create_publisher(MarkerArray, "planner/robot_markers", qos.RELIABLE)
+        self._sub_goal = qos.subscribe(self, PointStamped, "goal", self._guard(self._on_goal), qos.COMMAND_INPUT,
+                                       callback_group=inputs)
+        self._sub_obstacles = qos.subscribe(self, MarkerArray, "obstacles", self._guard(self._intake.submit),
+                                            qos.COMMAND_INPUT, raw=True, callback_group=inputs)
+        self._sub_state = qos.subscribe(self, JointState, "joint_states", self._guard(self._on_joint_states),
+                                        qos.STREAM_INPUT, callback_group=measurements)
+        self._sub_odom = (qos.subscribe(self, Odometry, "odom", self._guard(self._on_odom), qos.STREAM_INPUT,
+                                        callback_group=measurements) if self.base_from_odom else None)
+        self._loop = ControlLoop(period, self._on_timer, self.context)
+        self._markers_timer = (self.create_timer(1.0 / self.markers_rate_hz, self._on_markers_timer,
+                                                 callback_group=drawing) if self.markers_rate_hz > 0 else None)
         self.get_logger().info(
             f"planner up: scenario {self.scenario.source}, case {self.case.name}, {self.control_rate_hz:g} Hz, "
             f"world frame '{self.world_frame}', {len(self._obstacles)} obstacle(s), "
-            f"state timeout {self.state_timeout_s:g} s")
+            f"state timeout {self.state_timeout_s:g} s, base from {'odom' if self.base_from_odom else 'joint_states'}")
+        self._loop.start()
 
     def _guard(self, callback):
         """A callback that logs instead of raising: bad input must never stop the executor."""
@@ -141,262 +200,344 @@ class PlannerNode(Node):
             try:
                 callback(msg)
             except Exception as exc:  # noqa: BLE001 - last resort; the checks raise InputError first
-                self.get_logger().error(f"{callback.__name__}: input ignored after an error: {exc!r}")
-        guarded.__name__ = callback.__name__
+                if self.context.ok():
+                    self.get_logger().error(f"{getattr(callback, '__name__', 'callback')}: input ignored after "
+                                            f"an error: {exc!r}")
         return guarded
 
-    # --- inputs ---------------------------------------------------------------------------
+    def close(self) -> None:
+        """Stop the control loop and the workers (obstacle intake, the planner's route search)."""
+        loop = getattr(self, "_loop", None)
+        if loop is not None:
+            loop.stop()
+        if self._intake is not None:
+            self._intake.close()
+            self._intake = None
+        if self.planner is not None:
+            closer = getattr(self.planner, "close", None)
+            if callable(closer):
+                closer()
+
+    def destroy_node(self):
+        self.close()
+        return super().destroy_node()
+
+    # --- inputs (executor threads) ----------------------------------------------------------
     def _now_s(self) -> float:
         return time.monotonic() - self._t0
 
-    def _fresh(self) -> bool:
-        return self._meas is not None and time.monotonic() - self._meas_time <= self.state_timeout_s
+    def _where(self):
+        """(platform xy, goal) for culling obstacles."""
+        m = self._meas
+        q = m.q if m is not None else self._start_q
+        return q[:2], self.planner.goal
 
     def _on_joint_states(self, msg: JointState) -> None:
         try:
-            q, q_dot = measurement_from_joint_state(msg, self.names)
+            q, q_dot = measurement_from_joint_state(msg, self._joint_names)
         except InputError as exc:
             self._meas_error = str(exc)
             self.get_logger().warn(f"measurement ignored: {exc}", throttle_duration_sec=1.0)
             return
-        self._meas = (q, q_dot)
-        self._meas_time = time.monotonic()
+        now = time.monotonic()
+        if self._last_arrival is not None:
+            self._intervals.append(now - self._last_arrival)
+        self._last_arrival = now
+        self._joints = (q, q_dot, now)
+        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec or None
+        if not self.base_from_odom:
+            self._accept(q, q_dot, now, stamp)
+        elif self._odom is not None:
+            pose, rates, _ = self._odom
+            self._accept(np.concatenate([pose, q]), np.concatenate([rates, q_dot]), now, stamp)
+
+    def _on_odom(self, msg: Odometry) -> None:
+        try:
+            pose, rates = base_from_odometry(msg)
+        except ValueError as exc:
+            self._meas_error = str(exc)
+            self.get_logger().warn(f"odom ignored: {exc}", throttle_duration_sec=1.0)
+            return
+        self._odom = (pose, rates, time.monotonic())
+
+    def _accept(self, q: np.ndarray, q_dot: np.ndarray, now: float, stamp: float | None) -> None:
+        m = Measurement(q, q_dot, now, stamp)
+        reason = self._plausible.check(m)
+        if reason:
+            self._implausible = (reason, now)
+            self._meas_error = reason
+            self.get_logger().warn(reason, throttle_duration_sec=1.0)
+            return
+        self._meas = m
         self._meas_error = ""
 
     def _on_goal(self, msg: PointStamped) -> None:
         shown = np.array([msg.point.x, msg.point.y, msg.point.z], dtype=float)
         try:
-            goal = goal_from_point_stamped(msg, self.world_frame)
+            goal, error = goal_from_point_stamped(msg, self.world_frame), ""
         except InputError as exc:
-            self._reject(str(exc), shown)
-            return
-        inside = self._inside_obstacle(goal)
-        if inside:
-            self._reject(inside, goal)
-            return
-        planner = self.planner
-        if planner.state == State.MOVING and planner.goal is not None and np.array_equal(goal, planner.goal):
-            self.get_logger().debug(f"goal {goal.tolist()} is the active goal: ignored")
-            return
-        if not self._fresh():
-            self._pending_goal = goal
-            self._status_goal = goal
-            self.get_logger().warn(f"goal {goal.tolist()} kept pending: no fresh /joint_states yet")
-            self._last_status_key = None
-            return
-        q, q_dot = self._meas
-        self._start_goal(goal, q, q_dot)
+            goal, error = shown, str(exc)
+        self._goals.append((goal, error))
 
-    def _start_goal(self, goal: np.ndarray, q: np.ndarray, q_dot: np.ndarray) -> None:
-        """Plan from where the robot is (the latest measurement); pre-empts any active goal."""
-        was_moving = self.planner.state == State.MOVING
-        self._pending_goal = None
-        self.planner.reset(q, q_dot)
-        self.planner.set_goal(goal, self._now_s())
-        self._status_goal = goal
-        if self.planner.state == State.REJECTED:
-            self.get_logger().warn(f"goal rejected: {self.planner.reason}")
-        else:
-            self.get_logger().info(f"new goal {np.round(goal, 4).tolist()} in '{self.world_frame}'"
-                                   + (" (pre-empts the active goal)" if was_moving else ""))
-        self._last_status_key = None
-
-    def _reject(self, reason: str, shown_goal) -> None:
-        """State ``rejected``: stop and hold where the robot is (any active goal is dropped)."""
-        self._pending_goal = None
-        if self._fresh():
-            self.planner.reset(self._meas[0])
-        self.planner.state, self.planner.reason, self.planner.goal = State.REJECTED, reason, None
-        self._status_goal = shown_goal
-        self.get_logger().warn(f"goal rejected: {reason}")
-        self._last_status_key = None
-
-    def _inside_obstacle(self, goal: np.ndarray) -> str:
-        """Why the goal cannot be reached because it lies inside an obstacle, else ''."""
-        if self._referee is None:
-            return ""
-        clearance = self._referee.clearance_values(goal.reshape(1, 3)).reshape(-1)
-        inside = np.flatnonzero(clearance < 0.0)
-        if not inside.size:
-            return ""
-        j = int(inside[0])
-        spec = self._obstacles[j]
-        return (f"goal {np.round(goal, 4).tolist()} lies inside obstacle {j} ({spec.type} at "
-                f"{list(spec.center)}, enlarged by delta {self.scenario.delta:g} m)")
-
-    def _on_obstacles(self, msg: MarkerArray) -> None:
-        try:
-            markers = apply_marker_array(self._marker_state, msg)
-            specs, zone = obstacles_from_markers(markers, world_frame=self.world_frame)
-            zone = self.scenario.safety_zone if zone is None else zone
-            referee = obstacle_set(specs, zone, self.scenario.delta, self.case.rho) if specs else None
-        except Exception as exc:  # noqa: BLE001 - any malformed array: keep the previous set
-            self._obstacle_error = f"/obstacles update ignored, previous set of {len(self._obstacles)} kept: {exc}"
-            self.get_logger().warn(self._obstacle_error)
-            self._last_status_key = None
-            return
-        self._marker_state = markers
-        self._apply_obstacles(specs, zone, referee)
-        self._obstacle_error = ""
-        self._last_status_key = None
-        self.get_logger().info(f"obstacles: {len(specs)} (safety zone {zone:g} m)")
-        if self.planner.state == State.MOVING and self.planner.goal is not None:
-            inside = self._inside_obstacle(self.planner.goal)
-            if inside:
-                self._reject(inside, self.planner.goal)
-
-    def _apply_obstacles(self, specs, zone: float, referee=None) -> None:
-        specs = tuple(specs)
-        if referee is None and specs:
-            referee = obstacle_set(specs, zone, self.scenario.delta, self.case.rho)
-        self._obstacles, self._zone, self._referee = specs, zone, referee
-        avoid = self.case.collision_avoidance
-        # as core/assemble.build_planner does for a scenario's obstacles
-        self.planner.obstacle_specs = specs if avoid else ()
-        self.planner.perturbation = Avoidance(self.law, referee) if avoid and referee is not None else None
-
-    # --- the control loop -----------------------------------------------------------------
+    # --- the control loop (control thread) ----------------------------------------------------
     def _on_timer(self) -> None:
         start = time.monotonic()
+        late = 0.0 if self._last_tick is None else start - self._last_tick
         if self._last_tick is not None:
-            self._stats.period(start - self._last_tick)
+            self._stats.period(late)
         self._last_tick = start
         try:
-            command = self._control_step()
+            with self._lock:
+                self._apply_obstacles()
+                self._take_goals()
+                command = self._control_step(late)
             self._publish(command, start)
         except Exception as exc:  # noqa: BLE001 - a failing step must not stop the loop
-            self._fallback(f"control step failed: {exc!r}", start)
+            if self.context.ok() and not self._loop._stop.is_set():
+                self._fallback(f"control step failed: {exc!r}", start)
         self._stats.step(time.monotonic() - start)
 
-    def _control_step(self):
-        t = self._now_s()
-        if not self._fresh():
-            return self._stale_hold(t)
-        q, q_dot = self._meas
-        if self._stale:
-            self._recover(q, q_dot)
-        return self.planner.step(t, q, q_dot)
-
-    def _stale_hold(self, t: float):
-        if self._meas is None:
-            reason = "no valid /joint_states received yet"
-        else:
-            age = time.monotonic() - self._meas_time
-            reason = f"/joint_states stale: last valid one {age:.3f} s ago (state_timeout_s {self.state_timeout_s:g})"
-        if self._meas_error:
-            reason += f"; last one ignored: {self._meas_error}"
-        if self._pending_goal is not None:
-            reason += "; a goal is pending"
-        if not self._stale:
-            self._stale = True
-            self.get_logger().error(f"fault: {reason}; holding")
-        if self.planner.reference[0] is None:
-            self.planner.reset(self._start_q)       # never measured: hold the scenario's start posture
-        # the planner's own path for an unusable measurement: state fault, hold the last planned
-        # configuration at rest with no feedback on the (unknown) measured state
-        command = self.planner.step(t, self._nan, self._nan)
-        self.planner.state = command.state = State.FAULT
-        self.planner.reason = command.reason = reason
-        return command
-
-    def _recover(self, q: np.ndarray, q_dot: np.ndarray) -> None:
-        """Fresh measurements again: hold where the robot is; start a pending goal, else idle."""
-        self._stale = False
-        self.planner.reset(q)
-        if self._pending_goal is not None:
-            self._start_goal(self._pending_goal, q, q_dot)
-        else:
-            resumed = self._ever_measured
-            self.planner.state, self.planner.goal = State.IDLE, None
-            self.planner.reason = "measurements resumed after a stale period: holding, send a new goal" if resumed else ""
-            self._status_goal = None
-            self.get_logger().info("measurements resumed: holding (idle)" if resumed else "first measurement: idle")
-        self._ever_measured = True
+    def _apply_obstacles(self) -> None:
+        update = self._intake.latest if self._intake is not None else None
+        if update is None or update is self._obstacle_update:
+            return
+        previous, self._obstacle_update = self._obstacle_update, update
+        if previous is not None and previous.specs == update.specs and previous.zone == update.zone:
+            return                          # the same set again (a re-published latched array)
+        self._obstacles, self._zone = update.specs, update.zone
+        self.planner.set_obstacles(update.specs, update.obstacle_set)
         self._last_status_key = None
+        self.get_logger().info(f"obstacles: {len(update.specs)} kept of {update.received} "
+                               f"({update.culled} out of range, {update.capped} over the cap of "
+                               f"{self.max_obstacles}; {1e3 * update.seconds:.0f} ms)")
 
+    def _take_goals(self) -> None:
+        while self._goals:
+            goal, error = self._goals.popleft()
+            self._start_goal(goal, error)
+
+    def _start_goal(self, goal: np.ndarray, error: str) -> None:
+        """Every goal: ``moving`` or ``rejected`` at once, with its coordinates in the status."""
+        self._status_goal = goal
+        planner = self.planner
+        if error:
+            planner.reject(error)
+            state = State.REJECTED
+        elif planner.state == State.MOVING and planner.goal is not None and np.array_equal(goal, planner.goal):
+            state = State.MOVING                       # a repeating publisher: the plan goes on
+        else:
+            m = self._meas
+            if m is not None and not self._hold_reason:
+                planner.reset(m.q, m.q_dot)            # plan from where the robot is
+            state = planner.set_goal(goal, self._now_s())
+            if state == State.MOVING and self._hold_reason:
+                planner.fault(self._hold_reason + "; the goal resumes with good measurements")
+        if self._intake is not None:
+            self._intake.retarget()
+        if state == State.REJECTED:
+            self.get_logger().warn(f"goal {np.round(goal, 4).tolist()} rejected: {planner.reason}")
+        else:
+            self.get_logger().info(f"goal {np.round(goal, 4).tolist()} in '{self.world_frame}': moving")
+        self._publish_status(self._goal_ack(state), time.monotonic())
+
+    def _goal_ack(self, state):
+        """The status of a goal as it is taken: the last command with the goal's state and reason."""
+        base = self._last_command
+        reason = self.planner.reason if state == State.REJECTED else ""
+        if base is None:
+            return _Ack(state=state, reason=reason)
+        if dataclasses.is_dataclass(base):
+            return dataclasses.replace(base, state=state, reason=reason)
+        ack = copy.copy(base)
+        ack.state, ack.reason = state, reason
+        return ack
+
+    def _measurement_problem(self, now: float, late: float) -> str:
+        """Why the latest measurement cannot be used now ('' when it can)."""
+        m = self._meas
+        source = "odom and joint_states" if self.base_from_odom else "/joint_states"
+        if m is None:
+            return f"no valid {source} received yet" + (f"; last one ignored: {self._meas_error}"
+                                                         if self._meas_error else "")
+        reason, when = self._implausible
+        if reason and now - when < self.resume_after_s:
+            return reason
+        timeout = self._timeout()
+        age = now - m.t
+        if self.base_from_odom and self._odom is not None:
+            age = max(age, now - self._odom[2])
+        if age > timeout and late < 0.5 * timeout:
+            # stale against the stream's own rate; never when this loop itself was late
+            text = f"{source} stale: last valid one {age:.3f} s ago (timeout {timeout:.3f} s)"
+            return text + (f"; last one ignored: {self._meas_error}" if self._meas_error else "")
+        return ""
+
+    def _timeout(self) -> float:
+        """``state_timeout_s``, or 5 periods of the measurement stream if that is longer."""
+        if len(self._intervals) >= 5:
+            return max(self.state_timeout_s, 5.0 * float(np.median(self._intervals)))
+        return self.state_timeout_s
+
+    def _control_step(self, late: float):
+        t = self._now_s()
+        now = time.monotonic()
+        problem = self._measurement_problem(now, late)
+        planner = self.planner
+        if problem:
+            if problem != self._hold_reason:
+                if not self._hold_reason:
+                    self.get_logger().error(f"fault: {problem}; holding")
+                self._hold_reason = problem
+                planner.fault(problem)
+            m = self._meas
+            q, q_dot = (m.q, m.q_dot) if m is not None else (self._start_q, np.zeros(self._n))
+            return planner.step(t, q, q_dot)
+        m = self._meas
+        if self._hold_reason:
+            self.get_logger().info(f"measurements good again after: {self._hold_reason}; resuming")
+            self._hold_reason = ""
+            planner.resume(t, m.q, m.q_dot)
+            self._last_status_key = None
+        return planner.step(t, m.q, m.q_dot)
+
+    # --- outputs (control thread) ------------------------------------------------------------
     def _safe_controls(self, u) -> tuple[np.ndarray, bool]:
         """u as published: finite (else the last published u, else zero) and clipped to the limits."""
         u = np.asarray(u, dtype=float).reshape(-1)
         if u.shape != (self._nu,) or not np.all(np.isfinite(u)):
             fallback = self._last_u if self._last_u is not None else np.zeros(self._nu)
             u = np.where(np.isfinite(u), u, fallback) if u.shape == (self._nu,) else fallback.copy()
-            self.planner.state = State.FAULT
-            self.planner.reason = "the planner produced non-finite controls; the last finite command is held"
-            self.get_logger().error(self.planner.reason, throttle_duration_sec=1.0)
+            reason = "the planner produced non-finite controls; the last finite command is held"
+            self.planner.fault(reason)
+            self.get_logger().error(reason, throttle_duration_sec=1.0)
         clipped = np.clip(u, self.u_min, self.u_max)
         return clipped, bool(np.any(clipped != u))
 
     def _publish(self, command, now: float) -> None:
         u, clipped = self._safe_controls(command.u)
-        if self.planner.state == State.FAULT:
-            command.state, command.reason = State.FAULT, self.planner.reason
         self._stats.clipped |= clipped
         stamp = self.get_clock().now().to_msg()
         self._pub_cmd.publish(float64_array_msg(u))
         self._last_u = u
+        self._last_command = command
         if all_finite(command.q_ref, command.q_dot_ref):
             self._pub_ref.publish(joint_state_msg(self.names, command.q_ref, command.q_dot_ref,
                                                   np.concatenate([self._effort_pad, u]), stamp))
-        else:
-            self.get_logger().error("planned state is not finite: /planner/reference not published",
-                                    throttle_duration_sec=1.0)
-        key = (command.state, command.reason, self._obstacle_error)
+        obstacle_error = self._obstacle_update.error if self._obstacle_update is not None else ""
+        key = (command.state, command.reason, obstacle_error)
         if key != self._last_status_key or now >= self._next_status:
             self._publish_status(command, now)
             self._last_status_key = key
-            self._next_status = now + self._status_period
-        if now >= self._next_markers:
-            self._next_markers = now + self._markers_period
-            self._publish_markers(stamp)
 
-    def _publish_status(self, command, now: float) -> None:
+    def _status_values(self, command) -> dict[str, str]:
         values = status_values(command, self._status_goal)
-        if not values["reason"] and self._obstacle_error:
-            values["reason"] = self._obstacle_error
-        age = now - self._meas_time
+        update = self._obstacle_update
+        error = update.error if update is not None else ""
+        if not values["reason"] and error:
+            values["reason"] = error
+        m = self._meas
+        age = time.monotonic() - m.t if m is not None else math.inf
         values.update({
             "obstacles": str(len(self._obstacles)),
-            "obstacle_error": self._obstacle_error,
+            "obstacles_received": str(update.received if update is not None else 0),
+            "obstacles_culled": str(update.culled if update is not None else 0),
+            "obstacles_capped": str(update.capped if update is not None else 0),
+            "obstacles_processing_ms": f"{1e3 * update.seconds:.1f}" if update is not None else "0",
+            "obstacle_error": error,
             "measurement_age_s": f"{age:.3f}" if math.isfinite(age) else "inf",
             "measurement_error": self._meas_error,
+            "measurement_timeout_s": f"{self._timeout():.3f}",
             "controls_clipped": "true" if self._stats.clipped else "false",
             **self._stats.values(),
         })
-        self._stats.reset()
-        self._pub_status.publish(status_msg(STATE_LEVEL.get(command.state, 2), STATUS_NAME, command.state, values,
-                                            hardware_id=self.get_fully_qualified_name()))
+        return values
 
-    def _publish_markers(self, stamp) -> None:
-        q = self._meas[0] if self._fresh() else self.planner.reference[0]
-        if q is None:
+    def _publish_status(self, command, now: float) -> None:
+        values = self._status_values(command)
+        self._stats.reset()
+        self._next_status = now + self._status_period
+        level = STATE_LEVEL.get(command.state, 2)
+        hardware = self.get_fully_qualified_name()
+        self._pub_status.publish(status_msg(level, STATUS_NAME, command.state, values, hardware_id=hardware))
+        diag = DiagnosticArray(status=[status_msg(level, DIAGNOSTIC_NAME, command.state, values, hardware_id=hardware)])
+        diag.header.stamp = self.get_clock().now().to_msg()
+        self._pub_diag.publish(diag)
+
+    def _on_markers_timer(self) -> None:
+        m = self._meas
+        q = m.q if m is not None and not self._hold_reason else self.planner.reference[0]
+        if q is None or not np.all(np.isfinite(q)):
             return
         try:
             specs = robot_markers(self.law, q, self.planner.goal, self._obstacles, self._zone,
                                   frame_id=self.world_frame)
-            self._pub_markers.publish(marker_array_msg(specs, stamp, self.world_frame))
-        except Exception as exc:  # noqa: BLE001 - drawing must never stop the control loop
-            self.get_logger().warn(f"robot markers not published: {exc!r}", throttle_duration_sec=5.0)
+            self._pub_markers.publish(marker_array_msg(specs, self.get_clock().now().to_msg(), self.world_frame))
+        except Exception as exc:  # noqa: BLE001 - drawing must never stop the node
+            if self.context.ok():
+                self.get_logger().warn(f"robot markers not published: {exc!r}", throttle_duration_sec=5.0)
 
     def _fallback(self, reason: str, now: float) -> None:
         """After an unexpected error: fault, repeat the last safe command (or zero)."""
         self.get_logger().error(reason, throttle_duration_sec=1.0)
-        self.planner.state, self.planner.reason = State.FAULT, reason
+        try:
+            self.planner.fault(reason)
+        except Exception:  # noqa: BLE001 - the planner itself is broken: the node still holds
+            pass
         u = self._last_u if self._last_u is not None else np.clip(np.zeros(self._nu), self.u_min, self.u_max)
         self._pub_cmd.publish(float64_array_msg(u))
-        key = (State.FAULT, reason, self._obstacle_error)
+        key = (State.FAULT, reason, "")
         if key != self._last_status_key or now >= self._next_status:
-            self._pub_status.publish(status_msg(2, STATUS_NAME, State.FAULT, _fault_values(reason),
-                                                hardware_id=self.get_fully_qualified_name()))
+            self._publish_status(_Ack(state=State.FAULT, reason=reason), now)
             self._last_status_key = key
-            self._next_status = now + self._status_period
 
 
-def _fault_values(reason: str) -> dict[str, str]:
-    """Status values when no command could be computed (the contract's keys, unknown values)."""
-    values = {"state": State.FAULT}
-    values.update(dict.fromkeys(("goal_x", "goal_y", "goal_z", "error_norm", "min_clearance", "manipulability"), "nan"))
-    values["reason"] = reason
-    return values
+class ControlLoop:
+    """Calls ``tick()`` every ``period_s`` in a thread of its own, on a deadline schedule.
+
+    The thread sleeps until the next deadline (``Event.wait``, which leaves the interpreter to
+    the other threads); a tick that ends after the next deadline is followed at once by the
+    next one, and deadlines more than a period in the past are dropped (no burst of ticks)."""
+
+    def __init__(self, period_s: float, tick, context):
+        self.period_s = float(period_s)
+        self._tick = tick
+        self._context = context
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="control-loop", daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive() and threading.current_thread() is not self._thread:
+            self._thread.join(timeout=1.0)
+
+    def _run(self) -> None:
+        deadline = time.monotonic()
+        while not self._stop.is_set() and self._context.ok():
+            self._tick()
+            deadline += self.period_s
+            delay = deadline - time.monotonic()
+            if delay < -self.period_s:
+                deadline = time.monotonic()          # far behind: start afresh, no burst
+                continue
+            if delay > 0 and self._stop.wait(delay):
+                return
+
+
+@dataclasses.dataclass
+class _Ack:
+    """Status fields when no command has been computed yet (the contract's keys, unknown values)."""
+
+    state: str
+    reason: str = ""
+    error_norm: float = float("nan")
+    planned_error_norm: float = float("nan")
+    manipulability: float = float("nan")
+    min_clearance: float = float("nan")
+    constraint_residual: float = float("nan")
+    gains: tuple = (float("nan"), float("nan"))
 
 
 class _LoopStats:
@@ -430,6 +571,7 @@ class _LoopStats:
 
 
 def main(args=None) -> int:
+    sys.setswitchinterval(5e-4)         # the control thread gets the interpreter within 0.5 ms
     return run_node(PlannerNode, "mobmanip_planner", args)
 
 

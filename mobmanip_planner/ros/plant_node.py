@@ -4,8 +4,13 @@ The plant starts at rest in the scenario's ``start_q``. A wall-clock timer at ``
 integrates the dynamics (8) over the wall time elapsed since the previous tick (at most
 ``max_step_s`` per tick, so a stalled process slows the simulation instead of making it jump),
 holding the latest valid command of ``/effort_controller/commands`` (zero-order hold), and
-publishes ``/joint_states``: all 8 joints of the contract, position and velocity as measured
+publishes ``joint_states``: all 8 joints of the contract, position and velocity as measured
 (the case's measurement noise, e.g. sim3), effort = the applied controls (0 for the base).
+It also publishes the base as ``nav_msgs/Odometry`` on ``odom`` (``world`` -> ``base_link``),
+``/tf`` ``world`` -> ``base_link`` at the measured base pose where ``tf2_msgs`` is importable,
+the robot's URDF on ``robot_description`` (transient-local, depth 1) and its state on
+``diagnostics``. Every topic name is relative (namespaces move them all).
+Commands are clipped to the control limits before they are applied, whatever the case says.
 
 Commands of the wrong size or with a non-finite value are ignored with a warning; the last
 valid one stays in force. Without any valid command (before the first one, or for more than
@@ -16,23 +21,48 @@ gravity and the plant has no joint limits, so use it only for short tests).
 """
 from __future__ import annotations
 
+import math
 import sys
 import time
 from dataclasses import replace
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, String
 
 from ..core.assemble import build_plant, paper_robot_law
 from ..core.io.scenario import load_scenario
 from . import qos
-from .conversions import ACTUATOR_NAMES, JOINT_NAMES, InputError, controls_from_float64_array, joint_state_msg
-from .params import declare_number, declare_string
+from .conversions import (ACTUATOR_NAMES, JOINT_NAMES, InputError, controls_from_float64_array, joint_state_msg,
+                          status_msg)
+from .params import declare_bool, declare_number, declare_string
 from .runtime import guarded_setup, run_node
 
 BRAKE, ZERO = "brake", "zero"
+DIAGNOSTIC_NAME = "mobmanip_plant: simulation"
+
+
+def _tf_message_class():
+    """tf2_msgs/msg/TFMessage where installed (a real Jazzy install), else None."""
+    try:
+        from tf2_msgs.msg import TFMessage
+    except ImportError:
+        return None
+    return TFMessage
+
+
+def robot_description() -> str:
+    """The paper robot's URDF ('' when the description package cannot build it)."""
+    try:
+        from ..description import paper_robot_urdf
+
+        return paper_robot_urdf()
+    except Exception:  # noqa: BLE001 - the plant still runs without a description
+        return ""
 
 
 class PlantNode(Node):
@@ -57,6 +87,9 @@ class PlantNode(Node):
             self, "on_command_timeout", BRAKE, "what the plant does without a valid command", choices=(BRAKE, ZERO))
         self.max_step_s = declare_number(
             self, "max_step_s", 0.1, "largest wall-time interval integrated in one tick", 0.001, 1.0, "s")
+        self.world_frame = declare_string(self, "world_frame", "world", "parent frame of odom and /tf")
+        self.base_frame = declare_string(self, "base_frame", "base_link", "the platform frame (URDF root)")
+        publish_tf = declare_bool(self, "publish_tf", True, "publish /tf world -> base_link (needs tf2_msgs)")
 
         self.scenario = load_scenario(scenario_path or None)
         case = self.scenario.case(case_name)
@@ -70,6 +103,8 @@ class PlantNode(Node):
         self.plant = build_plant(case, self.law)
         self.plant.reset(np.asarray(self.scenario.start_q, dtype=float))
         self._nu = len(ACTUATOR_NAMES)
+        self._u_min = np.asarray(model.u_min, dtype=float)
+        self._u_max = np.asarray(model.u_max, dtype=float)
         self._effort = np.zeros(model.n)
         self._actuated = slice(model.n - self._nu, model.n)
         self._u = None                      # latest valid command
@@ -79,22 +114,41 @@ class PlantNode(Node):
         self._last_tick = time.monotonic()
         self.lag_s = 0.0                    # wall time not simulated because a tick exceeded max_step_s
 
-        self._pub = self.create_publisher(JointState, "/joint_states", qos.RELIABLE)
-        self._sub = self.create_subscription(Float64MultiArray, "/effort_controller/commands", self._on_command,
-                                             qos.LATEST)
-        self._timer = self.create_timer(1.0 / self.rate_hz, self._on_timer)
+        self._commands_received = 0
+        self._commands_ignored = 0
+        self._next_diag = 0.0
+
+        ticks = MutuallyExclusiveCallbackGroup()
+        inputs = MutuallyExclusiveCallbackGroup()
+        self._pub = self.create_publisher(JointState, "joint_states", qos.RELIABLE)
+        self._pub_odom = self.create_publisher(Odometry, "odom", qos.RELIABLE)
+        self._pub_diag = self.create_publisher(DiagnosticArray, "diagnostics", qos.RELIABLE)
+        self.urdf = robot_description()
+        self._pub_description = self.create_publisher(String, "robot_description", qos.LATCHED)
+        if self.urdf:
+            self._pub_description.publish(String(data=self.urdf))
+        else:
+            self.get_logger().warn("no robot description: robot_description not published")
+        tf_class = _tf_message_class() if publish_tf else None
+        self._tf_class = tf_class
+        self._pub_tf = self.create_publisher(tf_class, "tf", qos.RELIABLE) if tf_class is not None else None
+        self._sub = qos.subscribe(self, Float64MultiArray, "effort_controller/commands", self._on_command,
+                                  qos.STREAM_INPUT, callback_group=inputs)
+        self._timer = self.create_timer(1.0 / self.rate_hz, self._on_timer, callback_group=ticks)
         self.get_logger().info(
             f"plant up: case {case.name} (disturbance {case.disturbance}, noise {case.noise}, "
             f"saturation {case.control_limits}), step {case.plant_step_s:g} s, {self.rate_hz:g} Hz; "
-            f"braked until the first command")
+            f"braked until the first command; /tf {'on' if self._pub_tf else 'off (no tf2_msgs)'}")
 
     def _on_command(self, msg: Float64MultiArray) -> None:
         try:
             u = controls_from_float64_array(msg, self._nu)
         except InputError as exc:
+            self._commands_ignored += 1
             self.get_logger().warn(f"command ignored, the last valid one stays: {exc}", throttle_duration_sec=1.0)
             return
-        self._u = u
+        self._commands_received += 1
+        self._u = np.clip(u, self._u_min, self._u_max)
         self._u_time = time.monotonic()
 
     def _command(self, now: float):
@@ -128,11 +182,50 @@ class PlantNode(Node):
             try:
                 self.plant.step(u, dt)
                 self._effort[self._actuated] = self.plant.last_u_applied
-            except (FloatingPointError, ValueError) as exc:
+            except (FloatingPointError, ValueError, RuntimeError) as exc:
                 self.get_logger().error(f"plant step failed ({exc}); braking until the next command")
                 self._u = None
         q, q_dot = self.plant.measure()
-        self._pub.publish(joint_state_msg(JOINT_NAMES, q, q_dot, self._effort, self.get_clock().now().to_msg()))
+        stamp = self.get_clock().now().to_msg()
+        if not self.context.ok():
+            return
+        self._pub.publish(joint_state_msg(JOINT_NAMES, q, q_dot, self._effort, stamp))
+        self._publish_base(q, q_dot, stamp)
+        if now >= self._next_diag:
+            self._next_diag = now + 1.0
+            self._publish_diagnostics(mode, stamp)
+
+    def _publish_base(self, q, q_dot, stamp) -> None:
+        """odom and /tf: the platform frame at (x_c, y_c, theta) in the world frame."""
+        x, y, theta = (float(v) for v in q[:3])
+        qz, qw = math.sin(0.5 * theta), math.cos(0.5 * theta)
+        odom = Odometry()
+        odom.header.stamp, odom.header.frame_id, odom.child_frame_id = stamp, self.world_frame, self.base_frame
+        odom.pose.pose.position.x, odom.pose.pose.position.y = x, y
+        odom.pose.pose.orientation.z, odom.pose.pose.orientation.w = qz, qw
+        c, s = math.cos(theta), math.sin(theta)
+        odom.twist.twist.linear.x = float(c * q_dot[0] + s * q_dot[1])       # in base_link
+        odom.twist.twist.linear.y = float(-s * q_dot[0] + c * q_dot[1])
+        odom.twist.twist.angular.z = float(q_dot[2])
+        self._pub_odom.publish(odom)
+        if self._pub_tf is not None:
+            from geometry_msgs.msg import TransformStamped
+
+            tf = TransformStamped()
+            tf.header.stamp, tf.header.frame_id, tf.child_frame_id = stamp, self.world_frame, self.base_frame
+            tf.transform.translation.x, tf.transform.translation.y = x, y
+            tf.transform.rotation.z, tf.transform.rotation.w = qz, qw
+            self._pub_tf.publish(self._tf_class(transforms=[tf]))
+
+    def _publish_diagnostics(self, mode: str, stamp) -> None:
+        level = 0 if mode == "command" else 1
+        values = {"mode": mode, "simulated_time_s": f"{self.plant.state.t_s:.3f}", "lag_s": f"{self.lag_s:.3f}",
+                  "commands_received": str(self._commands_received),
+                  "commands_ignored": str(self._commands_ignored), "case": self.case.name}
+        diag = DiagnosticArray(status=[status_msg(level, DIAGNOSTIC_NAME, mode, values,
+                                                  hardware_id=self.get_fully_qualified_name())])
+        diag.header.stamp = stamp
+        self._pub_diag.publish(diag)
 
     def _log_mode(self, mode: str) -> None:
         log = self.get_logger()

@@ -3,8 +3,9 @@
 ``/obstacles`` (visualization_msgs/MarkerArray) is published once at start-up with
 TRANSIENT_LOCAL durability (depth 1): a DELETEALL of the ``obstacles`` and ``safety_zones``
 namespaces followed by one marker per obstacle and per safety zone (``msg_docs/markers.md``),
-so it replaces any earlier set and every subscriber that joins later (with transient-local
-durability, as the planner's) still receives it while this node runs.
+so it replaces any earlier set. The array is published again whenever a new subscription
+matches, so every subscriber that joins later, volatile ones too (the planner's), still
+receives it while this node runs. Topic names are relative (``-r __ns:=/robot1``).
 
 With ``--goal`` (parameter ``publish_goal``) the scenario's goal is published once on
 ``/goal`` (geometry_msgs/PointStamped, reliable, volatile) as soon as a subscriber is matched.
@@ -22,7 +23,6 @@ import argparse
 import sys
 import time
 
-import rclpy
 from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -34,7 +34,7 @@ from ..visual.markers import obstacle_markers
 from . import qos
 from .conversions import marker_array_msg, point_stamped_msg
 from .params import declare_bool, declare_string
-from .runtime import guarded_setup, run_node
+from .runtime import guarded_setup, run_node, spin_until
 
 
 class ScenarioNode(Node):
@@ -52,11 +52,13 @@ class ScenarioNode(Node):
                                "world_frame ('world' unless the file says otherwise)")
         self.scenario = load_scenario(path or None)
         self.frame = frame or self.scenario.world_frame
-        self._pub_obstacles = self.create_publisher(MarkerArray, "/obstacles", qos.LATCHED)
-        self._pub_goal = self.create_publisher(PointStamped, "/goal", qos.RELIABLE)
         markers = obstacle_markers(self.scenario.obstacles, self.scenario.safety_zone, frame_id=self.frame,
                                    replace=True)
-        self._pub_obstacles.publish(marker_array_msg(markers, self.get_clock().now().to_msg(), self.frame))
+        self._obstacles_msg = marker_array_msg(markers, self.get_clock().now().to_msg(), self.frame)
+        self._pub_obstacles = qos.republish_on_match(self, MarkerArray, "obstacles", qos.LATCHED,
+                                                     lambda: self._obstacles_msg)
+        self._pub_goal = self.create_publisher(PointStamped, "goal", qos.RELIABLE)
+        self._pub_obstacles.publish(self._obstacles_msg)
         self.goal_sent = False
         self._timer = self.create_timer(0.05, self._try_goal) if self.publish_goal else None
         self.get_logger().info(
@@ -103,22 +105,24 @@ def main(args=None) -> int:
         overrides.append(Parameter("publish_goal", value=True))
     status = 0
 
-    def run_once(node) -> None:
+    def run_once(node, executor, stop) -> None:
         nonlocal status
         deadline = time.monotonic() + options.timeout
-        while not node.done and time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.05)
+        spin_until(executor, stop, until=lambda: node.done or time.monotonic() >= deadline)
+        if stop.is_set():
+            return
         if not node.done:
             missing = [what for what, ok in (("/obstacles", node.obstacles_delivered),
                                              ("/goal", node.goal_sent or not node.publish_goal)) if not ok]
             node.get_logger().error(f"no subscriber on {' and '.join(missing)} within {options.timeout:g} s")
             status = 1
         linger = time.monotonic() + options.linger
-        while time.monotonic() < linger:
-            rclpy.spin_once(node, timeout_sec=0.05)
+        spin_until(executor, stop, until=lambda: time.monotonic() >= linger)
+
+    run_once.executor_aware = True
 
     return run_node(lambda: ScenarioNode(parameter_overrides=overrides), "mobmanip_scenario", args,
-                    run=run_once if options.once else rclpy.spin) or status
+                    run=run_once if options.once else None) or status
 
 
 if __name__ == "__main__":

@@ -1,0 +1,40 @@
+# Parameters of the mobmanip_planner nodes, for `--ros-args --params-file config/params.yaml`
+# (installed to share/mobmanip_planner/config/). Every value here is the node's default; edit a
+# copy. Ranges are checked at start-up (msg_docs/nodes.md); a bad value stops the node (exit 2).
+# Node names are the defaults; under a namespace use /**: or the namespaced name as the key.
+mobmanip_planner:
+  ros__parameters:
+    scenario: ""                   # empty: config/paper_scenario.yaml
+    case: sim2
+    control_rate_hz: 100.0
+    world_frame: world
+    state_timeout_s: 0.25          # stale after this long without a measurement (at least 5 stream periods)
+    resume_after_s: 0.3            # good measurements needed after an implausible one
+    status_rate_hz: 10.0
+    markers_rate_hz: 10.0
+    use_scenario_obstacles: true
+    base_from_odom: false          # true: base pose and twist from nav_msgs/Odometry on odom
+    limit_margin: 0.1              # m or rad beyond a joint limit: implausible
+    max_speed: 50.0                # m/s or rad/s: implausible above
+    obstacle_range_m: 6.0
+    obstacle_max_z_m: 3.0
+    max_obstacles: 48
+
+mobmanip_plant:
+  ros__parameters:
+    scenario: ""
+    case: sim2
+    rate_hz: 100.0
+    plant_step_s: 0.0              # 0: the case's plant_step_s
+    command_timeout_s: 0.5
+    on_command_timeout: brake      # brake | zero
+    max_step_s: 0.1
+    world_frame: world
+    base_frame: base_link
+    publish_tf: true               # where tf2_msgs is installed
+
+mobmanip_scenario:
+  ros__parameters:
+    scenario: ""
+    publish_goal: false
+    world_frame: ""

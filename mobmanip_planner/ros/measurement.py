@@ -1,0 +1,105 @@
+"""Measurements for the planner node: ``/joint_states`` (+ ``odom``) -> (q, q_dot), plausible only.
+
+:func:`base_from_odometry` turns a ``nav_msgs/Odometry`` into the platform's
+(x, y, theta) and their rates (the twist is in the child frame, ``base_link``, as REP 105 says).
+:class:`Plausibility` decides whether a measurement can be true of a real robot (issue 12):
+
+* every position within the joint limits widened by ``limit_margin`` (unlimited coordinates
+  within +-``position_bound``),
+* every velocity within +-``max_speed`` (m/s, rad/s),
+* no jump: each position moves at most ``max_speed * dt + jump_margin`` from the previous
+  measurement that passed the first two tests, when that one is younger than ``fresh_s``
+  (a new source after a silence, e.g. a restarted plant, starts afresh).
+
+A measurement that fails is not used for control: the planner node holds (``fault`` with the
+reason) and resumes after ``resume_after_s`` of plausible measurements.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Measurement:
+    q: np.ndarray
+    q_dot: np.ndarray
+    t: float                 # receive time, time.monotonic()
+    stamp: float | None = None   # header stamp, s (the sender's clock); None when it is zero
+
+
+def yaw_of(qx: float, qy: float, qz: float, qw: float) -> float:
+    """Heading about z of a unit quaternion (x, y, z, w)."""
+    return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+
+
+def base_from_odometry(msg) -> tuple[np.ndarray, np.ndarray]:
+    """((x, y, theta), (x_dot, y_dot, theta_dot)) of a nav_msgs/Odometry, world-frame rates.
+
+    Raises ValueError for a non-finite pose or twist, or a quaternion far from unit length.
+    """
+    p, o = msg.pose.pose.position, msg.pose.pose.orientation
+    v, w = msg.twist.twist.linear, msg.twist.twist.angular
+    values = (p.x, p.y, o.x, o.y, o.z, o.w, v.x, v.y, w.z)
+    if not all(math.isfinite(x) for x in values):
+        raise ValueError("odom: non-finite pose or twist")
+    norm = math.sqrt(o.x * o.x + o.y * o.y + o.z * o.z + o.w * o.w)
+    if not 0.9 < norm < 1.1:
+        raise ValueError(f"odom: orientation quaternion of norm {norm:.3g} is not a rotation")
+    theta = yaw_of(o.x / norm, o.y / norm, o.z / norm, o.w / norm)
+    c, s = math.cos(theta), math.sin(theta)
+    pose = np.array([p.x, p.y, theta])
+    rates = np.array([c * v.x - s * v.y, s * v.x + c * v.y, w.z])
+    return pose, rates
+
+
+class Plausibility:
+    """Checks of one robot's measurements (module docstring); ``check`` returns '' or the reason."""
+
+    def __init__(self, names, q_min, q_max, limit_margin: float = 0.1, max_speed: float = 50.0,
+                 jump_margin: float = 0.05, position_bound: float = 1e4, fresh_s: float = 0.5):
+        self.names = tuple(names)
+        self.q_min = np.asarray(q_min, dtype=float)
+        self.q_max = np.asarray(q_max, dtype=float)
+        finite_lo, finite_hi = np.isfinite(self.q_min), np.isfinite(self.q_max)
+        self.lo = np.where(finite_lo, self.q_min - limit_margin, -position_bound)
+        self.hi = np.where(finite_hi, self.q_max + limit_margin, position_bound)
+        # wheel angles grow without bound: only their speed and jumps are checked
+        self.lo = np.where(~finite_lo & ~finite_hi & _wheel_mask(self.names), -np.inf, self.lo)
+        self.hi = np.where(~finite_lo & ~finite_hi & _wheel_mask(self.names), np.inf, self.hi)
+        self.max_speed = float(max_speed)
+        self.jump_margin = float(jump_margin)
+        self.fresh_s = float(fresh_s)
+        self._last: Measurement | None = None
+
+    def check(self, m: Measurement) -> str:
+        outside = np.flatnonzero((m.q < self.lo) | (m.q > self.hi))
+        if outside.size:
+            i = int(outside[0])
+            return (f"implausible measurement: {self.names[i]} = {m.q[i]:.6g} is beyond its limits "
+                    f"[{self.lo[i]:.6g}, {self.hi[i]:.6g}] (limits widened by the margin)")
+        fast = np.flatnonzero(np.abs(m.q_dot) > self.max_speed)
+        if fast.size:
+            i = int(fast[0])
+            return (f"implausible measurement: velocity of {self.names[i]} = {m.q_dot[i]:.6g} exceeds "
+                    f"{self.max_speed:g} (physical bound)")
+        last, self._last = self._last, m
+        if last is not None and 0.0 <= m.t - last.t <= self.fresh_s:
+            # the time between the two measurements: their stamps when both have one (messages
+            # delayed in transit arrive close together), else their arrival times
+            dt = m.stamp - last.stamp if m.stamp is not None and last.stamp is not None else m.t - last.t
+            dt = max(dt, m.t - last.t, 1e-3) if dt >= 0 else max(m.t - last.t, 1e-3)
+            allowed = self.max_speed * dt + self.jump_margin
+            jump = np.abs(m.q - last.q)
+            big = np.flatnonzero(jump > allowed)
+            if big.size:
+                i = int(big[0])
+                return (f"implausible measurement: {self.names[i]} jumped by {jump[i]:.6g} in "
+                        f"{dt:.3f} s (at most {allowed:.3g})")
+        return ""
+
+
+def _wheel_mask(names) -> np.ndarray:
+    return np.array(["wheel" in n for n in names])
