@@ -22,17 +22,24 @@ setup(
     packages=find_packages(where=here, exclude=["test", "test.*"]),
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
-        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name, ["package.xml", "LICENSE"]),
         ("share/" + package_name + "/config", files("config/*.yaml")),
+        ("share/" + package_name + "/config/robots", files("config/robots/*.yaml")),
+        ("share/" + package_name + "/urdf", files("urdf/*.urdf")),
+        ("share/" + package_name + "/launch", files("launch/*.py")),
         ("share/" + package_name + "/msg_docs", files("msg_docs/*.md")),
         ("share/" + package_name + "/bags", files("bags/*")),
     ],
     install_requires=["setuptools"],
+    # `colcon test` (colcon-python-setup-py / ament_python) runs pytest when the package declares it
+    extras_require={"test": ["pytest"]},
+    tests_require=["pytest"],
     zip_safe=True,
-    maintainer="mobmanip_planner maintainers",
-    maintainer_email="maintainer@example.com",
+    maintainer="Mobmanip Planner Maintainers",
+    maintainer_email="mobmanip-planner@users.noreply.github.com",
     description="Mobile-manipulator motion planning after Pajak & Pajak (2016), ROS 2 Jazzy",
     license="Apache-2.0",
+    license_files=["LICENSE"],
     entry_points={
         "console_scripts": [
             "mobmanip-run = mobmanip_planner.run:main",

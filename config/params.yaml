@@ -1,8 +1,8 @@
 # Parameters of the mobmanip_planner nodes, for `--ros-args --params-file config/params.yaml`
 # (installed to share/mobmanip_planner/config/). Every value here is the node's default; edit a
 # copy. Ranges are checked at start-up (msg_docs/nodes.md); a bad value stops the node (exit 2).
-# Node names are the defaults; under a namespace use /**: or the namespaced name as the key.
-mobmanip_planner:
+# Keys match the default node names in any namespace (/**/name), so the file serves -r __ns:=/robot1 too.
+/**/mobmanip_planner:
   ros__parameters:
     scenario: ""                   # empty: config/paper_scenario.yaml
     case: sim2
@@ -20,7 +20,7 @@ mobmanip_planner:
     obstacle_max_z_m: 3.0
     max_obstacles: 48
 
-mobmanip_plant:
+/**/mobmanip_plant:
   ros__parameters:
     scenario: ""
     case: sim2
@@ -33,7 +33,7 @@ mobmanip_plant:
     base_frame: base_link
     publish_tf: true               # where tf2_msgs is installed
 
-mobmanip_scenario:
+/**/mobmanip_scenario:
   ros__parameters:
     scenario: ""
     publish_goal: false

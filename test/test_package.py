@@ -55,21 +55,59 @@ def test_package_xml_is_valid_format3_ament_python(package):
         assert m.email and EMAIL.match(m.email), f"maintainer e-mail {m.email!r} is not valid"
 
 
-def test_package_xml_declares_runtime_dependencies(package):
-    exec_deps = {d.name for d in package.exec_depends}
-    for dep in (
-        "rclpy",
-        "std_msgs",
-        "sensor_msgs",
-        "geometry_msgs",
-        "visualization_msgs",
-        "diagnostic_msgs",
-        "python3-numpy",
-        "python3-scipy",
-        "python3-yaml",
-    ):
-        assert dep in exec_deps, f"package.xml lacks <exec_depend>{dep}</exec_depend>"
+#: top-level import -> its rosdep key (None: pip only, named in a package.xml comment; "test": a test key)
+IMPORT_KEYS = {
+    "rclpy": "rclpy", "rcl_interfaces": "rcl_interfaces", "builtin_interfaces": "builtin_interfaces",
+    "ament_index_python": "ament_index_python", "std_msgs": "std_msgs", "sensor_msgs": "sensor_msgs",
+    "geometry_msgs": "geometry_msgs", "nav_msgs": "nav_msgs", "visualization_msgs": "visualization_msgs",
+    "diagnostic_msgs": "diagnostic_msgs", "tf2_msgs": "tf2_msgs", "numpy": "python3-numpy",
+    "scipy": "python3-scipy", "yaml": "python3-yaml", "casadi": "casadi-pip", "mcap": "mcap-ros2-support",
+    "mcap_ros2": "mcap-ros2-support", "rosbags": "python3-rosbags-pip", "matplotlib": "python3-matplotlib",
+    "tqdm": "python3-tqdm", "trimesh": "python3-trimesh", "ompl": "ompl", "toppra": "python3-toppra-pip",
+    "adam": None, "mujoco": None, "launch": None, "launch_ros": None,
+}
+
+
+def _third_party_imports() -> set[str]:
+    """Top-level modules imported anywhere in the package that are neither stdlib nor the package."""
+    names = set()
+    for path in PKG.rglob("*.py"):
+        tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                names |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names.add(node.module.split(".")[0])
+    return {n for n in names if n not in sys.stdlib_module_names and n not in ("mobmanip_planner", "__future__")}
+
+
+def test_package_xml_declares_every_imported_dependency(package):
+    """Each module the code imports has a rosdep key in package.xml (or is named as pip-only)."""
+    declared = {d.name for d in package.exec_depends} | {d.name for d in package.test_depends}
+    text = (ROOT / "package.xml").read_text(encoding="utf-8")
+    imported = _third_party_imports()
+    unknown = sorted(imported - set(IMPORT_KEYS))
+    assert not unknown, f"imports without a known rosdep key: {unknown} (add them to IMPORT_KEYS and package.xml)"
+    for module in sorted(imported):
+        key = IMPORT_KEYS[module]
+        if key is None:
+            continue
+        assert key in declared, f"package.xml lacks the rosdep key {key!r} for `import {module}`"
+    for pip_only in ("adam-robotics", "yourdfpy", "mujoco", "colcon-core"):
+        assert pip_only in text, f"package.xml should name the pip-only dependency {pip_only} in a comment"
+    for key in ("casadi-pip", "mcap-ros2-support", "python3-rosbags-pip", "python3-matplotlib", "python3-tqdm",
+                "rcl_interfaces", "builtin_interfaces", "ament_index_python", "nav_msgs", "tf2_msgs"):
+        assert key in declared, key
     assert "python3-pytest" in {d.name for d in package.test_depends}
+
+
+def test_license_file_matches_the_declared_licence(package):
+    text = (ROOT / "LICENSE").read_text(encoding="utf-8")
+    assert "Apache License" in text and "Version 2.0, January 2004" in text
+    assert "TERMS AND CONDITIONS FOR USE, REPRODUCTION, AND DISTRIBUTION" in text
+    assert [str(lic) for lic in package.licenses] == ["Apache-2.0"]
+    assert package.maintainers[0].name == "Mobmanip Planner Maintainers"
+    assert "example" not in package.maintainers[0].email
 
 
 # --- setup.py ------------------------------------------------------------------------------
@@ -97,6 +135,15 @@ def _scripts(kwargs) -> dict[str, str]:
         name, target = (s.strip() for s in spec.split("=", 1))
         out[name] = target.replace(" ", "")
     return out
+
+
+def test_setup_declares_the_test_dependency_and_the_same_maintainer(setup_kwargs, package):
+    """`colcon test` runs pytest only for a package that declares it."""
+    assert "pytest" in setup_kwargs["extras_require"]["test"]
+    assert "pytest" in setup_kwargs["tests_require"]
+    assert setup_kwargs["license"] == "Apache-2.0"
+    assert setup_kwargs["maintainer_email"] == package.maintainers[0].email
+    assert setup_kwargs["maintainer"] == package.maintainers[0].name
 
 
 def test_console_scripts_match_contract(setup_kwargs):
@@ -153,10 +200,25 @@ def test_setup_installs_packages_and_data_files(setup_kwargs):
     assert data["share/ament_index/resource_index/packages"] == ["resource/mobmanip_planner"]
     assert (ROOT / "resource" / "mobmanip_planner").is_file()
     assert "package.xml" in data["share/mobmanip_planner"]
-    for folder, pattern in (("config", "*.yaml"), ("msg_docs", "*.md"), ("bags", "*")):
+    assert "LICENSE" in data["share/mobmanip_planner"]
+    for folder, pattern in (("config", "*.yaml"), ("config/robots", "*.yaml"), ("urdf", "*.urdf"),
+                            ("launch", "*.py"), ("msg_docs", "*.md"), ("bags", "*")):
         want = sorted(str(p.relative_to(ROOT)) for p in (ROOT / folder).glob(pattern) if p.is_file())
         assert sorted(data[f"share/mobmanip_planner/{folder}"]) == want, folder
     assert data["share/mobmanip_planner/msg_docs"], "msg_docs/*.md should ship with the package"
+    assert data["share/mobmanip_planner/urdf"] and data["share/mobmanip_planner/launch"]
+    assert "config/params.yaml" in data["share/mobmanip_planner/config"]
+
+
+def test_launch_file_starts_plant_planner_scenario_and_optional_recorder():
+    """Read, not run (``launch`` is not required): the four executables, and nothing imports it."""
+    text = (ROOT / "launch" / "mobmanip.launch.py").read_text(encoding="utf-8")
+    ast.parse(text)
+    for executable in ("mobmanip-plant", "mobmanip-planner", "mobmanip-scenario", "mobmanip-record"):
+        assert f'executable="{executable}"' in text, executable
+    assert "IfCondition" in text and "PushRosNamespace" in text
+    for path in PKG.rglob("*.py"):
+        assert "launch_ros" not in path.read_text(encoding="utf-8"), f"{path} needs launch_ros"
 
 
 # --- the ROS-free core ---------------------------------------------------------------------
