@@ -290,7 +290,10 @@ def _start_configuration(scenario, model) -> np.ndarray:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:               # --help (0) or a bad argument (2, one line printed)
+        return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     try:
         scenario, case = _prepare(args)
     except InputError as exc:

@@ -150,3 +150,12 @@ def test_a_case_gain_written_1e_minus_3_style_is_a_number(tmp_path):
     f = tmp_path / "s.yaml"
     f.write_text(MINIMAL.replace("lambda_ll: 1.0", "lambda_ll: 5e-1"))
     assert load_scenario(f).case("sim1").lambda_ll == 0.5
+
+
+def test_the_pure_python_loader_is_as_strict_as_the_libyaml_one():
+    from mobmanip_planner.core.io.scenario import StrictLoader
+
+    assert yaml.load("a: 1e-3\nb: 010\nc: on\n", Loader=StrictLoader) == {"a": 1e-3, "b": 10, "c": "on"}
+    for text, error in (("a: 1\na: 2\n", "duplicate key"), ("a: &x 1\nb: *x\n", "anchors and aliases")):
+        with pytest.raises(yaml.YAMLError, match=error):
+            yaml.load(text, Loader=StrictLoader)

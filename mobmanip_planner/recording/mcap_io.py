@@ -678,6 +678,8 @@ def read_run_report(path: str | os.PathLike, topics: Iterable[str] | None = None
     path = Path(path)
     wanted = None if topics is None else set(topics)
     if path.is_dir():
+        if not (path / "metadata.yaml").is_file():
+            raise RecordingError(f"{path}: a directory without metadata.yaml is not a rosbag2 bag")
         return _read_any(path, wanted), ""
     _check_magic(path)
     try:

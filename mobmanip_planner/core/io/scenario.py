@@ -61,25 +61,19 @@ def one_line(message: str, limit: int = MAX_MESSAGE_CHARS) -> str:
 
 
 # --- strict YAML -----------------------------------------------------------------------
-class StrictLoader(yaml.SafeLoader):
-    """A SafeLoader with the YAML 1.2 core schema and no surprises.
+MAX_YAML_NODES = 50_000             #: YAML events (scalars, collections) in one file
 
-    * numbers and booleans as YAML 1.2 reads them: ``1e-3`` is a float, ``010`` is ten,
-      ``yes``/``no``/``on``/``off`` and ``1:20`` are strings, no timestamps;
-    * a key given twice in one mapping is an error (YAML 1.1 kept the last one silently);
-    * anchors and aliases (``&a``, ``*a``) are refused, so no "billion laughs";
-    * merge keys (``<<``) are plain keys (and then unknown keys).
-    """
+
+class StrictResolver(yaml.resolver.Resolver):
+    """The YAML 1.2 core schema: ``1e-3`` is a float, ``010`` is ten, ``yes``/``no``/``on``/
+    ``off`` and ``1:20`` are strings, no timestamps, merge keys (``<<``) are plain keys."""
 
     yaml_implicit_resolvers: dict = {}
 
-    def compose_node(self, parent, index):
-        event = self.peek_event()
-        if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"anchors and aliases (&{event.anchor}, *{event.anchor}) are not allowed",
-                event.start_mark)
-        return super().compose_node(parent, index)
+
+class StrictConstructor(yaml.constructor.SafeConstructor):
+    """SafeConstructor where a key given twice in one mapping is an error (YAML 1.1 kept the
+    last one silently) and numbers are read as YAML 1.2 writes them."""
 
     def construct_mapping(self, node, deep=False):
         seen = set()
@@ -112,18 +106,66 @@ class StrictLoader(yaml.SafeLoader):
         return float(text)
 
 
-StrictLoader.add_implicit_resolver("tag:yaml.org,2002:null", re.compile(r"^(?:~|null|Null|NULL|)$"),
-                                   ["~", "n", "N", ""])
-StrictLoader.add_implicit_resolver("tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
-                                   list("tTfF"))
-StrictLoader.add_implicit_resolver("tag:yaml.org,2002:int",
-                                   re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$"), list("-+0123456789"))
-StrictLoader.add_implicit_resolver(
+StrictResolver.add_implicit_resolver("tag:yaml.org,2002:null", re.compile(r"^(?:~|null|Null|NULL|)$"),
+                                     ["~", "n", "N", ""])
+StrictResolver.add_implicit_resolver("tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
+                                     list("tTfF"))
+StrictResolver.add_implicit_resolver("tag:yaml.org,2002:int",
+                                     re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$"), list("-+0123456789"))
+StrictResolver.add_implicit_resolver(
     "tag:yaml.org,2002:float",
     re.compile(r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"),
     list("-+.0123456789"))
-StrictLoader.add_constructor("tag:yaml.org,2002:int", StrictLoader.construct_yaml12_int)
-StrictLoader.add_constructor("tag:yaml.org,2002:float", StrictLoader.construct_yaml12_float)
+StrictConstructor.add_constructor("tag:yaml.org,2002:int", StrictConstructor.construct_yaml12_int)
+StrictConstructor.add_constructor("tag:yaml.org,2002:float", StrictConstructor.construct_yaml12_float)
+
+
+class StrictLoader(yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser, yaml.composer.Composer,
+                   StrictConstructor, StrictResolver):
+    """The pure-Python strict loader (YAML 1.2 core schema, duplicate keys are errors, anchors
+    and aliases refused, so no "billion laughs")."""
+
+    def __init__(self, stream):
+        yaml.reader.Reader.__init__(self, stream)
+        yaml.scanner.Scanner.__init__(self)
+        yaml.parser.Parser.__init__(self)
+        yaml.composer.Composer.__init__(self)
+        StrictConstructor.__init__(self)
+        StrictResolver.__init__(self)
+
+    def compose_node(self, parent, index):
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"anchors and aliases (&{event.anchor}, *{event.anchor}) are not allowed",
+                event.start_mark)
+        return super().compose_node(parent, index)
+
+
+if getattr(yaml, "__with_libyaml__", False):
+    class StrictCLoader(yaml.cyaml.CParser, StrictConstructor, StrictResolver):
+        """:class:`StrictLoader` on libyaml's parser (10x faster; aliases refused by the event scan)."""
+
+        def __init__(self, stream):
+            yaml.cyaml.CParser.__init__(self, stream)
+            StrictConstructor.__init__(self)
+            StrictResolver.__init__(self)
+
+    _EVENT_LOADER, _LOADER = yaml.CSafeLoader, StrictCLoader
+else:  # pragma: no cover - PyYAML without libyaml
+    _EVENT_LOADER, _LOADER = yaml.SafeLoader, StrictLoader
+
+
+def _scan_events(text: str) -> None:
+    """Refuse anchors, aliases and more than :data:`MAX_YAML_NODES` nodes before anything is built."""
+    for count, event in enumerate(yaml.parse(text, Loader=_EVENT_LOADER)):
+        if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"anchors and aliases (&{event.anchor}, *{event.anchor}) are not allowed",
+                event.start_mark)
+        if count > MAX_YAML_NODES:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"more than {MAX_YAML_NODES} YAML nodes (a scenario needs far fewer)", event.start_mark)
 
 
 def _yaml_message(exc: yaml.YAMLError) -> str:
@@ -136,7 +178,8 @@ def _yaml_message(exc: yaml.YAMLError) -> str:
 def load_yaml_text(text: str, source: str):
     """Parse YAML text with :class:`StrictLoader`; any problem is a one-line :class:`ScenarioError`."""
     try:
-        return yaml.load(text, Loader=StrictLoader)  # noqa: S506 - StrictLoader is a SafeLoader
+        _scan_events(text)
+        return yaml.load(text, Loader=_LOADER)  # noqa: S506 - a SafeConstructor
     except yaml.YAMLError as exc:
         raise ScenarioError(f"{source}: not valid YAML: {_yaml_message(exc)}") from None
     except RecursionError:
