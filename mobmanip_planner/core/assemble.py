@@ -5,14 +5,16 @@ ROS nodes both build through it, so an offline run and a live run use the same o
 """
 from __future__ import annotations
 
+from dataclasses import replace
 from functools import lru_cache
 
 from .io.scenario import Case, Scenario, obstacle_set
 from .law.planning_law import Gains, PlanningLaw
 from .model.paper_robot import PaperRobot
-from .obstacles.avoidance import Avoidance
 from .planning.galicki import GalickiController
-from .planning.planner import GlobalLayerSettings, Planner
+from .planning.planner import Planner
+from .planning.route_worker import InlineRouteWorker
+from .planning.settings import RouteSettings, StopCriterion, TrackingGains
 from .planning.scaling import OnlineScaling
 from .sim.dynamics import Dynamics
 from .sim.plant import Disturbance, MeasurementNoise, Plant
@@ -36,21 +38,25 @@ def dynamics_of(law: PlanningLaw) -> Dynamics:
 SIM3_NOISE = MeasurementNoise(position_std=1e-3, velocity_std=5e-3, seed=3)
 
 
-def build_planner(scenario: Scenario, case: Case, law: PlanningLaw | None = None) -> Planner:
-    """The planner of a case: law (26), gains, controls (29), obstacles, limits."""
+def build_planner(scenario: Scenario, case: Case, law: PlanningLaw | None = None,
+                  route_worker=InlineRouteWorker) -> Planner:
+    """The planner of a case: law (26) or Galicki's (32), gains (constant or online scaling
+    (31)), controls (29), obstacles, limits, route planning (``route_worker``: where searches
+    run; ``ProcessRouteWorker`` for live nodes)."""
     law = law or paper_robot_law()
     gains = Gains.uniform(law.model, case.lambda_v, case.lambda_l, case.lambda_ll)
+    controller = GalickiController(law, case.sigma, case.mu, case.alpha) if case.controller == "galicki" else None
+    scaling = OnlineScaling(gains) if case.online_scaling and controller is None else None
+    route = getattr(case, "route", RouteSettings())
+    if not case.global_layer:
+        route = replace(route, enabled=False)
     planner = Planner(law, gains, dynamics=dynamics_of(law), control_rate_hz=case.control_rate_hz,
                       time_limit_s=case.time_limit_s, clip_controls=case.control_limits,
-                      global_layer=GlobalLayerSettings(enabled=case.global_layer))
-    planner.obstacle_specs = scenario.obstacles if case.collision_avoidance else ()
-    if case.controller == "galicki":
-        planner.galicki = GalickiController(law, case.sigma, case.mu, case.alpha)
-    elif case.online_scaling:
-        planner.scaling = OnlineScaling(gains)
+                      stop=getattr(case, "stop", StopCriterion()), tracking=getattr(case, "tracking", TrackingGains()),
+                      route=route, controller=controller, scaling=scaling, route_worker=route_worker)
     if case.collision_avoidance and scenario.obstacles:
-        planner.perturbation = Avoidance(law, obstacle_set(scenario.obstacles, scenario.safety_zone,
-                                                           scenario.delta, case.rho))
+        planner.set_obstacles(scenario.obstacles, obstacle_set(scenario.obstacles, scenario.safety_zone,
+                                                               scenario.delta, case.rho), scenario.safety_zone)
     return planner
 
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from .assemble import build_planner, build_plant, obstacle_set, paper_robot_law
 from .io.scenario import Case, Scenario
-from .io.summary import RunStatistics, RunSummary
+from .io.summary import RunStatistics, RunSummary, control_ratio
 from .law.planning_law import PlanningLaw
 from .obstacles.avoidance import Avoidance
 from .planning.planner import FINAL_STATES, Command, Planner, State
@@ -77,9 +77,12 @@ def run_case(scenario: Scenario, case: Case, observer: RunObserver | None = None
     wall_start = time.perf_counter()
     max_steps = int(np.ceil(case.time_limit_s / period)) + 2
     command = None
+    planned_ratio, clipped_steps, fault = 0.0, 0, ""
     for _ in range(max_steps):
         q_meas, q_dot_meas = plant.measure()
         command = planner.step(t, q_meas, q_dot_meas)
+        planned_ratio = max(planned_ratio, float(np.max(control_ratio(command.u_planned, model.u_min, model.u_max))))
+        clipped_steps += bool(np.any(command.u != command.u_requested))
         q_true, q_dot_true = plant.state.q, plant.state.q_dot
         _, A_q_dot, w = law.monitor(q_true, q_dot_true)
         residual, w = float(np.linalg.norm(A_q_dot)), float(w[0])
@@ -89,15 +92,24 @@ def run_case(scenario: Scenario, case: Case, observer: RunObserver | None = None
         observer.on_step(command, q_meas, q_dot_meas)
         if command.state in FINAL_STATES:
             break
-        plant.step(command.u, period)
+        try:
+            plant.step(command.u, period)
+        except (FloatingPointError, ArithmeticError, ValueError) as exc:
+            fault = f"the plant diverged at t = {t:.2f} s ({exc})"
+            break
         t += period
     wall = time.perf_counter() - wall_start
+    planner.close()
 
     q_end = plant.state.q
     final_error = float(np.linalg.norm(law.kinematics(q_end)[0] - np.array(scenario.goal)))
-    state = command.state if command is not None else State.FAULT
+    state, reason = (command.state, command.reason) if command is not None else (State.FAULT, "no step ran")
+    if fault:
+        state, reason = State.FAULT, fault
+    elif state == State.REACHED:
+        state, reason = _judge_reached(planner, final_error, stats, planned_ratio, case.control_limits)
     summary = RunSummary(
-        reached=state == State.REACHED, state=state, reason=command.reason if command else "no step ran",
+        reached=state == State.REACHED, state=str(state), reason=reason,
         case=case.name, scenario=scenario.source, goal=list(scenario.goal),
         final_time=t, final_error=final_error, min_clearance=stats.min_clearance,
         max_constraint_residual=stats.max_constraint_residual,
@@ -108,6 +120,26 @@ def run_case(scenario: Scenario, case: Case, observer: RunObserver | None = None
         max_joint_limit_violation=stats.max_joint_limit_violation,
         collided_obstacles=sorted(stats.collided_obstacles), steps=stats.steps, wall_time_s=wall,
         real_time_factor=t / wall if wall > 0 else float("inf"),
+        max_planned_control_ratio=planned_ratio, clipped_steps=clipped_steps, events=list(planner.events),
     )
     observer.on_end(summary)
     return summary
+
+
+#: joint-limit excess of the measured motion that still counts as within the limits
+JOINT_LIMIT_TOLERANCE = 1e-6
+
+
+def _judge_reached(planner: Planner, final_error_m: float, stats: RunStatistics, planned_ratio: float,
+                   control_limits: bool) -> tuple[State, str]:
+    """``reached`` only when the measured end state is at the goal and the whole run kept the
+    joint limits (and, with control limits, planned controls within them): never the planner's
+    own claim alone."""
+    tolerance = planner.stop.tracking_tolerance_m
+    if final_error_m > tolerance:
+        return State.STUCK, f"the planner reached its plan but the measured end-effector is {final_error_m:.4f} m from the goal"
+    if stats.max_joint_limit_violation > JOINT_LIMIT_TOLERANCE:
+        return State.STUCK, f"goal reached with a joint-limit excess of {stats.max_joint_limit_violation:.4f}"
+    if control_limits and planned_ratio > 1.0 + 1e-9:
+        return State.STUCK, f"goal reached, but the plan asked for {planned_ratio:.3f} x a control limit"
+    return State.REACHED, ""

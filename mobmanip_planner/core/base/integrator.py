@@ -25,3 +25,12 @@ def rk4_step(acceleration: Acceleration, q: np.ndarray, q_dot: np.ndarray, h: fl
     q_next = q + h / 6.0 * (q_dot + 2 * v2 + 2 * v3 + v4)
     q_dot_next = q_dot + h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
     return q_next, q_dot_next, a1
+
+
+def rk4_first_order(rate: Callable[[np.ndarray], np.ndarray], x: np.ndarray, h: float) -> np.ndarray:
+    """One RK4 step of x_dot = rate(x) (Galicki's velocity field (32))."""
+    k1 = rate(x)
+    k2 = rate(x + 0.5 * h * k1)
+    k3 = rate(x + 0.5 * h * k2)
+    k4 = rate(x + h * k3)
+    return x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)

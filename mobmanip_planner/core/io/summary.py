@@ -93,6 +93,9 @@ class RunSummary:
     steps: int
     wall_time_s: float
     real_time_factor: float
+    max_planned_control_ratio: float = 0.0    # of (29) of the plan alone (limits kept by plan: <= 1)
+    clipped_steps: int = 0                    # control periods in which the clip engaged
+    events: list = field(default_factory=list)  # (t, what the planner decided)
     bag: str | None = None
 
     def to_json_dict(self) -> dict:

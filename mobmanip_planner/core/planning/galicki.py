@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 
 from ..base.codegen import CompiledFunction
+from ..base.integrator import rk4_first_order
 from ..law.planning_law import PlanningLaw
 
 
@@ -46,3 +47,21 @@ class GalickiController:
         """(q_dot, V_c) of (32) at q."""
         q_dot, V = self._velocity(q, target, obstacle_grad, obstacle_penalty, self._params)
         return q_dot, float(V[0])
+
+    def advance(self, q, q_dot, target, gains, push, damping, control_map, model, h, avoidance=None):
+        """One control period of (32): q_dot = N eta(q) integrated with RK4; the planned
+        acceleration of the period is its velocity change (the velocity leaves rest with a
+        jump, as in [9]). Same signature as ``LawController.advance``; gains, push, damping
+        and control_map do not enter (32)."""
+        from .law_controller import Advance
+
+        def velocity(qq):
+            grad, penalty = avoidance.penalty_gradient(qq) if avoidance is not None else (np.zeros(model.n), 0.0)
+            return self.velocity(qq, target[0], grad, penalty)[0]
+
+        q_next = rk4_first_order(velocity, q, h)
+        q_dot_next = velocity(q_next)
+        return Advance(q_next, q_dot_next, (q_dot_next - q_dot) / h)
+
+    def reset(self) -> None:
+        """No state between periods."""

@@ -1,29 +1,43 @@
-"""The planner: one step per control cycle (law (26) + controls (29) + status).
+"""The planner: one step per control cycle — plan the way, then move by law (26).
 
 ``Planner.step(t_s, q_measured, q_dot_measured)`` returns a :class:`Command`: the controls u
 for the next control period (zero-order hold), the planned reference state and a status.
 Offline runs (``core/runner.py``) and the ROS planner node call the same step, so the two
 differ only in how measurements arrive and commands leave.
 
-The planned trajectory is the solution of (26) integrated with RK4 at the control rate from
-the state at which the goal arrived (the paper's method is a planner). The controls are the
-planned controls (29) of that trajectory plus a tracking feedback on the measured state
-("free room for on-line feedback control", Sec. 4), so the plant follows the plan under the
-friction and disturbances of simulation 3.
+From outside in:
+
+* **Plan the way** (``route_search.py``, in a worker: ``route_worker.py``). When a goal
+  arrives, or the obstacles change, the route search decides whether the direct motion of
+  (26) is free or returns a route of the whole robot; the control step never waits for it
+  and keeps the robot at rest on the law meanwhile.
+* **Move.** The law (26) (``law_controller.py``, or Galicki's (32)) integrates the planned
+  motion towards the goal, or towards the moving target of a route (``target_path.py``, C^2,
+  timed online from the planned controls' headroom), with the push of (21) from the obstacles.
+  The controls are (29) of the planned motion plus a PD feedback on the measured state ("free
+  room for on-line feedback control", Sec. 4).
+* **Watch.** When the measured state leaves the plan by more than the tracking tolerances, the
+  plan restarts from the measured state and the way is planned again. A stop short of the
+  goal gets a kick, then a new route from where the robot is, then ``stuck`` with the measured
+  error in the reason. A non-finite plan is a ``fault``.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 
-from .global_layer import (StallDetector, TargetTrajectory, end_effector_waypoints, floor_discs,
-                           route_platform)
-from ..base.integrator import rk4_step
 from ..law.planning_law import Gains, PlanningLaw
+from ..obstacles.avoidance import Avoidance
+from .law_controller import LawController
+from .route_search import Footprint, request_for
+from .route_worker import InlineRouteWorker
+from .settings import RouteSettings, StopCriterion, TrackingGains
+from .target_path import PathTarget
 
 
-class State:
+class State(StrEnum):
     """Planner states (contract: ``/planner/status`` message)."""
 
     IDLE = "idle"
@@ -36,39 +50,8 @@ class State:
 
 FINAL_STATES = (State.REACHED, State.STUCK, State.REJECTED, State.FAULT)
 
-
-@dataclass(frozen=True)
-class StopCriterion:
-    """The task is reached when the planned end-effector error and joint speed are below
-    these tolerances and the measured end-effector error is below ``tracking_tolerance_m``,
-    all of them for ``dwell_s`` without interruption."""
-
-    position_tolerance_m: float = 1e-3
-    speed_tolerance: float = 1e-2          # |q_dot| (mixed units: m/s and rad/s)
-    tracking_tolerance_m: float = 5e-3
-    dwell_s: float = 0.3                   # ... continuously for this long (noisy measurements)
-
-
-@dataclass(frozen=True)
-class TrackingGains:
-    """PD feedback on the actuated coordinates, as accelerations: Kp (1/s^2), Kd (1/s)."""
-
-    kp: float = 400.0
-    kd: float = 40.0
-
-
-@dataclass(frozen=True)
-class GlobalLayerSettings:
-    """Escape from stops short of the goal (``core/planning/global_layer.py``)."""
-
-    enabled: bool = True
-    kick_accel: float = 0.5          # magnitude of the random acceleration kick (SI units)
-    kick_duration_s: float = 0.5
-    max_routes: int = 3
-    route_margin_m: float = 0.12     # clearance added to the platform's half-width
-    target_speed_m_s: float = 0.35  # route speed at time scale 1 (the gains of simulation 1)
-    reference_lambda_v: float = 3.6  # the gain lambda_v of time scale 1
-    seed: int = 0
+#: DiagnosticStatus level for each planner state (0 OK, 1 WARN, 2 ERROR)
+STATE_LEVEL = {State.IDLE: 0, State.MOVING: 0, State.REACHED: 0, State.STUCK: 1, State.REJECTED: 1, State.FAULT: 2}
 
 
 @dataclass
@@ -76,370 +59,388 @@ class Command:
     """What the planner asks for during the next control period."""
 
     t_s: float
-    u: np.ndarray                 # controls (n - k), paper sign convention
-    q_ref: np.ndarray             # planned state at t_s
+    u: np.ndarray                   # controls (n - k), paper sign convention
+    u_planned: np.ndarray           # (29) of the planned motion alone, before feedback and clipping
+    u_requested: np.ndarray         # planned + feedback, before clipping (u differs only if clipped)
+    q_ref: np.ndarray               # planned state at t_s
     q_dot_ref: np.ndarray
     q_ddot_ref: np.ndarray
-    state: str
+    state: State
     reason: str = ""
     error_norm: float = float("nan")          # |f(q_measured) - P_f|
+    planned_error_norm: float = float("nan")  # |f(q_ref) - P_f|
     manipulability: float = float("nan")      # w(q_measured)
     min_clearance: float = float("inf")       # of the planned configuration
     constraint_residual: float = 0.0          # |A(q_ref) q_dot_ref|
     gains: tuple[float, float] = (float("nan"), float("nan"))
-    details: dict = field(default_factory=dict)
+    acceleration_scale: float = 1.0
+    following_route: bool = False
 
 
 class Planner:
-    """Planning law (26) with controls (29) for one robot model."""
+    """Law (26) with controls (29) for one robot model; strategies are given at construction:
+    ``controller`` (``LawController`` or ``GalickiController``), ``scaling`` (``OnlineScaling``
+    or None for constant gains), ``route_worker`` (where route searches run; None: no route
+    planning), and the obstacles (:meth:`set_obstacles`)."""
 
-    def __init__(self, law: PlanningLaw, gains: Gains, dynamics=None, control_rate_hz: float = 100.0,
-                 stop: StopCriterion = StopCriterion(), tracking: TrackingGains = TrackingGains(),
+    def __init__(self, law: PlanningLaw, gains: Gains, dynamics=None, *, control_rate_hz: float = 100.0,
                  time_limit_s: float = 120.0, clip_controls: bool = True,
-                 global_layer: GlobalLayerSettings = GlobalLayerSettings()):
-        self.law = law
-        self.model = law.model
+                 stop: StopCriterion = StopCriterion(), tracking: TrackingGains = TrackingGains(),
+                 route: RouteSettings = RouteSettings(), controller=None, scaling=None,
+                 route_worker=InlineRouteWorker, goal_check=None):
+        self.law, self.model, self.dynamics = law, law.model, dynamics
         self.gains = gains
-        self.dynamics = dynamics
         self.period_s = 1.0 / control_rate_hz
-        self.stop = stop
-        self.tracking = tracking
         self.time_limit_s = time_limit_s
         self.clip_controls = clip_controls
-        self.perturbation = None          # Avoidance: (q, q_dot) -> (push, damping, min_clearance)
-        self.obstacle_specs = ()          # the obstacles as specs, for the global layer's search
-        self.scaling = None               # OnlineScaling: gains from (31) at every step
-        self.galicki = None               # GalickiController: controller (32) instead of law (26)
-        self._q_ddot_o = np.zeros(self.model.n)
-        self._damping = 0.0
-        self._clearance = float("inf")
-        self._near_singular = False
-        self._cond_countdown = 0
-        self._inside_since = None
-        self._scale = 1.0
-        self.global_layer = global_layer
-        self._stall = StallDetector()
-        self._rng = np.random.default_rng(global_layer.seed)
-        self._kick = np.zeros(self.model.n)
-        self._kick_until = -np.inf
-        self._escapes = 0
-        self._routes = 0
-        self._trajectory = None
-        self.events: list[tuple[float, str]] = []   # what the global layer did, for reports
-        self.state = State.IDLE
-        self.reason = ""
-        self.goal = None
-        self._target = (np.zeros(self.model.m),) * 3
-        self._q_ref = None
-        self._q_dot_ref = None
-        self._start_t = 0.0
-        B = self.model.input_matrix()
-        self._actuated_rows = np.flatnonzero(np.any(B != 0, axis=1))
+        self.stop, self.tracking, self.route_settings = stop, tracking, route
+        self.controller = controller if controller is not None else LawController(law, clip_controls)
+        self.scaling = scaling
+        self.route_worker = route_worker() if callable(route_worker) and route.enabled else None
+        self.goal_check = goal_check          # (goal, obstacles) -> reason | None
+        self.footprint = Footprint.of(self.model)
+        self._obstacles, self._avoidance, self._safety_zone_m = (), None, 0.5
+        self._rng = np.random.default_rng(route.seed)
+        rows = np.flatnonzero(np.any(self.model.input_matrix() != 0, axis=1))
+        self._actuated_rows = rows
+        self.events: list[tuple[float, str]] = []     # what the planner decided, for reports
+        self._state, self._reason, self._goal = State.IDLE, "", None
+        self._q_ref = self._q_dot_ref = None
+        self._clear_motion(0.0)
 
-    # --- inputs ---------------------------------------------------------------------------
-    def reset(self, q: np.ndarray, q_dot: np.ndarray | None = None) -> None:
-        """Start planning from (q, q_dot) (e.g. the first measurement)."""
-        self._q_ref = np.array(q, dtype=float)
-        self._q_dot_ref = np.zeros(self.model.n) if q_dot is None else np.array(q_dot, dtype=float)
+    # --- public state ---------------------------------------------------------------------
+    @property
+    def state(self) -> State:
+        return self._state
 
-    def set_goal(self, goal, t_s: float) -> None:
-        """A new end-effector target P_f; pre-empts the active one (state ``moving``)."""
-        goal = np.asarray(goal, dtype=float)
-        if goal.shape != (self.model.m,) or not np.all(np.isfinite(goal)):
-            self._reject(f"goal must be {self.model.m} finite numbers, got {goal.tolist()}")
-            return
-        self.goal = goal
-        self._target = (goal, np.zeros(self.model.m), np.zeros(self.model.m))
-        self._start_t = t_s
-        self.state = State.MOVING
-        self.reason = ""
-        self._stall.reset(t_s, np.inf)
-        self._inside_since = None
-        self._escapes = self._routes = 0
-        self._trajectory = None
-        self._kick_until = -np.inf
+    @property
+    def reason(self) -> str:
+        return self._reason
 
-    def _reject(self, reason: str) -> None:
-        self.state = State.REJECTED
-        self.reason = reason
-        self.goal = None
+    @property
+    def goal(self):
+        return None if self._goal is None else self._goal.copy()
 
     @property
     def reference(self):
         return self._q_ref, self._q_dot_ref
 
-    # --- the step -------------------------------------------------------------------------
-    def _acceleration(self, q: np.ndarray, q_dot: np.ndarray) -> np.ndarray:
-        """Law (26); the push of the perturbation (21) is held over the control period
-        (evaluated once per step at its start, like the controls)."""
-        target, target_dot, target_ddot = self._target
-        g = self.gains
-        law = self.law.acceleration_damped if self._near_singular else self.law.acceleration
-        return law(q, q_dot, target, target_dot, target_ddot, g.lambda_v, g.lambda_l, g.lambda_ll, self._q_ddot_o)[0]
+    @property
+    def obstacles(self):
+        return self._obstacles
 
-    #: condition number of [E^I_q; A] above which the law is solved by damped least squares
-    COND_LIMIT = 1e5
+    # --- inputs ---------------------------------------------------------------------------
+    def reset(self, q, q_dot=None) -> None:
+        """Plan from (q, q_dot) (e.g. the first or the latest measurement)."""
+        self._q_ref = np.array(q, dtype=float)
+        self._q_dot_ref = np.zeros(self.model.n) if q_dot is None else np.array(q_dot, dtype=float)
+        self.controller.reset()
 
-    #: control steps between two checks of the conditioning (it changes over seconds, not steps)
-    COND_CHECK_EVERY = 5
+    def set_obstacles(self, obstacles, obstacle_set=None, safety_zone_m: float | None = None) -> None:
+        """Replace the obstacles at once: their shapes (route planning) and their ``ObstacleSet``
+        (the push of (21)); None or empty: no avoidance. An active goal is planned again."""
+        self._obstacles = tuple(obstacles)
+        self._avoidance = Avoidance(self.law, obstacle_set) if obstacle_set is not None and len(obstacle_set) else None
+        if safety_zone_m is not None:
+            self._safety_zone_m = float(safety_zone_m)
+        if self._state == State.MOVING:
+            self._request_route(self._now, allow_direct=True)
 
-    def _check_conditioning(self, t_s: float, q, q_dot) -> None:
-        self._cond_countdown -= 1
-        if self._cond_countdown > 0:
+    def set_goal(self, goal, t_s: float) -> State:
+        """A new end-effector target P_f; pre-empts the active one. Returns the new state:
+        ``moving``, or ``rejected`` with the reason."""
+        goal = np.asarray(goal, dtype=float)
+        if goal.shape != (self.model.m,) or not np.all(np.isfinite(goal)):
+            self.reject(f"goal must be {self.model.m} finite numbers, got {np.asarray(goal).tolist()}")
+            return self._state
+        reason = self.goal_check(goal, self._obstacles) if self.goal_check is not None else None
+        if reason:
+            self.reject(reason)
+            return self._state
+        self._goal = goal
+        self._state, self._reason = State.MOVING, ""
+        self._clear_motion(t_s)
+        self._request_route(t_s, allow_direct=True)
+        return self._state
+
+    def reject(self, reason: str) -> None:
+        """Refuse the goal (bad or impossible): hold where the plan is, say why."""
+        self._state, self._reason, self._goal = State.REJECTED, reason, None
+        self._cancel_route()
+
+    def fault(self, reason: str) -> None:
+        """Hold safely (no feedback on measurements that cannot be trusted); the goal is kept
+        so that :meth:`resume` can go on with it."""
+        if self._state != State.FAULT:
+            self._resume_goal = self._goal if self._state == State.MOVING else None
+        self._state, self._reason = State.FAULT, reason
+        self._cancel_route()
+
+    def resume(self, t_s: float, q, q_dot) -> State:
+        """After a fault: plan the active goal again from the measured state, or go idle."""
+        self.reset(q, q_dot)
+        goal, self._resume_goal = getattr(self, "_resume_goal", None), None
+        if goal is None:
+            self._state, self._reason, self._goal = State.IDLE, "", None
+            return self._state
+        return self.set_goal(goal, t_s)
+
+    def close(self) -> None:
+        """Stop the route worker."""
+        if self.route_worker is not None:
+            self.route_worker.close()
+
+    # --- the route ------------------------------------------------------------------------
+    def _clear_motion(self, t_s: float) -> None:
+        self._now = self._start_t = t_s
+        self._target = None if self._q_ref is None else (self._planned_end_effector(), np.zeros(3), np.zeros(3))
+        self._path: PathTarget | None = None
+        self._route_pending = False
+        self._speed_cap = 0.0
+        self._replans = 0
+        self._kicked = False
+        self._kick, self._kick_until = np.zeros(self.model.n), -np.inf
+        self._stall_best, self._stall_t, self._stall_on_route = np.inf, t_s, False
+        self._inside_since = None
+
+    def _planned_end_effector(self) -> np.ndarray:
+        return self.law.kinematics(self._q_ref)[0]
+
+    def _request_route(self, t_s: float, allow_direct: bool) -> None:
+        if self._q_ref is None or self._goal is None:
             return
-        self._cond_countdown = self.COND_CHECK_EVERY
-        g = self.gains
-        P, P_dot, P_ddot = self._target
-        K = self.law.acceleration_damped(q, q_dot, P, P_dot, P_ddot, g.lambda_v, g.lambda_l, g.lambda_ll,
-                                         self._q_ddot_o)[1]
-        near = bool(np.linalg.cond(K) > self.COND_LIMIT)
-        if near and not self._near_singular and not any("singular" in e for _, e in self.events):
-            self.events.append((t_s, "[E^I_q; A] nearly singular: law solved by damped least squares"))
-        self._near_singular = near
+        if self.route_worker is None:
+            self._follow_direct()
+            return
+        ee = self._planned_end_effector()
+        self._target = (ee, np.zeros(3), np.zeros(3))      # hold at rest until the decision arrives
+        self._path, self._route_pending = None, True
+        request = request_for(self.footprint, self._q_ref, ee, self._goal, self._obstacles, self._safety_zone_m,
+                              self.route_settings, allow_direct=allow_direct)
+        self.route_worker.submit(request)
 
-    def _galicki_velocity(self, q: np.ndarray) -> np.ndarray:
-        if self.perturbation is not None:
-            grad, penalty = self.perturbation.penalty_gradient(q)
+    def _cancel_route(self) -> None:
+        self._route_pending = False
+        if self.route_worker is not None:
+            self.route_worker.cancel()
+
+    def _follow_direct(self) -> None:
+        self._path = None
+        self._target = (self._goal, np.zeros(3), np.zeros(3))
+
+    def _take_route(self, t_s: float) -> None:
+        if not self._route_pending:
+            return
+        route = self.route_worker.poll()
+        if route is None:
+            return
+        self._route_pending = False
+        self._stall_best, self._stall_t = np.inf, t_s
+        if route.kind == "direct":
+            self._follow_direct()
+            self.events.append((t_s, f"direct motion is free (search {1e3 * route.search_s:.0f} ms)"))
+        elif route.kind == "route":
+            s = self.route_settings
+            self._path = PathTarget(route.end_effector_path, s.max_path_speed_m_s, s.path_accel_m_s2)
+            self._speed_cap = 0.0
+            self._target = self._path.target()
+            self.events.append((t_s, f"route of {self._path.length_m:.2f} m, {route.margin_m:.2f} m clear of floor "
+                                     f"obstacles (search {1e3 * route.search_s:.0f} ms)"))
         else:
-            grad, penalty = np.zeros(self.model.n), 0.0
-        return self.galicki.velocity(q, self._target[0], grad, penalty)[0]
+            self._stuck(route.reason)
 
-    def _advance_galicki(self, q_ref, q_dot_ref):
-        """Controller (32): q_dot = N eta(q), integrated with RK4; the planned acceleration of the
-        period is its velocity change (the velocity leaves rest with a jump, as in [9])."""
+    # --- the step -------------------------------------------------------------------------
+    def step(self, t_s: float, q_meas, q_dot_meas) -> Command:
+        """Advance the plan by one control period and return the command for it."""
+        n = self.model.n
+        q_meas, q_dot_meas = np.asarray(q_meas, dtype=float), np.asarray(q_dot_meas, dtype=float)
+        self._now = t_s
+        if q_meas.shape != (n,) or q_dot_meas.shape != (n,) or not (np.all(np.isfinite(q_meas)) and np.all(np.isfinite(q_dot_meas))):
+            self.fault("measured state is not a finite vector of the model's size")
+            return self._hold_command(t_s, None, None)
+        if self._q_ref is None:
+            self.reset(q_meas, q_dot_meas)
+        if self._state != State.MOVING:
+            return self._hold_command(t_s, q_meas, q_dot_meas)
+        self._take_route(t_s)
+        if self._state != State.MOVING:
+            return self._hold_command(t_s, q_meas, q_dot_meas)
+        self._check_divergence(t_s, q_meas, q_dot_meas)
+
         h = self.period_s
-        k1 = self._galicki_velocity(q_ref)
-        k2 = self._galicki_velocity(q_ref + 0.5 * h * k1)
-        k3 = self._galicki_velocity(q_ref + 0.5 * h * k2)
-        k4 = self._galicki_velocity(q_ref + h * k3)
-        q_next = q_ref + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        q_dot_next = self._galicki_velocity(q_next)
-        return q_next, q_dot_next, (q_dot_next - q_dot_ref) / h
+        q_ref, q_dot_ref = self._q_ref, self._q_dot_ref
+        if self._path is not None:
+            self._target = self._path.advance(h, self._speed_cap * self._lag_factor())
+        if t_s >= self._kick_until:
+            self._kick = np.zeros(n)
+        push, damping, clearance = self._avoidance(q_ref, q_dot_ref) if self._avoidance is not None else (0.0, 0.0, np.inf)
+        push = push + self._kick
+        if self.scaling is not None:
+            self.gains = self.scaling.choose(self.law, self.dynamics, q_ref, q_dot_ref, self._target, push, h)
+        control_map = self.dynamics.control_map(q_ref, q_dot_ref) if self.dynamics is not None else None
+        motion = self.controller.advance(q_ref, q_dot_ref, self._target, self.gains, push, damping, control_map,
+                                         self.model, h, avoidance=self._avoidance)
+        u, u_planned, u_requested = self._controls(q_ref, q_dot_ref, motion.q_ddot, q_meas, q_dot_meas, control_map)
+        command = self._command(t_s, u, u_planned, u_requested, q_ref, q_dot_ref, motion.q_ddot, q_meas, q_dot_meas, clearance)
+        command.acceleration_scale = motion.acceleration_scale
+        self._q_ref, self._q_dot_ref = motion.q_next, motion.q_dot_next
+        if self._path is not None and control_map is not None:
+            self._update_speed_cap(u_planned, control_map, q_dot_ref)
+        self._update_state(t_s, command)
+        command.state, command.reason = self._state, self._reason
+        return command
 
-    #: fraction of each control range kept free for the tracking feedback
-    FEEDBACK_MARGIN = 0.03
+    def _lag_factor(self) -> float:
+        """1 while the planned end-effector keeps up with the route's target, down to 0 when
+        it lags 0.3 m behind: the target waits for the robot (e.g. held back by a push)."""
+        lag = float(np.linalg.norm(self._planned_end_effector() - self._target[0]))
+        return float(np.clip((0.3 - lag) / 0.2, 0.0, 1.0))
 
-    def _acceleration_scale(self, q, q_dot, q_ddot, control_map) -> float:
-        """Largest s in [0, 1] for which the planned controls of q_ddot_c + s (q_ddot - q_ddot_c)
-        stay within the limits (less a margin for the feedback).
+    def _update_speed_cap(self, u_planned, control_map, q_dot_ref) -> None:
+        """The route's speed from the control limits: the share of each actuator's remaining
+        range that the planned accelerations use; above ``control_headroom`` the route slows
+        in proportion, below it speeds up at its acceleration bound (online form of (31))."""
+        u_hold = control_map[1]                                   # (29) with q_ddot = 0
+        du = u_planned - u_hold
+        room = np.where(du >= 0, self.model.u_max - u_hold, u_hold - self.model.u_min)
+        usage = float(np.max(np.abs(du) / np.maximum(room, 1e-9)))
+        s = self.route_settings
+        speed = self._path.s_dot
+        if usage > s.control_headroom:
+            self._speed_cap = speed * s.control_headroom / usage
+        else:
+            self._speed_cap = min(self._speed_cap + s.path_accel_m_s2 * self.period_s, s.max_path_speed_m_s)
 
-        q_ddot_c = N_dot eta is the acceleration that only keeps the constraints (eta_dot = 0):
-        scaling the rest, N eta_dot, keeps A q_dot = 0 exactly, and u is affine in s by (29).
-        This is the trajectory-scaling idea of Sec. 3.3 applied to everything the law asks for
-        at this instant (the obstacle push of (21) included), so that the plan never asks for
-        more than the actuators give and the plant can follow it."""
-        if not self.clip_controls or self.dynamics is None:
-            return 1.0
-        model = self.model
-        NM, NF = control_map
-        u_full = NM @ q_ddot + NF
-        span = model.u_max - model.u_min
-        lo, hi = model.u_min + self.FEEDBACK_MARGIN * span, model.u_max - self.FEEDBACK_MARGIN * span
-        if np.all(u_full >= lo) and np.all(u_full <= hi):
-            return 1.0
-        u_c = NM @ self.law.constraint_acceleration(q, q_dot)[0] + NF
-        du = u_full - u_c
-        scale = 1.0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            upper = np.where(du > 0, (hi - u_c) / du, np.inf)
-            lower = np.where(du < 0, (lo - u_c) / du, np.inf)
-        scale = float(np.clip(min(scale, upper.min(), lower.min()), 0.0, 1.0))
-        return scale
+    def _check_divergence(self, t_s: float, q_meas, q_dot_meas) -> None:
+        """Honest tracking: when the robot does not follow the plan, plan from where it is."""
+        track = self.tracking
+        ee_error = float(np.linalg.norm(self.law.kinematics(q_meas)[0] - self._planned_end_effector()))
+        base_error = float(np.hypot(*(q_meas[:2] - self._q_ref[:2])))
+        heading_error = abs(float(np.remainder(q_meas[2] - self._q_ref[2] + np.pi, 2 * np.pi) - np.pi))
+        if ee_error <= track.replan_end_effector_m and base_error <= track.replan_base_m \
+                and heading_error <= track.replan_heading_rad:
+            return
+        what = (f"measured state left the plan (end-effector {ee_error:.3f} m, base {base_error:.3f} m, "
+                f"heading {heading_error:.3f} rad)")
+        if self._replans >= self.route_settings.max_routes:
+            self.reset(q_meas, q_dot_meas)
+            self._stuck(f"{what} after {self._replans} re-plans")
+            return
+        self._replans += 1
+        self.events.append((t_s, f"{what}: re-planned from the measured state"))
+        self.reset(q_meas, q_dot_meas)
+        self._request_route(t_s, allow_direct=True)
 
-    def _scaled_acceleration(self, q: np.ndarray, q_dot: np.ndarray) -> np.ndarray:
-        q_ddot_c = self.law.constraint_acceleration(q, q_dot)[0]
-        return q_ddot_c + self._scale * (self._acceleration(q, q_dot) - q_ddot_c)
-
-    def _controls(self, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas, control_map=None) -> np.ndarray:
+    def _controls(self, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas, control_map):
+        """(29) of the planned motion plus the PD feedback: (u, u of the plan alone, u before clipping)."""
+        nu = self.model.n - self.model.k
         if self.dynamics is None:
-            return np.zeros(self.model.n - self.model.k)
+            return np.zeros(nu), np.zeros(nu), np.zeros(nu)
         rows = self._actuated_rows
         lift = self.law.actuated_lift(q_ref)[0]
         q_ddot_fb = lift @ (self.tracking.kp * (q_ref[rows] - q_meas[rows])
                             + self.tracking.kd * (q_dot_ref[rows] - q_dot_meas[rows]))
         NM, NF = control_map if control_map is not None else self.dynamics.control_map(q_ref, q_dot_ref)
-        u = NM @ (q_ddot_ref + q_ddot_fb) + NF          # (29)
-        if self.clip_controls:
-            u = np.clip(u, self.model.u_min, self.model.u_max)
-        return u
+        u_planned = NM @ q_ddot_ref + NF
+        u_requested = u_planned + NM @ q_ddot_fb          # (29)
+        u = np.clip(u_requested, self.model.u_min, self.model.u_max) if self.clip_controls else u_requested
+        return u, u_planned, u_requested
 
-    def step(self, t_s: float, q_meas: np.ndarray, q_dot_meas: np.ndarray) -> Command:
-        """Advance the plan by one control period and return the command for it."""
-        n = self.model.n
-        q_meas = np.asarray(q_meas, dtype=float)
-        q_dot_meas = np.asarray(q_dot_meas, dtype=float)
-        if q_meas.shape != (n,) or q_dot_meas.shape != (n,) or not (np.all(np.isfinite(q_meas)) and np.all(np.isfinite(q_dot_meas))):
-            self.state, self.reason = State.FAULT, "measured state is not a finite vector of the model's size"
-            return self._hold_command(t_s, q_meas if q_meas.shape == (n,) else None)
-        if self._q_ref is None:
-            self.reset(q_meas, q_dot_meas)
-        if self.state != State.MOVING:
-            return self._hold_command(t_s, q_meas, q_dot_meas)
-
-        q_ref, q_dot_ref = self._q_ref, self._q_dot_ref
-        if self._trajectory is not None:
-            self._target = self._trajectory.advance(self.period_s, self._time_scale())
-        if t_s >= self._kick_until:
-            self._kick = np.zeros(self.model.n)
-        h = self.period_s
-        if self.perturbation is not None:
-            push, self._damping, self._clearance = self.perturbation(q_ref, q_dot_ref)
-            self._q_ddot_o = push + self._kick
-        else:
-            self._q_ddot_o, self._damping = self._kick, 0.0
-        # the damping term -(sum kappa) q_dot of (21), integrated exactly over the period: the
-        # velocity decays by exp(-h sum kappa). Its mean acceleration enters the controls.
-        decay = float(np.exp(-h * self._damping))
-        q_ddot_damping = -(1.0 - decay) / h * q_dot_ref
-        control_map = None
-        if self.galicki is not None:
-            q_next, q_dot_next, q_ddot_ref = self._advance_galicki(q_ref, q_dot_ref)
-        else:
-            self._check_conditioning(t_s, q_ref, q_dot_ref)
-            if self.scaling is not None:
-                self.gains = self.scaling.choose(self.law, self.dynamics, q_ref, q_dot_ref, self._target,
-                                                 self._q_ddot_o + q_ddot_damping, self.period_s)
-            P, P_dot, P_ddot = self._target
-            g = self.gains
-            law_inputs = (P, P_dot, P_ddot, g.lambda_v, g.lambda_l, g.lambda_ll, self._q_ddot_o)
-            law = self.law.acceleration_damped if self._near_singular else self.law.acceleration
-            q_ddot_ref = law(q_ref, q_dot_ref, *law_inputs)[0]
-            control_map = self.dynamics.control_map(q_ref, q_dot_ref) if self.dynamics is not None else None
-            self._scale = scale = self._acceleration_scale(q_ref, q_dot_ref, q_ddot_ref + q_ddot_damping, control_map)
-            if self._near_singular:
-                q_next, q_dot_next, q_ddot_ref = rk4_step(self._scaled_acceleration, q_ref, q_dot_ref, h)
-            else:
-                q_next, q_dot_next, q_ddot_ref = self.law.rk4(q_ref, q_dot_ref, *law_inputs, h, scale)
-            if scale < 1.0:
-                decay = float(np.exp(-h * scale * self._damping))
-                q_ddot_damping = -(1.0 - decay) / h * q_dot_ref
-            q_dot_next = q_dot_next * decay
-            q_ddot_ref = q_ddot_ref + q_ddot_damping
-        u = self._controls(q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas, control_map)
-        command = self._command(t_s, u, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas)
-        self._q_ref, self._q_dot_ref = q_next, q_dot_next
-        self._update_state(t_s, command)
-        command.state, command.reason = self.state, self.reason
-        return command
+    # --- the state ------------------------------------------------------------------------
+    def _stuck(self, reason: str) -> None:
+        self._state, self._reason = State.STUCK, reason
+        self._cancel_route()
 
     def _update_state(self, t_s: float, command: Command) -> None:
         stop = self.stop
-        planned_error = np.linalg.norm(command.details["planned_error"])
-        inside = (planned_error <= stop.position_tolerance_m and np.linalg.norm(command.q_dot_ref) <= stop.speed_tolerance
+        inside = (command.planned_error_norm <= stop.position_tolerance_m
+                  and np.linalg.norm(command.q_dot_ref) <= stop.speed_tolerance
                   and command.error_norm <= stop.tracking_tolerance_m)
         self._inside_since = (self._inside_since if self._inside_since is not None else t_s) if inside else None
-        if inside and t_s - self._inside_since >= stop.dwell_s:
-            self.state, self.reason = State.REACHED, ""
-        elif self.global_layer.enabled and self._stalled(t_s, planned_error):
-            self._escape(t_s, command)
-        elif t_s - self._start_t >= self.time_limit_s:
-            self.state = State.STUCK
-            self.reason = f"time limit of {self.time_limit_s:g} s reached with end-effector error {command.error_norm:.3f} m"
-        elif not (np.all(np.isfinite(self._q_ref)) and np.all(np.isfinite(self._q_dot_ref))):
-            self.state, self.reason = State.FAULT, "planned state became non-finite"
+        if not (np.all(np.isfinite(self._q_ref)) and np.all(np.isfinite(self._q_dot_ref))):
             self._q_ref, self._q_dot_ref = command.q_ref, np.zeros(self.model.n)
+            self.fault("planned state became non-finite")
+        elif inside and t_s - self._inside_since >= stop.dwell_s:
+            self._state, self._reason = State.REACHED, ""
+        elif t_s - self._start_t >= self.time_limit_s:
+            self._stuck(f"time limit of {self.time_limit_s:g} s reached, measured end-effector error "
+                        f"{command.error_norm:.3f} m")
+        elif self.route_worker is not None and not self._route_pending and self._stalled(t_s, command):
+            self._escape(t_s, command)
 
-    # --- the global layer -------------------------------------------------------------------
-    def _time_scale(self) -> float:
-        """Time scale of the current gains against those of simulation 1 (Sec. 3.3): routes are
-        walked at this rate, so that slower gains (or online scaling) slow them down too."""
-        if self.galicki is not None:
-            return 1.0
-        return float(min(self.gains.lambda_v[0] / self.global_layer.reference_lambda_v, 1.0))
-
-    def _stalled(self, t_s: float, planned_error: float) -> bool:
-        if self._trajectory is not None and not self._trajectory.finished:
-            return False                                  # following a route: not a stop
-        if planned_error <= self.stop.position_tolerance_m:
-            return False                                  # the plan is there; only tracking lags
-        if self._trajectory is None:
-            goal_error = planned_error                    # the target is the goal
-        else:
-            goal_error = float(np.linalg.norm(self.law.kinematics(self._q_ref)[0] - self.goal))
-        return self._stall.update(t_s, goal_error)
+    def _stalled(self, t_s: float, command: Command) -> bool:
+        """No progress for the stall window while the plan is not already there: along a route
+        the arc length must grow by ``stall_progress_m``; towards the goal the planned error
+        must shrink by that much, or by a quarter of itself when that is less (near the goal
+        it converges exponentially by (14), which is not a stall)."""
+        if command.planned_error_norm <= self.stop.position_tolerance_m:
+            return False
+        on_route = self._path is not None and not self._path.finished
+        if on_route != self._stall_on_route:
+            self._stall_on_route, self._stall_best, self._stall_t = on_route, np.inf, t_s
+        distance = self._path.length_m - self._path.s if on_route else command.planned_error_norm
+        s = self.route_settings
+        if distance < self._stall_best - min(s.stall_progress_m, 0.25 * self._stall_best):
+            self._stall_best, self._stall_t = distance, t_s
+            return False
+        return t_s - self._stall_t > s.stall_window_s
 
     def _escape(self, t_s: float, command: Command) -> None:
-        """Kick first (saddle points); then route around the local minimum; else stuck."""
-        settings = self.global_layer
-        q = self._q_ref
-        ee = self.law.kinematics(q)[0]
-        error = float(np.linalg.norm(ee - self.goal))
-        self._stall.reset(t_s, error)
-        if self._escapes == 0:
-            self._escapes += 1
-            self._kick = self._rng.normal(0.0, settings.kick_accel / np.sqrt(self.model.n), self.model.n)
-            self._kick_until = t_s + settings.kick_duration_s
-            self.events.append((t_s, f"stopped {error:.2f} m short of the goal: acceleration kick"))
+        """A stall: kick first (saddle points, Sec. 3.2), then a route from here, then stuck."""
+        s = self.route_settings
+        self._stall_best, self._stall_t = np.inf, t_s
+        where = f"platform at ({self._q_ref[0]:.2f}, {self._q_ref[1]:.2f}) m, measured error {command.error_norm:.2f} m"
+        if not self._kicked and self._path is None:
+            self._kicked = True
+            self._kick = self._rng.normal(0.0, s.kick_accel / np.sqrt(self.model.n), self.model.n)
+            self._kick_until = t_s + s.kick_duration_s
+            self.events.append((t_s, f"stopped short of the goal ({where}): acceleration kick"))
             return
-        if self._routes >= settings.max_routes:
-            self.state = State.STUCK
-            self.reason = (f"local minimum at platform ({q[0]:.2f}, {q[1]:.2f}) m, {error:.2f} m from the goal, "
-                           f"after {self._routes} global routes")
+        if self._replans >= s.max_routes:
+            self._stuck(f"stopped short of the goal ({where}) after {self._replans} re-plans")
             return
-        model = self.model
-        discs = floor_discs(self.obstacle_specs, model.platform_top_m())
-        path = route_platform(q[:2], self.goal[:2], model.nominal_reach_m(), discs,
-                              model.platform_half_width() + settings.route_margin_m)
-        self._routes += 1
-        if path is None:
-            self.state = State.STUCK
-            self.reason = (f"local minimum at platform ({q[0]:.2f}, {q[1]:.2f}) m, {error:.2f} m from the goal, "
-                           "and the global search finds no route for the platform")
-            return
-        waypoints = end_effector_waypoints(path, ee, self.goal, model.nominal_reach_m())
-        self._trajectory = TargetTrajectory(waypoints, settings.target_speed_m_s)
-        self.events.append((t_s, f"local minimum {error:.2f} m from the goal: route of {len(path)} cells, "
-                                 f"{self._trajectory.duration_s:.1f} s"))
+        self._replans += 1
+        self.events.append((t_s, f"stopped short of the goal ({where}): new route from here"))
+        self._request_route(t_s, allow_direct=False)
 
-    def _command(self, t_s, u, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas) -> Command:
-        target = self.goal if self.goal is not None else self._target[0]
+    # --- commands -------------------------------------------------------------------------
+    def _command(self, t_s, u, u_planned, u_requested, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas, clearance) -> Command:
+        target = self._goal if self._goal is not None else self._planned_end_effector()
         f_ref, A_qd, _ = self.law.monitor(q_ref, q_dot_ref)
         f_meas, _, w_meas = self.law.monitor(q_meas, q_dot_meas)
-        w_meas = w_meas[0]
-        clearance = self._clearance
         return Command(
-            t_s=t_s, u=u, q_ref=q_ref.copy(), q_dot_ref=q_dot_ref.copy(), q_ddot_ref=q_ddot_ref,
-            state=self.state, reason=self.reason,
-            error_norm=float(np.linalg.norm(f_meas - target)), manipulability=float(w_meas),
-            min_clearance=float(clearance), constraint_residual=float(np.linalg.norm(A_qd)),
+            t_s=t_s, u=u, u_planned=u_planned, u_requested=u_requested, q_ref=q_ref.copy(), q_dot_ref=q_dot_ref.copy(), q_ddot_ref=q_ddot_ref,
+            state=self._state, reason=self._reason,
+            error_norm=float(np.linalg.norm(f_meas - target)), planned_error_norm=float(np.linalg.norm(f_ref - target)),
+            manipulability=float(w_meas[0]), min_clearance=float(clearance),
+            constraint_residual=float(np.linalg.norm(A_qd)),
             gains=(float(self.gains.lambda_v[0]), float(self.gains.lambda_l[0])),
-            details={"planned_error": f_ref - target},
-        )
+            following_route=self._path is not None and not self._path.finished)
 
-    def _hold_command(self, t_s: float, q_meas, q_dot_meas=None) -> Command:
+    def _hold_command(self, t_s: float, q_meas, q_dot_meas) -> Command:
         """Hold the last planned configuration at rest (idle, final and fault states)."""
-        n = self.model.n
+        n, nu = self.model.n, self.model.n - self.model.k
         if self._q_ref is None:
-            if q_meas is None or not np.all(np.isfinite(q_meas)):
-                # nothing to hold yet: no torque, and no made-up reference is kept
+            if q_meas is None:      # nothing to hold yet: no torque, and no made-up reference
                 zero = np.zeros(n)
-                return Command(t_s=t_s, u=np.zeros(n - self.model.k), q_ref=zero, q_dot_ref=zero,
-                               q_ddot_ref=zero, state=self.state, reason=self.reason, error_norm=0.0,
-                               manipulability=0.0, details={"planned_error": np.zeros(self.model.m)})
+                return Command(t_s=t_s, u=np.zeros(nu), u_planned=np.zeros(nu), u_requested=np.zeros(nu), q_ref=zero, q_dot_ref=zero,
+                               q_ddot_ref=zero, state=self._state, reason=self._reason, error_norm=0.0,
+                               planned_error_norm=0.0, manipulability=0.0)
             self.reset(q_meas)
         self._q_dot_ref = np.zeros(n)
-        if self.perturbation is not None:     # clearance of the held configuration (obstacles may change)
-            self._clearance = self.perturbation(self._q_ref, self._q_dot_ref)[2]
+        clearance = self._avoidance(self._q_ref, self._q_dot_ref)[2] if self._avoidance is not None else np.inf
         q_ref = self._q_ref
-        safe_meas = q_meas if q_meas is not None and np.all(np.isfinite(q_meas)) else q_ref
-        safe_dot = q_dot_meas if q_dot_meas is not None and np.all(np.isfinite(q_dot_meas)) else np.zeros(n)
-        if self.state == State.FAULT:
-            safe_meas, safe_dot = q_ref, np.zeros(n)   # no feedback on a state we cannot trust
-        u = self._controls(q_ref, self._q_dot_ref, np.zeros(n), safe_meas, safe_dot)
-        command = self._command(t_s, u, q_ref, self._q_dot_ref, np.zeros(n), safe_meas, safe_dot)
-        command.state, command.reason = self.state, self.reason
-        return command
-
-
-#: DiagnosticStatus level for each planner state (0 OK, 1 WARN, 2 ERROR)
-STATE_LEVEL = {State.IDLE: 0, State.MOVING: 0, State.REACHED: 0, State.STUCK: 1, State.REJECTED: 1, State.FAULT: 2}
+        if self._state == State.FAULT or q_meas is None:
+            q_meas, q_dot_meas = q_ref, np.zeros(n)        # no feedback on a state we cannot trust
+        u, u_planned, u_requested = self._controls(q_ref, self._q_dot_ref, np.zeros(n), q_meas, q_dot_meas, None)
+        return self._command(t_s, u, u_planned, u_requested, q_ref, self._q_dot_ref, np.zeros(n), q_meas, q_dot_meas, clearance)
 
 
 def status_values(command: Command, goal) -> dict[str, str]:
     """The key/values of ``/planner/status`` (contract), as strings."""
     goal = [float("nan")] * 3 if goal is None else list(goal)
     return {
-        "state": command.state,
+        "state": str(command.state),
         "goal_x": f"{goal[0]:.6f}", "goal_y": f"{goal[1]:.6f}", "goal_z": f"{goal[2]:.6f}",
         "error_norm": f"{command.error_norm:.6f}",
         "min_clearance": f"{command.min_clearance:.6f}",

@@ -1,0 +1,89 @@
+"""Route searches beside the control loop: the control step never waits for one.
+
+``InlineRouteWorker`` searches at once, in the caller (offline runs in simulated time: the
+search takes no simulated time, so runs are reproducible step for step). ``ProcessRouteWorker``
+searches in a separate process (live nodes: the search holds no lock that the control thread
+needs, not even Python's); the planner polls it every control step and keeps the robot at rest
+on the law (26) meanwhile. Both hand over a :class:`~.route_search.Route`.
+"""
+from __future__ import annotations
+
+import multiprocessing
+from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+
+from .route_search import Route, RouteRequest, plan_route
+
+
+def _warm_up() -> bool:
+    """Import OMPL in the worker before the first request (a second or so, once)."""
+    from .route_search import _ompl
+
+    _ompl()
+    return True
+
+
+class InlineRouteWorker:
+    """Searches in the caller; :meth:`poll` returns the result of the last :meth:`submit`."""
+
+    def __init__(self):
+        self._result: Route | None = None
+
+    def submit(self, request: RouteRequest) -> None:
+        self._result = plan_route(request)
+
+    def poll(self) -> Route | None:
+        result, self._result = self._result, None
+        return result
+
+    @property
+    def busy(self) -> bool:
+        return False
+
+    def cancel(self) -> None:
+        self._result = None
+
+    def close(self) -> None:
+        self._result = None
+
+
+class ProcessRouteWorker:
+    """Searches in one worker process; a new request replaces the one in flight."""
+
+    def __init__(self):
+        self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+        self._pool.submit(_warm_up)
+        self._future: Future | None = None
+
+    def submit(self, request: RouteRequest) -> None:
+        if self._future is not None:
+            self._future.cancel()
+        try:
+            self._future = self._pool.submit(plan_route, request)
+        except (BrokenProcessPool, RuntimeError) as exc:
+            self._future = Future()
+            self._future.set_result(Route("none", reason=f"the route worker is not available ({exc})"))
+
+    def poll(self) -> Route | None:
+        if self._future is None or not self._future.done():
+            return None
+        future, self._future = self._future, None
+        if future.cancelled():
+            return None
+        try:
+            return future.result()
+        except Exception as exc:  # noqa: BLE001 - a failed search is a decision, never a crash
+            return Route("none", reason=f"the route search failed: {type(exc).__name__}: {exc}")
+
+    @property
+    def busy(self) -> bool:
+        return self._future is not None and not self._future.done()
+
+    def cancel(self) -> None:
+        if self._future is not None:
+            self._future.cancel()
+        self._future = None
+
+    def close(self) -> None:
+        self.cancel()
+        self._pool.shutdown(wait=False, cancel_futures=True)
