@@ -33,7 +33,6 @@ setup(
     install_requires=["setuptools"],
     # `colcon test` (colcon-python-setup-py / ament_python) runs pytest when the package declares it
     extras_require={"test": ["pytest"]},
-    tests_require=["pytest"],
     zip_safe=True,
     maintainer="Mobmanip Planner Maintainers",
     maintainer_email="mobmanip-planner@users.noreply.github.com",

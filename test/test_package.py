@@ -140,7 +140,6 @@ def _scripts(kwargs) -> dict[str, str]:
 def test_setup_declares_the_test_dependency_and_the_same_maintainer(setup_kwargs, package):
     """`colcon test` runs pytest only for a package that declares it."""
     assert "pytest" in setup_kwargs["extras_require"]["test"]
-    assert "pytest" in setup_kwargs["tests_require"]
     assert setup_kwargs["license"] == "Apache-2.0"
     assert setup_kwargs["maintainer_email"] == package.maintainers[0].email
     assert setup_kwargs["maintainer"] == package.maintainers[0].name
