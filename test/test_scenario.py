@@ -159,3 +159,15 @@ def test_the_pure_python_loader_is_as_strict_as_the_libyaml_one():
     for text, error in (("a: 1\na: 2\n", "duplicate key"), ("a: &x 1\nb: *x\n", "anchors and aliases")):
         with pytest.raises(yaml.YAMLError, match=error):
             yaml.load(text, Loader=StrictLoader)
+
+
+def test_msg_docs_name_every_key_and_every_section_field():
+    from pathlib import Path
+
+    from mobmanip_planner.core.io.scenario import CASE_KEYS, PLANT_SECTION_KEYS, SCENARIO_KEYS
+
+    text = (Path(__file__).resolve().parents[1] / "msg_docs" / "scenario.md").read_text()
+    names = set(SCENARIO_KEYS) | set(CASE_KEYS) | set(PLANT_SECTION_KEYS)
+    names |= {f.name for cls in SECTIONS.values() for f in dataclasses.fields(cls)}
+    missing = sorted(n for n in names if f"`{n}`" not in text)
+    assert not missing, f"msg_docs/scenario.md does not document {missing}"
