@@ -33,6 +33,8 @@ MAX_OBSTACLES = 256                 #: obstacles in one scenario
 MAX_CONTROL_STEPS = 1_000_000       #: time_limit_s * control_rate_hz of one run
 MAX_PLANT_STEPS = 20_000_000        #: time_limit_s / plant_step_s of one run
 MAX_COORDINATE_M = 1000.0           #: |goal|, |obstacle centre|, |start x, y|: the world is 1 km wide
+MAX_SAFETY_ZONE_M = 100.0           #: safety_zone at most (m)
+MAX_DELTA_M = 1.0                   #: delta at most (m)
 MAX_MESSAGE_VALUE_CHARS = 60        #: a bad value is quoted in a message up to this length
 MAX_MESSAGE_CHARS = 400             #: one error line is at most this long
 
@@ -528,7 +530,10 @@ def _case(name: str, raw, source: str) -> Case:
                     raise ScenarioError(f"{where}: plant.{key} and {flat} disagree ({short(plant[key])} vs "
                                         f"{short(values[flat])}); give one")
                 values[flat] = plant[key]
-    return Case(name=name, **values)
+    try:
+        return Case(name=name, **values)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{source}: {exc}") from None
 
 
 def parse_scenario(data, source: str = "<memory>") -> Scenario:
@@ -556,7 +561,16 @@ def parse_scenario(data, source: str = "<memory>") -> Scenario:
         raise ScenarioError(f"{source}: obstacles must be a list (may be empty), got {short(obstacles_raw)}")
     if len(obstacles_raw) > MAX_OBSTACLES:
         raise ScenarioError(f"{source}: {len(obstacles_raw)} obstacles; the limit is {MAX_OBSTACLES}")
-    obstacles = tuple(_obstacle(o, i, source) for i, o in enumerate(obstacles_raw))
+    obstacles = []
+    for i, o in enumerate(obstacles_raw):
+        try:
+            obstacles.append(_obstacle(o, i, source))
+        except (TypeError, ValueError, KeyError, AttributeError) as exc:
+            if isinstance(exc, ScenarioError):
+                raise
+            raise ScenarioError(f"{source}: obstacles[{i}] cannot be read: {short(o, 120)} "
+                                f"({type(exc).__name__})") from None
+    obstacles = tuple(obstacles)
     for i, o in enumerate(obstacles):
         if max(abs(v) for v in o.center) > MAX_COORDINATE_M:
             raise ScenarioError(f"{source}: obstacles[{i}].center {short(list(o.center))} lies beyond "
@@ -569,6 +583,9 @@ def parse_scenario(data, source: str = "<memory>") -> Scenario:
     delta = _number(data.get("delta", 0.005), f"{source}: delta")
     if delta < 0 or safety_zone <= 0:
         raise ScenarioError(f"{source}: safety_zone must be positive and delta non-negative")
+    if safety_zone > MAX_SAFETY_ZONE_M or delta > MAX_DELTA_M:
+        raise ScenarioError(f"{source}: safety_zone = {safety_zone:g} m and delta = {delta:g} m must not exceed "
+                            f"{MAX_SAFETY_ZONE_M:g} m and {MAX_DELTA_M:g} m")
     for i, o in enumerate(obstacles):
         size = o.radius if o.type != "revolution" else max(r for _, r in o.profile)
         if safety_zone <= size + delta:
@@ -608,6 +625,8 @@ def load_scenario(path: str | Path | None = None) -> Scenario:
         return parse_scenario(data, source=str(path))
     except ScenarioError as exc:
         raise ScenarioError(one_line(exc)) from None
+    except (TypeError, ValueError, KeyError, AttributeError, OverflowError) as exc:  # a check missed: still one line
+        raise ScenarioError(one_line(f"{path}: invalid value ({type(exc).__name__}: {exc})")) from None
 
 
 def obstacle_from_spec(spec: ObstacleSpec):
