@@ -20,6 +20,7 @@ from ..base.errors import InputError
 from ..base.paths import config_dir
 from ..obstacles.obstacle_set import ObstacleSet
 from ..obstacles.shapes import SHAPE_TYPES, shape_from_spec
+from ..planning.feasibility import MAX_COORDINATE_M
 from ..planning.settings import RouteSettings, StopCriterion, TrackingGains
 
 
@@ -32,7 +33,7 @@ MAX_FILE_BYTES = 1_000_000          #: a scenario file is at most 1 MB
 MAX_OBSTACLES = 256                 #: obstacles in one scenario
 MAX_CONTROL_STEPS = 1_000_000       #: time_limit_s * control_rate_hz of one run
 MAX_PLANT_STEPS = 20_000_000        #: time_limit_s / plant_step_s of one run
-MAX_COORDINATE_M = 1000.0           #: |goal|, |obstacle centre|, |start x, y|: the world is 1 km wide
+# MAX_COORDINATE_M (1000 m): |goal|, |obstacle centre|, |start x, y| at most, shared with the feasibility checks
 MAX_SAFETY_ZONE_M = 100.0           #: safety_zone at most (m)
 MAX_DELTA_M = 1.0                   #: delta at most (m)
 MAX_MESSAGE_VALUE_CHARS = 60        #: a bad value is quoted in a message up to this length
