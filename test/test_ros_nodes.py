@@ -323,29 +323,31 @@ def test_live_run_to_the_paper_goal_streams_commands_without_gaps(robot):
     assert np.hypot(q[0], q[1]) > 0.05 or robot.wait_status("reached", 0.1, after=n), "the robot did not move"
 
 
-def test_killing_the_plant_faults_and_restarting_it_resumes_the_goal(robot, stack):
-    """During the run to the paper's goal: SIGKILL the plant -> `fault`; a new plant -> `moving` again,
-    with the same goal, and the robot moves on."""
-    values = robot.wait_status("moving", 2.0, after=max(len(robot.status) - 5, 0))
-    assert values and goal_is(PAPER_GOAL)(values), f"not moving to the paper goal: {robot.last_values()}"
+def test_killing_the_plant_faults_and_restarting_it_resumes_the_goal(robot, stack, law):
+    """A goal near the start: SIGKILL the plant while moving -> `fault` (stale); a new plant (back at
+    the start) -> `moving` again with the same goal, re-planned from the measured state, and `reached`."""
+    from mobmanip_planner.core.io.scenario import load_scenario
+
+    f0 = np.asarray(law.kinematics(np.array(load_scenario(PAPER).start_q))[0], dtype=float)
+    goal = f0 + [0.0, 0.3, 0.05]
+    n = robot.publish_goal(goal)
+    assert robot.wait_status("moving", 2.0, after=n, where=goal_is(goal)), robot.last_values()
+    time.sleep(0.5)
     n = len(robot.status)
     stack.nodes["plant"].kill()
     killed = time.monotonic()
     values = robot.wait_status("fault", 2.0, after=n)
-    assert values and "stale" in values["reason"], f"no stale fault: {robot.last_values()}"
+    assert values and "stale" in values["reason"] and goal_is(goal)(values), f"no stale fault: {robot.last_values()}"
     latency = next(t for t, m in robot.status[n:] if m.message == "fault") - killed
     n = len(robot.status)
-    n_js = len(robot.joint_states)
     stack.start("plant", "plant_node", "plant up", domain_id=DOMAIN_ID, params={"scenario": PAPER})
-    values = robot.wait_status("moving", 20.0, after=n, where=goal_is(PAPER_GOAL))
+    values = robot.wait_status("moving", 20.0, after=n, where=goal_is(goal))
     assert values, f"the goal did not resume: {robot.last_values()}"
-    assert robot.wait(lambda: len(robot.joint_states) > n_js + 100, 5.0)
-    q0 = np.array(robot.joint_states[n_js][1].position)
-    time.sleep(2.0)
-    q1 = np.array(robot.joint_states[-1][1].position)
-    assert np.linalg.norm(q1[:2] - q0[:2]) > 0.02 or np.linalg.norm(q1[5:] - q0[5:]) > 0.02, \
-        "the resumed goal does not move the robot"
-    print(f"\nfault {1e3 * latency:.0f} ms after SIGKILL of the plant; resumed with the new plant")
+    reached = robot.wait_status("reached", 30.0, after=n, where=goal_is(goal))
+    assert reached, f"the resumed goal was not reached: {robot.last_values()}"
+    q = np.array(robot.joint_states[-1][1].position)
+    assert np.linalg.norm(law.kinematics(q)[0] - goal) < 0.01, "the measured end-effector is not at the goal"
+    print(f"\nfault {1e3 * latency:.0f} ms after SIGKILL of the plant; resumed with the new plant and reached")
 
 
 def test_planner_and_plant_show_up_on_diagnostics(robot):

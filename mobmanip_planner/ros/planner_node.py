@@ -44,6 +44,7 @@ from visualization_msgs.msg import MarkerArray
 from ..core.assemble import build_planner, obstacle_set, paper_robot_law
 from ..core.io.scenario import load_scenario
 from ..core.planning.planner import STATE_LEVEL, State, status_values
+from ..core.planning.route_worker import ProcessRouteWorker
 from ..visual.markers import apply_marker_array, obstacle_markers, robot_markers
 from . import qos
 from .conversions import (ACTUATOR_NAMES, JOINT_NAMES, InputError, all_finite, float64_array_msg,
@@ -122,7 +123,8 @@ class PlannerNode(Node):
         self.model = self.law.model
         if tuple(self.model.joint_names) != JOINT_NAMES or tuple(self.model.actuator_names) != ACTUATOR_NAMES:
             raise ValueError(f"robot model joint order {self.model.joint_names} differs from the contract")
-        self.planner = build_planner(self.scenario, self.case, self.law)
+        # route searches in a process of their own: they hold nothing the control thread needs
+        self.planner = build_planner(self.scenario, self.case, self.law, route_worker=ProcessRouteWorker)
         self.names = JOINT_NAMES
         self.u_min = np.asarray(self.model.u_min, dtype=float)
         self.u_max = np.asarray(self.model.u_max, dtype=float)
@@ -305,7 +307,8 @@ class PlannerNode(Node):
         if previous is not None and previous.specs == update.specs and previous.zone == update.zone:
             return                          # the same set again (a re-published latched array)
         self._obstacles, self._zone = update.specs, update.zone
-        self.planner.set_obstacles(update.specs, update.obstacle_set)
+        if self.case.collision_avoidance:
+            self.planner.set_obstacles(update.specs, update.obstacle_set, update.zone)
         self._last_status_key = None
         self.get_logger().info(f"obstacles: {len(update.specs)} kept of {update.received} "
                                f"({update.culled} out of range, {update.capped} over the cap of "
@@ -368,7 +371,8 @@ class PlannerNode(Node):
             age = max(age, now - self._odom[2])
         if age > timeout and late < 0.5 * timeout:
             # stale against the stream's own rate; never when this loop itself was late
-            text = f"{source} stale: last valid one {age:.3f} s ago (timeout {timeout:.3f} s)"
+            # a stable text (the age is in measurement_age_s): the status changes once, not every period
+            text = f"{source} stale: no valid one for more than {timeout:.3f} s"
             return text + (f"; last one ignored: {self._meas_error}" if self._meas_error else "")
         return ""
 
