@@ -202,6 +202,7 @@ class Planner:
         self._kick, self._kick_until = np.zeros(self.model.n), -np.inf
         self._stall_best, self._stall_t, self._stall_on_route = np.inf, t_s, False
         self._inside_since = None
+        self._measured_error = None
 
     def _planned_end_effector(self) -> np.ndarray:
         return self.law.kinematics(self._q_ref)[0]
@@ -353,9 +354,14 @@ class Planner:
 
     def _update_state(self, t_s: float, command: Command) -> None:
         stop = self.stop
+        # the measured error through a first-order filter of time constant dwell/3: noise of a
+        # few millimetres must not restart the dwell at every sample
+        weight = min(1.0, 3.0 * self.period_s / stop.dwell_s)
+        self._measured_error = command.error_norm if self._measured_error is None else \
+            self._measured_error + weight * (command.error_norm - self._measured_error)
         inside = (command.planned_error_norm <= stop.position_tolerance_m
                   and np.linalg.norm(command.q_dot_ref) <= stop.speed_tolerance
-                  and command.error_norm <= stop.tracking_tolerance_m)
+                  and self._measured_error <= stop.tracking_tolerance_m)
         self._inside_since = (self._inside_since if self._inside_since is not None else t_s) if inside else None
         if not (np.all(np.isfinite(self._q_ref)) and np.all(np.isfinite(self._q_dot_ref))):
             self._q_ref, self._q_dot_ref = command.q_ref, np.zeros(self.model.n)
@@ -368,14 +374,21 @@ class Planner:
         elif self.route_worker is not None and not self._route_pending and self._stalled(t_s, command):
             self._escape(t_s, command)
 
+    #: |q_dot| of the plan (mixed units) above which it is in motion, not stalled
+    STALL_SPEED = 0.05
+
     def _stalled(self, t_s: float, command: Command) -> bool:
         """No progress for the stall window while the plan is not already there: along a route
         the arc length must grow by ``stall_progress_m``; towards the goal the planned error
         must shrink by that much, or by a quarter of itself when that is less (near the goal
-        it converges exponentially by (14), which is not a stall)."""
+        it converges exponentially by (14), which is not a stall). A plan still in motion
+        towards the goal (an overshoot) is not stalled either."""
         if command.planned_error_norm <= self.stop.position_tolerance_m:
             return False
         on_route = self._path is not None and not self._path.finished
+        if not on_route and float(np.linalg.norm(command.q_dot_ref)) > self.STALL_SPEED:
+            self._stall_t = t_s
+            return False
         if on_route != self._stall_on_route:
             self._stall_on_route, self._stall_best, self._stall_t = on_route, np.inf, t_s
         distance = self._path.length_m - self._path.s if on_route else command.planned_error_norm

@@ -41,7 +41,10 @@ TURNING_RADIUS_M = 0.15
 SAMPLE_SPACING_M = 0.05
 #: final poses tried around the goal (headings, evenly spaced)
 FINAL_POSE_CANDIDATES = 48
-#: the OMPL planner of routes
+#: OMPL planners: a fast one to find the widest margin that admits a route, then an
+#: asymptotically optimal one to shorten it (RRT-Connect's routes were 30-170 % longer;
+#: PRM* deadlocks with a Python validity checker, its roadmap thread needs the GIL)
+FEASIBILITY_PLANNER = "RRTConnect"
 PLANNER = "BITstar"   # asymptotically optimal; RRTConnect routes were 30-170 % longer here; PRM* deadlocks with a Python validity checker
 #: the search area: the scene's bounding box grown by this (m), capped at ``MAX_AREA_SIDE_M``
 AREA_BORDER_M = 2.0
@@ -195,10 +198,19 @@ def direct_is_free(request: RouteRequest) -> bool:
 
 
 # --- the search -------------------------------------------------------------------------------
-def _ompl():
+_SEEDED = False
+
+
+def _ompl(seed: int = 0):
+    """OMPL's modules, quiet, its random numbers seeded once per process (so that a process
+    running the same searches in the same order finds the same routes)."""
+    global _SEEDED
     from ompl import base as ob, geometric as og, util as ou
 
-    ou.setLogLevel(ou.LOG_ERROR)
+    if not _SEEDED:
+        ou.setLogLevel(ou.LOG_ERROR)
+        ou.RNG.setSeed(seed + 1)
+        _SEEDED = True
     return ob, og
 
 
@@ -211,12 +223,13 @@ def _search_area(request: RouteRequest) -> tuple[np.ndarray, np.ndarray]:
     return centre - half, centre + half
 
 
-def _dubins_route(request: RouteRequest, radii: np.ndarray, time_s: float) -> np.ndarray | None:
-    """A Dubins route (K, 3) of the box, valid for the disc ``radii``, or None."""
+def _dubins_route(request: RouteRequest, radii: np.ndarray, planner: str, time_s: float) -> np.ndarray | None:
+    """A Dubins route (K, 3) of the box, valid for the disc ``radii``, by OMPL's ``planner``
+    within ``time_s``, or None."""
     finals = final_poses(request, radii)
     if not finals:
         return None
-    ob, og = _ompl()
+    ob, og = _ompl(request.settings.seed)
     space = ob.DubinsStateSpace(TURNING_RADIUS_M)
     lo, hi = _search_area(request)
     bounds = ob.RealVectorBounds(2)
@@ -248,17 +261,20 @@ def _dubins_route(request: RouteRequest, radii: np.ndarray, time_s: float) -> np
         goals.addState(state)
     setup.setStartState(start)
     setup.setGoal(goals)
-    setup.setPlanner(getattr(og, PLANNER)(info))
+    setup.setPlanner(getattr(og, planner)(info))
     if not setup.solve(time_s) or not setup.haveExactSolutionPath():
         return None
     setup.simplifySolution()
     path = setup.getSolutionPath()
-    length = path.length()
-    path.interpolate(max(int(length / SAMPLE_SPACING_M), 2))
+    path.interpolate(max(int(path.length() / SAMPLE_SPACING_M), 2))
     poses = np.array([(s.getX(), s.getY(), s.getYaw()) for s in (path.getState(i) for i in range(path.getStateCount()))])
-    if not all(valid_pose > 0 for valid_pose in (box_clearance(footprint, p, floor, radii) for p in poses)):
+    if any(box_clearance(footprint, pose, floor, radii) <= 0 for pose in poses):
         return None
     return poses
+
+
+def path_length_m(poses: np.ndarray) -> float:
+    return float(np.sum(np.linalg.norm(np.diff(poses[:, :2], axis=0), axis=1))) if len(poses) > 1 else 0.0
 
 
 def end_effector_path(request: RouteRequest, platform_path: np.ndarray) -> np.ndarray:
@@ -300,17 +316,27 @@ def plan_route(request: RouteRequest) -> Route:
     started = time.perf_counter()
     if request.allow_direct and direct_is_free(request):
         return Route("direct", search_s=time.perf_counter() - started)
-    base = np.array([d.radius_m for d in request.floor])
+    hard = np.array([d.radius_m for d in request.floor])
     zones = np.array(request.floor_zone_m)
     settings = request.settings
-    margins = sorted({float(m) for m in np.linspace(settings.footprint_margin_m, max(zones - base, default=0.0), 4)},
-                     reverse=True) if len(base) else [settings.footprint_margin_m]
-    budget = settings.planning_time_s / max(len(margins), 1)
-    for margin in margins:
-        path = _dubins_route(request, base + margin, budget)
-        if path is not None:
-            return Route("route", platform_path=path, end_effector_path=end_effector_path(request, path),
-                         margin_m=margin, search_s=time.perf_counter() - started)
+    required = hard + settings.footprint_margin_m
+    start_clearance = box_clearance(request.footprint, request.platform_pose, request.floor, hard)
+    # from outside every safety zone down to the required clearance (or what the start has)
+    levels = [1.0, 2 / 3, 1 / 3, 0.0]
+    radii_of = [required + level * np.maximum(zones - required, 0.0) for level in levels]
+    if 0.0 < start_clearance < settings.footprint_margin_m:
+        radii_of.append(hard + 0.8 * start_clearance)
+    feasibility_s = max(0.05, 0.2 * settings.planning_time_s / len(radii_of))
+    for radii in radii_of:
+        path = _dubins_route(request, radii, FEASIBILITY_PLANNER, feasibility_s)
+        if path is None:
+            continue
+        better = _dubins_route(request, radii, PLANNER, settings.planning_time_s)
+        if better is not None and path_length_m(better) < path_length_m(path):
+            path = better
+        margin = float(np.min(radii - hard)) if len(hard) else math.inf
+        return Route("route", platform_path=path, end_effector_path=end_effector_path(request, path),
+                     margin_m=margin, search_s=time.perf_counter() - started)
     x, y, _ = request.platform_pose
     return Route("none", reason=(f"no route for the platform's box from ({x:.2f}, {y:.2f}) m to a pose that reaches "
                                  f"the goal, with {settings.footprint_margin_m:.2f} m clearance to floor obstacles"),
@@ -323,13 +349,19 @@ def request_for(footprint: Footprint, q, end_effector, goal, obstacles, safety_z
     ``obstacles`` (each with ``floor_footprint(platform_top_m) -> (x, y, radius) | None`` and a
     ``center``)."""
     floor, zones, arm = [], [], []
+    top = footprint.platform_top_m
     for obstacle in obstacles:
-        disc = _floor_footprint(obstacle, footprint.platform_top_m)
-        if disc is not None:
+        disc = _floor_footprint(obstacle, top)
+        if disc is not None:                                    # the platform can touch it
             floor.append(Disc(*(float(v) for v in disc)))
             zones.append(max(safety_zone_m, float(disc[2])))
-        else:
-            arm.append(ArmObstacle(tuple(float(v) for v in obstacle.center), float(safety_zone_m)))
+            continue
+        center = tuple(float(v) for v in obstacle.center)
+        arm.append(ArmObstacle(center, float(safety_zone_m)))
+        below = center[2] - top
+        if below < safety_zone_m:                               # its safety zone reaches the platform
+            floor.append(Disc(center[0], center[1], 0.0))
+            zones.append(math.sqrt(safety_zone_m**2 - max(below, 0.0) ** 2))
     return RouteRequest(platform_pose=(float(q[0]), float(q[1]), float(q[2])),
                         end_effector=tuple(float(v) for v in end_effector), goal=tuple(float(v) for v in goal),
                         floor=tuple(floor), floor_zone_m=tuple(zones), arm=tuple(arm), footprint=footprint,
