@@ -30,6 +30,7 @@ import numpy as np
 
 from ..law.planning_law import Gains, PlanningLaw
 from ..obstacles.avoidance import Avoidance
+from .feasibility import check_goal
 from .law_controller import LawController
 from .route_search import Footprint, request_for
 from .route_worker import InlineRouteWorker
@@ -87,7 +88,7 @@ class Planner:
                  time_limit_s: float = 120.0, clip_controls: bool = True,
                  stop: StopCriterion = StopCriterion(), tracking: TrackingGains = TrackingGains(),
                  route: RouteSettings = RouteSettings(), controller=None, scaling=None,
-                 route_worker=InlineRouteWorker, goal_check=None):
+                 route_worker=InlineRouteWorker):
         self.law, self.model, self.dynamics = law, law.model, dynamics
         self.gains = gains
         self.period_s = 1.0 / control_rate_hz
@@ -97,8 +98,7 @@ class Planner:
         self.controller = controller if controller is not None else LawController(law, clip_controls)
         self.scaling = scaling
         self.route_worker = route_worker() if callable(route_worker) and route.enabled else None
-        self.goal_check = goal_check          # (goal, obstacles) -> reason | None
-        self.footprint = Footprint.of(self.model)
+        self.footprint = Footprint.of(self.model)     # (computes the model's height band once)
         self._obstacles, self._avoidance, self._safety_zone_m = (), None, 0.5
         self._rng = np.random.default_rng(route.seed)
         rows = np.flatnonzero(np.any(self.model.input_matrix() != 0, axis=1))
@@ -148,12 +148,13 @@ class Planner:
 
     def set_goal(self, goal, t_s: float) -> State:
         """A new end-effector target P_f; pre-empts the active one. Returns the new state:
-        ``moving``, or ``rejected`` with the reason."""
+        ``moving``, or ``rejected`` with the reason (``feasibility.check_goal``: not finite,
+        outside the arm's height band, inside an obstacle)."""
         goal = np.asarray(goal, dtype=float)
         if goal.shape != (self.model.m,) or not np.all(np.isfinite(goal)):
             self.reject(f"goal must be {self.model.m} finite numbers, got {np.asarray(goal).tolist()}")
             return self._state
-        reason = self.goal_check(goal, self._obstacles) if self.goal_check is not None else None
+        reason = check_goal(self.law, goal, self._avoidance.obstacles if self._avoidance is not None else None)
         if reason:
             self.reject(reason)
             return self._state
