@@ -96,3 +96,12 @@ def test_the_papers_task_is_feasible_and_checked_fast(law, scene):
     bad = Q0.copy()
     bad[6] = 0.0
     assert check_task(law, bad, (3.5, 2.0, 0.05), obstacles).startswith("start arm_joint2")
+
+
+def test_the_search_refines_a_coarse_grid(robot):
+    """With 4 samples per joint the grid misses q3 = pi/2 (lowest grid height 0.4 m); the
+    projected-gradient search from the best sample still finds 0.3 m."""
+    from mobmanip_planner.core.model.robot_model import _height_range
+
+    z_min, z_max = _height_range(robot, grid_points=16)
+    assert z_min == pytest.approx(0.3, abs=1e-6) and z_max == pytest.approx(2.2, abs=1e-6)

@@ -118,9 +118,10 @@ class RobotModel(abc.ABC):
         """(z_min, z_max): the lowest and highest end-effector height any configuration
         within the joint limits reaches (feasibility of a goal, ``core/planning/feasibility.py``).
 
-        Computed from f(q): the height over a grid of the limited coordinates (unlimited ones
-        other than the planar base pose sampled over one turn), each extreme then refined by a
-        bounded quasi-Newton search (L-BFGS-B) from the best grid point. Cached per model.
+        Computed from f(q): the height over a grid of the coordinates it depends on (limited
+        ones over their range, unlimited ones over one turn), each extreme then refined by a
+        projected-gradient search within the limits from the best grid point (~0.1 s, cached
+        per model).
         """
         cached = getattr(self, "_height_range_cache", None)
         if cached is None:
@@ -146,8 +147,6 @@ def _height_range(model: RobotModel, grid_points: int = 20000) -> tuple[float, f
     """Extremes of the end-effector height f_z(q) over the joint-limit box (see
     :meth:`RobotModel.end_effector_height_range`). The planar base pose (the first three
     coordinates of a mobile manipulator) does not change the height and is held at 0."""
-    from scipy.optimize import minimize
-
     n = model.n
     q = ca.SX.sym("q", n)
     z = model.end_effector(q)[model.m - 1]
@@ -177,17 +176,33 @@ def _height_range(model: RobotModel, grid_points: int = 20000) -> tuple[float, f
     values = np.asarray(z_fn.map(Q.shape[0])(Q.T)[0]).reshape(-1)
     bounds = [(lo[i], hi[i]) for i in free]
 
-    def extreme(sign: float, start: np.ndarray) -> float:
-        def objective(x):
-            qq = base.copy()
-            qq[free] = x
-            value, grad = z_fn(qq)
-            return sign * float(value), sign * np.asarray(grad).reshape(-1)[free]
+    low, high = np.array([b[0] for b in bounds]), np.array([b[1] for b in bounds])
 
-        result = minimize(objective, start, jac=True, method="L-BFGS-B", bounds=bounds)
-        grid_best = float(np.min(sign * values))          # sign * z, smaller is better
-        refined = float(result.fun) if np.isfinite(result.fun) else grid_best
-        return sign * min(grid_best, refined)
+    def objective(x):
+        qq = base.copy()
+        qq[free] = x
+        value, grad = z_fn(qq)
+        return float(value), np.asarray(grad).reshape(-1)[free]
+
+    def extreme(sign: float, start: np.ndarray) -> float:
+        """min of sign * z by projected gradient descent with backtracking (box constraints)."""
+        x = start.astype(float)
+        value, grad = objective(x)
+        value, grad = sign * value, sign * grad
+        step = 0.1 * float(np.max(high - low))
+        for _ in range(200):
+            while step > 1e-12:
+                trial = np.clip(x - step * grad, low, high)
+                trial_value, trial_grad = objective(trial)
+                trial_value, trial_grad = sign * trial_value, sign * trial_grad
+                if trial_value <= value - 1e-4 * float(grad @ (x - trial)):
+                    break
+                step *= 0.5
+            if step <= 1e-12 or np.max(np.abs(trial - x)) < 1e-12:
+                break
+            x, value, grad = trial, trial_value, trial_grad
+            step *= 2.0
+        return sign * min(value, float(np.min(sign * values)))
 
     z_min = extreme(1.0, mesh[int(np.argmin(values))])
     z_max = extreme(-1.0, mesh[int(np.argmax(values))])
