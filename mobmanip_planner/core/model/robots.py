@@ -72,24 +72,29 @@ def robot_model(name_or_path: str | Path = DEFAULT_ROBOT) -> RobotModel:
 def home_configuration(model: RobotModel) -> np.ndarray:
     """q of the robot's home posture at the world origin, heading +x.
 
-    The robot file's ``home`` values for the planned joints; a joint without one sits at 0,
-    or at the middle of its limits when 0 lies outside them. The paper robot: the paper's q0
-    arm posture (q2 = 0.5, q3 = 0.3)."""
+    * a URDF robot: the robot file's ``home`` values for the planned joints; a joint without
+      one sits at 0, or at the middle of its limits when 0 lies outside them;
+    * the paper robot: the arm posture of the paper's q0 (q1 = 0, q2 = 0.5, q3 = 0.3);
+    * any other model: every coordinate at 0, or at the middle of its limits when 0 lies outside.
+    """
+    from .paper_robot import PaperRobot
+
     q = np.zeros(model.n)
     rf = getattr(model, "robot_file", None)
-    if rf is None:  # the hand-written paper robot: q0 of Sec. 4 without the platform heading
+    if isinstance(model, PaperRobot):
         q[5:] = (0.0, 0.5, 0.3)
         return q
-    for i in range(5, model.n):
+    home = dict(rf.home) if rf is not None else {}
+    for i in range(3, model.n):
         name = model.joint_names[i]
         lo, hi = model.q_min[i], model.q_max[i]
-        value = float(rf.home.get(name, 0.0))
-        if name not in rf.home and not lo <= value <= hi:
+        value = float(home.get(name, 0.0))
+        if name not in home and not lo <= value <= hi:
             value = 0.5 * (lo + hi)
         if not lo <= value <= hi:
             raise InputError(f"robot file {rf.path}: home.{name} = {value} lies outside its limits [{lo}, {hi}]")
         q[i] = value
-    unknown = set(rf.home) - set(model.joint_names[5:])
+    unknown = set(home) - set(model.joint_names[5:])
     if unknown:
         raise InputError(f"robot file {rf.path}: home names joints that are not planned: {sorted(unknown)}")
     return q

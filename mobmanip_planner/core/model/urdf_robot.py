@@ -50,7 +50,7 @@ from .robot_model import CollisionGeometry, RobotModel
 #: keys a robot file may have (anything else is an error)
 ROBOT_FILE_KEYS = {"name", "description", "urdf", "end_effector_link", "wheels", "joints", "task_joints",
                    "control_limits", "actuator_signs", "gravity_m_s2", "posture", "home", "collision",
-                   "platform"}
+                   "platform", "manipulability_joints"}
 
 
 @dataclass(frozen=True)
@@ -81,6 +81,7 @@ class RobotFile:
     home: dict = field(default_factory=dict)
     spheres: tuple[CollisionSphere, ...] = ()
     platform: dict = field(default_factory=dict)
+    manipulability_joints: tuple[str, ...] = ()
 
     @classmethod
     def load(cls, path: str | Path) -> "RobotFile":
@@ -105,6 +106,9 @@ class RobotFile:
             raise InputError(f"robot file {path}: 'wheels' must be {{right: <joint>, left: <joint>}}, got {wheels!r}")
         joints = tuple(data["joints"])
         task = tuple(data.get("task_joints", joints[:3]))
+        if not set(data.get("manipulability_joints") or ()) <= set(joints):
+            raise InputError(f"robot file {path}: 'manipulability_joints' must be some of 'joints', "
+                             f"got {data['manipulability_joints']}")
         if len(task) != 3 or not set(task) <= set(joints):
             raise InputError(f"robot file {path}: 'task_joints' must be 3 of 'joints', got {list(task)}")
         spheres = []
@@ -122,7 +126,8 @@ class RobotFile:
                    actuator_signs=dict(data.get("actuator_signs") or {}),
                    gravity_m_s2=float(data.get("gravity_m_s2", 9.81)), posture=dict(data.get("posture") or {}),
                    home=dict(data.get("home") or {}), spheres=tuple(spheres),
-                   platform=dict(data.get("platform") or {}))
+                   platform=dict(data.get("platform") or {}),
+                   manipulability_joints=tuple(data.get("manipulability_joints") or joints))
 
 
 @dataclass(frozen=True)
@@ -169,6 +174,25 @@ def cylinder_radius(urdf_text: str, link: str) -> float | None:
                 if shape is not None:
                     return float(shape.get("radius"))
     return None
+
+
+def urdf_for_adam(urdf_text: str) -> str:
+    """The URDF as adam's parser (urdf_parser_py) takes it without complaint: ``transmission``
+    and ``gazebo`` elements and materials inside ``collision`` removed (parsed but unused, each
+    printed a warning), and a zero ``origin`` added to inertials without one (adam needs it).
+    Kinematics and inertias are untouched."""
+    root = ET.fromstring(urdf_text)
+    for tag in ("transmission", "gazebo"):
+        for element in root.findall(tag):
+            root.remove(element)
+    for link in root.findall("link"):
+        for collision in link.findall("collision"):
+            for material in collision.findall("material"):
+                collision.remove(material)
+        inertial = link.find("inertial")
+        if inertial is not None and inertial.find("origin") is None:
+            ET.SubElement(inertial, "origin", {"xyz": "0 0 0", "rpy": "0 0 0"})
+    return ET.tostring(root, encoding="unicode")
 
 
 def planar_transform(q: ca.SX) -> ca.SX:
@@ -244,7 +268,7 @@ class UrdfRobot(RobotModel):
         self._signs = np.array([float(rf.actuator_signs.get(name, 1.0)) for name in moved])
 
         gravity = np.array([0.0, 0.0, -rf.gravity_m_s2, 0.0, 0.0, 0.0])
-        self.kindyn = KinDynComputations(self.urdf_text, list(moved), gravity=gravity)
+        self.kindyn = KinDynComputations(urdf_for_adam(self.urdf_text), list(moved), gravity=gravity)
         _fix_prismatic_motion_subspace(self.kindyn)
         self._fk_cache: dict[str, ca.Function] = {}
         self._mass_matrix_fn = self.kindyn.mass_matrix_fun()
@@ -346,12 +370,18 @@ class UrdfRobot(RobotModel):
 
     def manipulability(self, q):
         """w = sqrt(det(J J^T)), J = d p_RE / d s: the arm's position Jacobian relative to the
-        platform over the planned joints (the holonomic manipulability of the arm)."""
-        J = ca.jacobian(self.end_effector_relative(q), q)[:, self._arm]
+        platform over the robot file's ``manipulability_joints`` (default: all planned joints), the
+        holonomic manipulability of the arm. A wrist whose joints barely move the tool point is
+        better left out and held by the posture term: its columns are small, and their share of
+        det(J J^T) makes the index non-convex in the wrist directions (measured on TIAGo: the
+        wrist ran away from its home posture within 1.3 s)."""
+        columns = [self.joint_names.index(j) for j in self.robot_file.manipulability_joints]
+        J = ca.jacobian(self.end_effector_relative(q), q)[:, columns]
         return ca.sqrt(ca.det(ca.mtimes(J, J.T)))
 
     def posture_term(self, q):
-        """sum_i weight_i / 2 (s_i - nominal_i)^2 over the robot file's ``posture`` entries."""
+        """sum_i weight_i / 2 (s_i - nominal_i)^2 over the robot file's ``posture`` entries
+        (``{joint: {weight, nominal}}``, or ``{joint: weight}`` with nominal 0)."""
         term = ca.SX(0)
         for name, spec in self.robot_file.posture.items():
             i = self.joint_names.index(name)
@@ -408,6 +438,25 @@ class UrdfRobot(RobotModel):
         if "half_width_m" in self.robot_file.platform:
             return float(self.robot_file.platform["half_width_m"])
         return float(max((abs(c[1]) + r for c, r in self._platform_spheres()), default=0.0))
+
+    def platform_box_m(self):
+        """The platform spheres' bounding box in the platform frame ((x_min, x_max), (y_min, y_max))."""
+        if "box_m" in self.robot_file.platform:
+            (x0, x1), (y0, y1) = self.robot_file.platform["box_m"]
+            return (float(x0), float(x1)), (float(y0), float(y1))
+        spheres = self._platform_spheres()
+        if not spheres:
+            return super().platform_box_m()
+        xs = [(c[0] - r, c[0] + r) for c, r in spheres]
+        ys = [(c[1] - r, c[1] + r) for c, r in spheres]
+        return (float(min(a for a, _ in xs)), float(max(b for _, b in xs))), \
+            (float(min(a for a, _ in ys)), float(max(b for _, b in ys)))
+
+    def home_configuration(self):
+        """The robot file's ``home`` posture at the world origin, heading +x."""
+        from .robots import home_configuration
+
+        return home_configuration(self)
 
     def platform_top_m(self):
         if "top_m" in self.robot_file.platform:

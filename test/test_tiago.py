@@ -1,0 +1,168 @@
+"""TIAGo (config/robots/tiago.yaml, URDF from example-robot-data) through the same law (26).
+
+Independent references: yourdfpy for the forward kinematics, MuJoCo for the dynamics (8), both
+reading the same URDF; the offline loop with the dynamic plant for a goal among obstacles.
+
+The first run on a machine generates and compiles TIAGo's law (about 2.5 min on 2 cores, then
+cached on disk, ``core/base/codegen.py``); later runs take seconds.
+"""
+from dataclasses import replace
+
+import casadi as ca
+import numpy as np
+import pytest
+
+pytest.importorskip("example_robot_data", reason="example-robot-data (TIAGo's URDF) is not installed")
+yourdfpy = pytest.importorskip("yourdfpy")
+
+from mobmanip_planner.core.model.robots import home_configuration, robot_model, robot_urdf  # noqa: E402
+
+TIAGO_JOINTS = ("base_x", "base_y", "base_theta", "wheel_right_joint", "wheel_left_joint", "torso_lift_joint",
+                "arm_1_joint", "arm_2_joint", "arm_3_joint", "arm_4_joint", "arm_5_joint", "arm_6_joint",
+                "arm_7_joint")
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20161)
+
+
+@pytest.fixture(scope="module")
+def tiago():
+    return robot_model("tiago")
+
+
+@pytest.fixture(scope="module")
+def tiago_law(tiago):
+    from mobmanip_planner.core.law.planning_law import PlanningLaw
+
+    return PlanningLaw(tiago)
+
+
+@pytest.fixture(scope="module")
+def urdf(tiago, tmp_path_factory):
+    from mobmanip_planner.description.resolve import urdf_with_absolute_meshes
+
+    path = tmp_path_factory.mktemp("tiago") / "tiago.urdf"
+    path.write_text(urdf_with_absolute_meshes(robot_urdf(tiago)))
+    return yourdfpy.URDF.load(str(path), load_meshes=False, build_scene_graph=True, build_collision_scene_graph=False)
+
+
+def planar(q):
+    c, s = np.cos(q[2]), np.sin(q[2])
+    X = np.eye(4)
+    X[:2, :2] = [[c, -s], [s, c]]
+    X[:2, 3] = q[:2]
+    return X
+
+
+def random_q(rng, model):
+    lo = np.where(np.isfinite(model.q_min), model.q_min, -np.pi)
+    hi = np.where(np.isfinite(model.q_max), model.q_max, np.pi)
+    return rng.uniform(lo, hi)
+
+
+def test_tiago_keeps_its_urdf_names_after_the_planar_base(tiago, urdf):
+    assert tiago.joint_names == TIAGO_JOINTS
+    assert tiago.actuator_names == TIAGO_JOINTS[3:]
+    assert tiago.robot_file.end_effector_link == "arm_tool_link"
+    assert urdf.base_link == "base_footprint"
+
+
+def test_tiago_platform_and_limits_come_from_the_urdf(tiago, urdf):
+    assert tiago.wheel_radius_m == pytest.approx(0.0985, abs=1e-12)
+    assert tiago.half_track_m == pytest.approx(0.2022, abs=1e-12)
+    for i, name in enumerate(TIAGO_JOINTS[3:], start=3):
+        joint = urdf.joint_map[name]
+        assert tiago.u_max[i - 3] == pytest.approx(joint.limit.effort) and tiago.u_min[i - 3] == -tiago.u_max[i - 3]
+        if joint.type != "continuous":
+            assert (tiago.q_min[i], tiago.q_max[i]) == pytest.approx((joint.limit.lower, joint.limit.upper))
+
+
+def test_tiago_forward_kinematics_equal_yourdfpy(tiago, urdf, rng):
+    """f(q) (adam, CasADi) equals yourdfpy's world -> arm_tool_link at 100 random configurations,
+    and every collision sphere centre sits where yourdfpy puts its link."""
+    q_sym = ca.SX.sym("q", tiago.n)
+    fn = ca.Function("f", [q_sym], [tiago.end_effector(q_sym), tiago.collision_geometry(q_sym).points])
+    spheres = tiago.robot_file.spheres
+    worst = 0.0
+    for _ in range(100):
+        q = random_q(rng, tiago)
+        urdf.update_cfg(dict(zip(TIAGO_JOINTS[3:], q[3:])))
+        X = planar(q)
+        f, points = (np.array(v) for v in fn(q))
+        worst = max(worst, float(np.max(np.abs((X @ urdf.get_transform("arm_tool_link", "base_footprint"))[:3, 3]
+                                                - f.ravel()))))
+        for k in (0, len(spheres) // 2, len(spheres) - 1):
+            T = X @ urdf.get_transform(spheres[k].link, "base_footprint")
+            worst = max(worst, float(np.max(np.abs(T[:3, :3] @ spheres[k].center + T[:3, 3] - points[k]))))
+    assert worst < 1e-9, f"max |yourdfpy - model| = {worst:.3e} m"
+
+
+def test_tiago_platform_is_nonholonomic_with_the_paper_null_space(tiago, rng):
+    q_sym = ca.SX.sym("q", tiago.n)
+    fn = ca.Function("an", [q_sym], [tiago.pfaffian(q_sym) @ tiago.null_space(q_sym)])
+    for _ in range(20):
+        assert np.max(np.abs(np.array(fn(random_q(rng, tiago))))) < 1e-15
+
+
+@pytest.mark.skipif(pytest.importorskip("mujoco") is None, reason="mujoco missing")
+def test_tiago_dynamics_8_equal_mujoco(tiago):
+    """M(q) and C q_dot + G of TIAGo's URDF path equal MuJoCo's for the same URDF (50 states)."""
+    from mobmanip_planner.bench_robots import dynamics_against_mujoco
+
+    result = dynamics_against_mujoco(tiago, robot_urdf(tiago), tiago.robot_file.gravity_m_s2, states=50)
+    assert result["mass_matrix"] <= 1e-6 and result["bias"] <= 1e-6, result
+
+
+def test_tiago_home_configuration_is_inside_the_limits(tiago):
+    q = home_configuration(tiago)
+    assert q[:3].tolist() == [0.0, 0.0, 0.0]
+    assert np.all(q >= tiago.q_min) and np.all(q <= tiago.q_max)
+    assert np.array_equal(tiago.home_configuration(), q)
+
+
+def _run(tiago_law, path, case):
+    from mobmanip_planner.core.io.scenario import load_scenario
+    from mobmanip_planner.core.runner import RunObserver, run_case
+
+    scenario = load_scenario(path)
+    scenario = replace(scenario, start_q=tuple(home_configuration(tiago_law.model)))
+    states = []
+    observer = RunObserver(on_step=lambda command, q, q_dot: states.append((np.array(q), np.array(q_dot))))
+    summary = run_case(scenario, scenario.case(case), law=tiago_law, observer=observer)
+    return scenario, summary, states
+
+
+def _check_run(scenario, summary, states, urdf, model):
+    assert summary.reached, summary
+    q_final = states[-1][0]
+    urdf.update_cfg(dict(zip(TIAGO_JOINTS[3:], q_final[3:])))
+    p_final = (planar(q_final) @ urdf.get_transform("arm_tool_link", "base_footprint"))[:3, 3]
+    assert np.linalg.norm(p_final - np.array(scenario.goal)) <= 5e-3
+    lateral = max(abs(-qd[0] * np.sin(q[2]) + qd[1] * np.cos(q[2])) for q, qd in states)
+    assert lateral <= 1e-6, f"platform slid sideways at {lateral:.2e} m/s"
+    assert summary.max_control_ratio <= 1.0 + 1e-9
+    assert summary.min_clearance > 0.0
+
+
+def test_tiago_reaches_the_shipped_scenario_goal(tiago_law, urdf, config_dir):
+    scenario, summary, states = _run(tiago_law, config_dir / "tiago_scenario.yaml", "sim2")
+    _check_run(scenario, summary, states, urdf, tiago_law.model)
+
+
+def test_tiago_reaches_a_hand_written_scenario(tiago_law, urdf, tmp_path):
+    """A scene written here (not tuned): goal to the left and behind, two cylinders and a sphere."""
+    path = tmp_path / "other.yaml"
+    path.write_text(
+        "robot: tiago\n"
+        "goal: [-1.5, 2.5, 1.0]\n"
+        "obstacles:\n"
+        "  - {type: cylinder, center: [-0.6, 1.2, 0.1], radius: 0.15, height: 0.2}\n"
+        "  - {type: cylinder, center: [0.8, 1.5, 0.1], radius: 0.2, height: 0.2}\n"
+        "  - {type: sphere, center: [-1.4, 1.2, 1.1], radius: 0.15}\n"
+        "safety_zone: 0.5\n"
+        "cases:\n"
+        "  run: {lambda_v: 1.62, lambda_l: 0.6075, lambda_ll: 1.0, control_limits: true, time_limit_s: 60.0}\n")
+    scenario, summary, states = _run(tiago_law, path, "run")
+    _check_run(scenario, summary, states, urdf, tiago_law.model)
