@@ -91,6 +91,20 @@ class RobotModel(abc.ABC):
     def collision_geometry(self, q: ca.SX) -> CollisionGeometry:
         """Collision points P_l(q) approximating platform and links (20)."""
 
+    def collision_radii(self) -> np.ndarray:
+        """Radius of each collision point of :meth:`collision_geometry` (m): the points are the
+        centres of spheres that cover the robot (URDF robots). Default: zeros (points on the
+        surface, as the paper's discretisation)."""
+        geometry = self.collision_geometry(ca.SX.sym("q", self.n))
+        return np.zeros(geometry.points.shape[0])
+
+    def home_configuration(self) -> np.ndarray:
+        """q of the robot's home posture at the world origin, heading +x (a scenario without
+        ``start_q``). See ``core/model/robots.py: home_configuration``."""
+        from .robots import home_configuration
+
+        return home_configuration(self)
+
     def footprint_radius(self) -> float:
         """Radius of a disc around (x, y) that contains the platform (for the global layer)."""
         return 0.0
