@@ -56,7 +56,7 @@ class PathTarget:
         self.goal = points[-1]
         self.max_speed = float(max_speed_m_s)
         self.max_accel = float(max_accel_m_s2)
-        self.jerk = float(jerk_m_s3) if jerk_m_s3 is not None else 4.0 * self.max_accel
+        self.jerk = float(jerk_m_s3) if jerk_m_s3 is not None else 10.0 * self.max_accel
         self.s = self.s_dot = self.s_ddot = 0.0
         self.finished = self.length_m < 1e-6
 
@@ -73,10 +73,22 @@ class PathTarget:
         P, dP, ddP = self.at(self.s)
         return P, dP * self.s_dot, ddP * self.s_dot**2 + dP * self.s_ddot
 
+    #: time constant with which the speed follows its wanted value
+    SPEED_RESPONSE_S = 0.1
+    #: time constant of the last approach: within it the speed falls in proportion to the
+    #: remaining length, so speed and acceleration reach zero together (no jump at the end);
+    #: at least 4 x SPEED_RESPONSE_S, so that the approach does not overshoot (damping >= 1)
+    FINAL_APPROACH_S = 0.45
+    #: the path ends (the target is the goal at rest) within this length and below this speed
+    END_LENGTH_M = 0.002
+    END_SPEED_M_S = 0.02
+
     def _stopping_speed(self, remaining_m: float) -> float:
         """The speed from which a stop within ``remaining_m`` is possible with half the
-        acceleration bound (the other half absorbs the jerk limit's lag)."""
-        return math.sqrt(max(remaining_m, 0.0) * self.max_accel)
+        acceleration bound (the other half absorbs the jerk limit's lag), and proportional to
+        the remaining length in the last approach."""
+        remaining_m = max(remaining_m, 0.0)
+        return min(math.sqrt(remaining_m * self.max_accel), remaining_m / self.FINAL_APPROACH_S)
 
     def advance(self, period_s: float, speed_cap_m_s: float):
         """Move along the path by one period with the speed at most ``speed_cap_m_s``; return
@@ -86,13 +98,13 @@ class PathTarget:
         h = period_s
         remaining = self.length_m - self.s
         wanted = min(max(speed_cap_m_s, 0.0), self.max_speed, self._stopping_speed(remaining))
-        accel_wanted = float(np.clip((wanted - self.s_dot) / 0.25, -self.max_accel, self.max_accel))
+        accel_wanted = float(np.clip((wanted - self.s_dot) / self.SPEED_RESPONSE_S, -self.max_accel, self.max_accel))
         step = self.jerk * h
         self.s_ddot += float(np.clip(accel_wanted - self.s_ddot, -step, step))
         self.s_dot = max(self.s_dot + self.s_ddot * h, 0.0)
         if self.s_dot == 0.0 and self.s_ddot < 0.0:
             self.s_ddot = 0.0
         self.s += self.s_dot * h
-        if self.s >= self.length_m or (self.s >= self.length_m - 1e-4 and self.s_dot < 0.02):
+        if self.s >= self.length_m or (self.length_m - self.s < self.END_LENGTH_M and self.s_dot < self.END_SPEED_M_S):
             self.s, self.s_dot, self.s_ddot, self.finished = self.length_m, 0.0, 0.0, True
         return self.target()

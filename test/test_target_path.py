@@ -1,0 +1,67 @@
+"""The route's moving target: C^2, at rest at both ends, time law within its bounds."""
+import numpy as np
+
+from mobmanip_planner.core.planning.target_path import PathTarget, thin_waypoints
+
+WAYPOINTS = np.array([[0, 0, 0.4], [1, 0.5, 0.6], [2, 0.2, 0.8], [3, 1.0, 1.0]], dtype=float)
+
+
+def walk(target, cap=1.0, h=0.01, steps=4000):
+    rows = []
+    for _ in range(steps):
+        P, Pd, Pdd = target.advance(h, cap)
+        rows.append((target.s, target.s_dot, target.s_ddot, *P, *Pd, *Pdd))
+        if target.finished:
+            break
+    return np.array(rows)
+
+
+def test_path_starts_at_rest_ends_at_the_goal_at_rest():
+    target = PathTarget(WAYPOINTS, max_speed_m_s=0.5, max_accel_m_s2=0.4)
+    P, Pd, Pdd = target.target()
+    np.testing.assert_allclose(P, WAYPOINTS[0], atol=1e-12)
+    np.testing.assert_allclose(Pd, 0, atol=1e-12)
+    rows = walk(target)
+    assert target.finished
+    P, Pd, Pdd = target.target()
+    np.testing.assert_allclose(P, WAYPOINTS[-1], atol=1e-12)
+    np.testing.assert_allclose(Pd, 0) and np.testing.assert_allclose(Pdd, 0)
+    assert rows[-1, 0] == target.length_m
+
+
+def test_time_law_keeps_its_speed_acceleration_and_jerk_bounds():
+    target = PathTarget(WAYPOINTS, max_speed_m_s=0.5, max_accel_m_s2=0.4)
+    rows = walk(target)
+    s_dot, s_ddot = rows[:, 1], rows[:, 2]
+    assert np.max(s_dot) <= 0.5 + 1e-12 and np.min(s_dot) >= 0.0
+    assert np.max(np.abs(s_ddot)) <= 0.4 + 1e-12
+    assert np.max(np.abs(np.diff(s_ddot[:-1]))) <= target.jerk * 0.01 + 1e-12
+    assert abs(s_ddot[-2]) < 0.1           # the hand-over at the end: nearly at rest already
+
+
+def test_target_is_c2_no_jump_in_its_acceleration():
+    """P_ddot = P'' s_dot^2 + P' s_ddot changes by at most O(h) per period: no jump in the controls."""
+    target = PathTarget(WAYPOINTS, max_speed_m_s=0.5, max_accel_m_s2=0.4)
+    rows = walk(target)
+    P, Pd, Pdd = rows[:, 3:6], rows[:, 6:9], rows[:, 9:12]
+    # m/s^2 per 10 ms: 0.1 m/s^2 is 9.4 N on the 94 kg platform, 0.35 N m at a wheel (0.7 % of its range)
+    assert np.max(np.linalg.norm(np.diff(Pdd, axis=0), axis=1)) < 0.1
+    # and P_dot is the derivative of P (finite differences, test only)
+    np.testing.assert_allclose(np.diff(P[:-1], axis=0) / 0.01, 0.5 * (Pd[1:-1] + Pd[:-2]), atol=5e-3)
+    # the hand-over to the goal moves the target by less than END_LENGTH_M
+    assert np.linalg.norm(P[-1] - P[-2]) <= target.END_LENGTH_M + 1e-12
+
+
+def test_speed_cap_slows_the_target_down_and_zero_stops_it():
+    target = PathTarget(WAYPOINTS, max_speed_m_s=0.5, max_accel_m_s2=0.4)
+    walk(target, cap=0.5, steps=300)
+    assert target.s_dot > 0.4
+    rows = walk(target, cap=0.0, steps=400)
+    assert rows[-1, 1] < 1e-4 and not target.finished
+
+
+def test_thinning_keeps_the_ends():
+    dense = np.linspace([0, 0, 0], [1, 0, 0], 101)
+    thin = thin_waypoints(dense, 0.25)
+    np.testing.assert_allclose(thin[0], dense[0]) and np.testing.assert_allclose(thin[-1], dense[-1])
+    assert np.all(np.linalg.norm(np.diff(thin, axis=0), axis=1) >= 0.25 - 1e-9)
