@@ -48,19 +48,27 @@ def _status_level(state: str) -> int:
 
 
 def robot_description(scenario, model) -> str | None:
-    """The robot's URDF for ``/robot_description``: the model's own (``urdf_text``), or the
-    paper robot's generated one; None when neither is available."""
-    text = getattr(model, "urdf_text", None)
-    text = text() if callable(text) else text
-    if isinstance(text, str) and text:
-        return text
-    if getattr(scenario, "robot", "paper") != "paper":
-        return None
+    """The robot's URDF for ``/robot_description`` (``core/model/robots.robot_urdf``: the robot
+    file's URDF, or the paper robot's generated one); None when none is available."""
     try:
-        from .description import paper_robot_urdf
-    except ImportError:
-        return None
-    return paper_robot_urdf()
+        from .core.model.robots import robot_urdf
+
+        text = robot_urdf(model)
+    except Exception:  # noqa: BLE001 - no description: the topic is left out, the run goes on
+        text = None
+    return text if isinstance(text, str) and text else None
+
+
+def law_for(scenario):
+    """The compiled law of the scenario's robot (the paper robot's is built once per process)."""
+    from .core.assemble import paper_robot_law
+
+    if getattr(scenario, "robot", "paper") == "paper":
+        return paper_robot_law()
+    from .core.law.planning_law import PlanningLaw
+    from .core.model.robots import robot_model
+
+    return PlanningLaw(robot_model(scenario.robot))
 
 
 def base_transform(q) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
@@ -315,9 +323,7 @@ def main(argv: list[str] | None = None) -> int:
     wall_start = time.perf_counter()
     state, reason, summary = "fault", "", None
     try:
-        from .core.assemble import paper_robot_law
-
-        law = paper_robot_law()  # build (or load) the generated code before the clock starts
+        law = law_for(scenario)  # build (or load) the generated code before the clock starts
         if args.bag is not None:
             bag = BagObserver(args.bag)
             bag.prepare(scenario, law.model)

@@ -443,10 +443,20 @@ def _section(cls: type, raw, where: str):
         raise ScenarioError(f"{where}: {one_line(exc, 200)}") from None
 
 
+def _robot_names() -> tuple[str, ...]:
+    """``paper``, ``tiago`` and every robot file shipped in ``config/robots/``."""
+    try:
+        from ..model.robots import robot_names
+
+        return tuple(sorted({*ROBOT_NAMES, *robot_names()}))
+    except ImportError:  # pragma: no cover
+        return ROBOT_NAMES
+
+
 def _robot(value, source: str) -> str:
     if not isinstance(value, str) or not value:
         raise ScenarioError(f"{source}: robot must be 'paper', 'tiago' or the path of a robot file, got {short(value)}")
-    if value in ROBOT_NAMES:
+    if value in _robot_names():
         return value
     path = Path(value).expanduser()
     candidates = [path] if path.is_absolute() else [Path(source).parent / path, Path.cwd() / path]
