@@ -1,6 +1,7 @@
 r"""The moving target of a route: a C^2 end-effector path, timed online from the control limits.
 
-The route's end-effector points become a cubic spline P(s) in arc length s (natural end
+The route's end-effector points become a cubic spline P(s) in the chord-length parameter s
+(about the arc length, in metres; natural end
 conditions). The law (26) tracks P(s(t)) with its velocity and acceleration as feed-forward
 (``PlanningLaw``: the target may move),
 
