@@ -307,6 +307,9 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as exc:
         print(f"mobmanip-run: {one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("mobmanip-run: interrupted before the run started", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
     tracker = RunTracker()
     handlers = {}
@@ -319,7 +322,7 @@ def main(argv: list[str] | None = None) -> int:
 
     for sig in (signal.SIGINT, signal.SIGTERM):
         handlers[sig] = signal.signal(sig, on_signal)
-    bag = progress = law = None
+    bag = progress = law = bad_robot = None
     wall_start = time.perf_counter()
     state, reason, summary = "fault", "", None
     try:
@@ -343,6 +346,11 @@ def main(argv: list[str] | None = None) -> int:
             state, reason = _text(summary.state), summary.reason
     except (Interrupted, KeyboardInterrupt) as exc:
         state, reason = INTERRUPTED, f"{exc.args[0] if exc.args else 'SIGINT'} at t = {tracker.t_s:.2f} s"
+    except InputError as exc:
+        if law is not None:                   # bad input found during the run: a fault of the run
+            state, reason = "fault", one_line(exc, 300)
+        else:                                 # the robot itself (robot file): bad input, nothing written
+            bad_robot = one_line(exc)
     except Exception as exc:  # noqa: BLE001 - an error mid-run still finishes the files
         state, reason = "fault", f"{type(exc).__name__}: {one_line(exc, 300)}"
     finally:
@@ -353,6 +361,11 @@ def main(argv: list[str] | None = None) -> int:
         if bag is not None:
             bag.finish(tracker.t_s, state, reason)
     wall = time.perf_counter() - wall_start
+    if bad_robot is not None:
+        for sig, handler in handlers.items():
+            signal.signal(sig, handler)
+        print(f"mobmanip-run: {bad_robot}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if summary is not None:
         if args.bag is not None:
             summary.bag = str(args.bag)

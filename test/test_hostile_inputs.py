@@ -144,6 +144,9 @@ ROWS = [
         ("stop: unknown key(s) tolerance",)),
     Row("unknown-robot", "scenario", lambda t: _base(robot="nonexistent_robot.yaml"), "bad",
         ("robot 'nonexistent_robot.yaml' is neither",)),
+    Row("robot-file-invalid", "scenario",
+        lambda t: _base(robot=str(_write(t, "bad_robot.yaml", "colour: red\n")), start_q=None), "bad",
+        ("robot file", "bad_robot.yaml")),
     Row("scenario-is-a-directory", "cli", lambda t: ["--scenario", str(t)], "bad", ("Is a directory",)),
     Row("scenario-missing", "cli", lambda t: ["--scenario", str(t / "none.yaml")], "bad", ("cannot read scenario",)),
     # --- impossible tasks: rejected before any motion --------------------------------------
