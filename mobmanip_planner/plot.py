@@ -479,7 +479,7 @@ def _unique_names(runs: list[RunData]) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
+    parser = _OneLineParser(
         prog="mobmanip-plot",
         description="Draw the paper's figures (distances, controls, manipulability, top view, errors) "
                     "from recorded runs (MCAP). Several runs are drawn as labelled series.")
@@ -488,9 +488,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="output folder (default: <first run's folder>/<its stem>_figures)")
     parser.add_argument("--outline-every", type=float, default=None, metavar="S",
                         help="top view: platform outline every S seconds (default: about 8 outlines)")
-    args = parser.parse_args(argv)
-    if args.outline_every is not None and not args.outline_every > 0:
-        parser.error("--outline-every must be positive")
+    try:
+        args = parser.parse_args(argv)
+        if args.outline_every is not None and not 0 < args.outline_every < float("inf"):
+            parser.error(f"--outline-every must be a positive number of seconds, got {args.outline_every}")
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else 2
     out = args.out or args.runs[0].with_name(f"{args.runs[0].stem}_figures")
     try:
         runs = [load_run(p) for p in args.runs]
@@ -512,6 +515,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         if name in figures:
             print(f"  {out / (name + '.png')}")
     return 0
+
+
+class _OneLineParser(argparse.ArgumentParser):
+    """argparse with one line (no usage block) and exit 2 for a bad argument."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: {_one_line(message)} (see --help)\n")
 
 
 def _one_line(message, limit: int = 400) -> str:

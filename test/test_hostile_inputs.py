@@ -179,10 +179,18 @@ ROWS = [
     Row("plot-missing-file", "plot", lambda t: t / "none.mcap", "bad", ("no such recording",)),
     Row("plot-directory", "plot", lambda t: _dir(t, "bagdir"), "bad", ("not a rosbag2 bag",)),
     Row("plot-cut-before-first-chunk", "plot", lambda t: _cut(0.001), "bad", ("nothing to read",)),
+    Row("plot-outline-every-nan", "plot", lambda t: [str(REFERENCE_BAG), "--outline-every", "nan"], "bad",
+        ("--outline-every must be a positive number",)),
+    Row("plot-outline-every-text", "plot", lambda t: [str(REFERENCE_BAG), "--outline-every", "often"], "bad",
+        ("invalid float value: 'often'",)),
     Row("plot-reference-bag-cut-at-half", "plot", lambda t: _cut(0.5), "salvaged", ("incomplete recording",)),
     # --- mobmanip-replay -------------------------------------------------------------------
     Row("replay-empty-file", "replay", lambda t: b"", "bad", ("empty file",)),
     Row("replay-text-file", "replay", lambda t: b"hello\n", "bad", ("not an MCAP file",)),
+    Row("replay-rate-zero", "replay", lambda t: [str(REFERENCE_BAG), "--rate", "0"], "bad",
+        ("rate must be positive",)),
+    Row("replay-rate-text", "replay", lambda t: [str(REFERENCE_BAG), "--rate", "fast"], "bad",
+        ("invalid float value: 'fast'",)),
     Row("replay-reference-bag-cut-at-half", "replay", lambda t: _cut(0.5), "salvaged", ("incomplete recording",)),
 ]
 
@@ -246,10 +254,13 @@ def test_hostile_input(row: Row, tmp_path, capsys, law):
                 assert word in data["reason"]
         return
     made = row.make(tmp_path)
-    path = made if isinstance(made, Path) else _write(tmp_path, "input.mcap", made)
+    if isinstance(made, list):           # arguments
+        args = made
+    else:
+        args = [str(made if isinstance(made, Path) else _write(tmp_path, "input.mcap", made))]
     out = tmp_path / "figures"
     if row.kind == "plot":
-        code = plot.main([str(path), "--out", str(out)])
+        code = plot.main([*args, "--out", str(out)])
         err = capsys.readouterr().err
         if row.expect == "bad":
             assert code == 2 and not out.exists()
@@ -259,7 +270,8 @@ def test_hostile_input(row: Row, tmp_path, capsys, law):
             assert all(word in err for word in row.words)
         return
     # replay: a process of its own (rclpy)
-    proc = subprocess.run([sys.executable, "-m", "mobmanip_planner.ros.replay_node", str(path), "--rate", "1000",
+    options = args[1:] or ["--rate", "1000"]
+    proc = subprocess.run([sys.executable, "-m", "mobmanip_planner.ros.replay_node", args[0], *options,
                            "--wait", "0", "--linger", "0", "--topics", "/goal", "/obstacles"],
                           cwd=ROOT, capture_output=True, text=True, timeout=60)
     err = proc.stderr

@@ -165,8 +165,15 @@ def _summary(path: Path):
         return None
 
 
+class _OneLineParser(argparse.ArgumentParser):
+    """argparse with one line (no usage block) and exit 2 for a bad argument."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: {' '.join(str(message).split())[:400]} (see --help)\n")
+
+
 def _parse(argv):
-    parser = argparse.ArgumentParser(prog="mobmanip-replay", description=__doc__.split("\n")[0])
+    parser = _OneLineParser(prog="mobmanip-replay", description=__doc__.split("\n")[0])
     parser.add_argument("input", help="MCAP file (mobmanip-run --bag or mobmanip-record --output)")
     parser.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
     parser.add_argument("--topics", nargs="+", help="replay only these topics")
