@@ -88,3 +88,34 @@ def test_unknown_robot_is_an_input_error():
 
     with pytest.raises(InputError, match="unknown robot"):
         robot_model("no_such_robot")
+
+
+def test_fitted_collision_spheres_cover_the_urdf_collision_geometry(pair, rng):
+    """Every point of the paper URDF's collision boxes and cylinders (500 random points each,
+    link frame) lies in one of its link's spheres (config/robots/paper.yaml, fitted)."""
+    import xml.etree.ElementTree as ET
+
+    from mobmanip_planner.description.mujoco_model import _floats, _rpy_matrix
+
+    urdf = pair[1]
+    spheres = urdf.robot_file.spheres
+    for link in ET.fromstring(urdf.urdf_text).findall("link"):
+        mine = [s for s in spheres if s.link == link.get("name")]
+        for collision in link.findall("collision"):
+            if not mine:   # the wheels: not planned, not covered
+                assert link.get("name").startswith("wheel")
+                continue
+            shape = collision.find("geometry")[0]
+            if shape.tag == "box":
+                half = _floats(shape.get("size"), (0, 0, 0)) / 2
+                local = rng.uniform(-half, half, (500, 3))
+            else:
+                r, h = float(shape.get("radius")), float(shape.get("length"))
+                angle, rho = rng.uniform(0, 2 * np.pi, 500), r * np.sqrt(rng.uniform(0, 1, 500))
+                local = np.column_stack([rho * np.cos(angle), rho * np.sin(angle), rng.uniform(-h / 2, h / 2, 500)])
+            origin = collision.find("origin")
+            points = local @ _rpy_matrix(_floats(origin.get("rpy"), (0, 0, 0))).T + _floats(origin.get("xyz"), (0, 0, 0))
+            centres = np.array([s.center for s in mine])
+            radii = np.array([s.radius for s in mine])
+            distance = np.linalg.norm(points[:, None, :] - centres[None], axis=2) - radii[None]
+            assert np.all(distance.min(axis=1) <= 1e-9), f"{link.get('name')}: a point outside every sphere"

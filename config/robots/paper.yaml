@@ -25,20 +25,51 @@ posture:
 home: {arm_joint1: 0.0, arm_joint2: 0.5, arm_joint3: 0.3}
 platform: {footprint_radius_m: 0.4317, half_width_m: 0.2, top_m: 0.3}
 collision:
-  # spheres fitted to the URDF's collision geometry: the platform box (0.56 x 0.40 x 0.25 m,
-  # x in [-0.18, 0.38]) by two rows of 3 spheres (r = 0.14) at z = 0.16, the column by one, the links
-  # by spheres of the link radius 0.04 spaced 0.1 m (python -m mobmanip_planner.description.spheres)
+  # fitted to the URDF's collision geometry by
+  # python -m mobmanip_planner.description.spheres config/robots/paper.yaml (msg_docs/robots.md)
   spheres:
-    - {link: base_link, center: [-0.09, -0.09, 0.16], radius: 0.14}
-    - {link: base_link, center: [0.10, -0.09, 0.16], radius: 0.14}
-    - {link: base_link, center: [0.29, -0.09, 0.16], radius: 0.14}
-    - {link: base_link, center: [-0.09, 0.09, 0.16], radius: 0.14}
-    - {link: base_link, center: [0.10, 0.09, 0.16], radius: 0.14}
-    - {link: base_link, center: [0.29, 0.09, 0.16], radius: 0.14}
-    - {link: arm_link1, center: [0.0, 0.0, 0.4], radius: 0.1}
-    - {link: arm_link2, center: [0.0, 0.0, 0.0], radius: 0.04}
-    - {link: arm_link2, center: [0.1, 0.0, 0.0], radius: 0.04}
-    - {link: arm_link2, center: [0.2, 0.0, 0.0], radius: 0.04}
-    - {link: arm_link2, center: [0.3, 0.0, 0.0], radius: 0.04}
-    - {link: arm_link3, center: [0.1, 0.0, 0.0], radius: 0.04}
-    - {link: arm_link3, center: [0.2, 0.0, 0.0], radius: 0.04}
+  - link: base_link
+    center: [-0.0867, -0.1, 0.175]
+    radius: 0.1853
+  - link: base_link
+    center: [-0.0867, 0.1, 0.175]
+    radius: 0.1853
+  - link: base_link
+    center: [0.1, -0.1, 0.175]
+    radius: 0.1853
+  - link: base_link
+    center: [0.1, 0.1, 0.175]
+    radius: 0.1853
+  - link: base_link
+    center: [0.2867, -0.1, 0.175]
+    radius: 0.1853
+  - link: base_link
+    center: [0.2867, 0.1, 0.175]
+    radius: 0.1853
+  - link: arm_link1
+    center: [0.0, 0.0, 0.35]
+    radius: 0.0866
+  - link: arm_link1
+    center: [0.0, 0.0, 0.45]
+    radius: 0.0866
+  - link: arm_link2
+    center: [0.0375, 0.0, 0.0]
+    radius: 0.0679
+  - link: arm_link2
+    center: [0.1125, 0.0, 0.0]
+    radius: 0.0679
+  - link: arm_link2
+    center: [0.1875, 0.0, 0.0]
+    radius: 0.0679
+  - link: arm_link2
+    center: [0.2625, 0.0, 0.0]
+    radius: 0.0679
+  - link: arm_link3
+    center: [0.0333, 0.0, 0.0]
+    radius: 0.0657
+  - link: arm_link3
+    center: [0.1, 0.0, 0.0]
+    radius: 0.0657
+  - link: arm_link3
+    center: [0.1667, 0.0, 0.0]
+    radius: 0.0657

@@ -39,6 +39,9 @@ posture:
   arm_5_joint: {weight: 1.0, nominal: -1.57}
   arm_6_joint: {weight: 1.0, nominal: 1.0}
   arm_7_joint: {weight: 1.0, nominal: 0.0}
+# Joint limits: the index's penalty (weight 5, margin 0.1) once more with this weight (105 in
+# all): with 5 alone the manipulability pulled arm_2 0.033 rad past its limit.
+joint_limit_penalty: {weight: 100.0, margin: 0.1}
 # Collision spheres fitted to the URDF collision geometry (meshes included) by
 # python -m mobmanip_planner.description.spheres config/robots/tiago.yaml (see msg_docs/robots.md):
 # centres in the link frames, radii in m; the points of (20) are the centres.

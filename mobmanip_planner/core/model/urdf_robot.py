@@ -45,12 +45,13 @@ import numpy as np
 import yaml
 
 from ..base.errors import InputError
+from .index import JointLimitPenalty
 from .robot_model import CollisionGeometry, RobotModel
 
 #: keys a robot file may have (anything else is an error)
 ROBOT_FILE_KEYS = {"name", "description", "urdf", "end_effector_link", "wheels", "joints", "task_joints",
                    "control_limits", "actuator_signs", "gravity_m_s2", "posture", "home", "collision",
-                   "platform", "manipulability_joints"}
+                   "platform", "manipulability_joints", "joint_limit_penalty"}
 
 
 @dataclass(frozen=True)
@@ -82,6 +83,7 @@ class RobotFile:
     spheres: tuple[CollisionSphere, ...] = ()
     platform: dict = field(default_factory=dict)
     manipulability_joints: tuple[str, ...] = ()
+    joint_limit_penalty: dict = field(default_factory=dict)
 
     @classmethod
     def load(cls, path: str | Path) -> "RobotFile":
@@ -127,7 +129,8 @@ class RobotFile:
                    gravity_m_s2=float(data.get("gravity_m_s2", 9.81)), posture=dict(data.get("posture") or {}),
                    home=dict(data.get("home") or {}), spheres=tuple(spheres),
                    platform=dict(data.get("platform") or {}),
-                   manipulability_joints=tuple(data.get("manipulability_joints") or joints))
+                   manipulability_joints=tuple(data.get("manipulability_joints") or joints),
+                   joint_limit_penalty=dict(data.get("joint_limit_penalty") or {}))
 
 
 @dataclass(frozen=True)
@@ -381,8 +384,19 @@ class UrdfRobot(RobotModel):
 
     def posture_term(self, q):
         """sum_i weight_i / 2 (s_i - nominal_i)^2 over the robot file's ``posture`` entries
-        (``{joint: {weight, nominal}}``, or ``{joint: weight}`` with nominal 0)."""
+        (``{joint: {weight, nominal}}``, or ``{joint: weight}`` with nominal 0), plus the robot
+        file's ``joint_limit_penalty: {weight, margin}``: the penalty kappa^I of
+        ``core/model/index.py`` once more on every limited planned joint, on top of the index's
+        own (weight 5, margin 0.1). That default was chosen for the paper robot, whose start lies
+        on a limit; on TIAGo it let the manipulability pull arm_2 0.033 rad past its limit."""
         term = ca.SX(0)
+        if self.robot_file.joint_limit_penalty:
+            extra = JointLimitPenalty(**{k: float(v) for k, v in self.robot_file.joint_limit_penalty.items()})
+            for i in self._arm:
+                if np.isfinite(self.q_min[i]):
+                    term += extra(q[i] - self.q_min[i])
+                if np.isfinite(self.q_max[i]):
+                    term += extra(self.q_max[i] - q[i])
         for name, spec in self.robot_file.posture.items():
             i = self.joint_names.index(name)
             weight, nominal = (spec, 0.0) if np.isscalar(spec) else (spec["weight"], spec.get("nominal", 0.0))
