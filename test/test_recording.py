@@ -393,3 +393,25 @@ def test_truncated_file_yields_a_prefix_and_says_what_was_lost(tmp_path, rng):
             assert [t for t, _ in messages] == [t for t, _ in full[topic][:len(messages)]]
         last = len(part["/joint_states"]) - 1
         np.testing.assert_array_equal(part["/joint_states"][last][1].position, full["/joint_states"][last][1].position)
+
+
+def test_a_damaged_chunk_is_skipped_and_the_rest_recovered(tmp_path, rng):
+    from mcap.reader import make_reader
+
+    path = tmp_path / "chunks.mcap"
+    with RunRecorder(path, chunk_size=4000) as rec:
+        for i in range(2000):
+            rec.joint_state("/joint_states", 0.01 * i, JOINTS, rng.normal(size=8), rng.normal(size=8))
+    with open(path, "rb") as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    assert len(chunks) > 10
+    middle = chunks[len(chunks) // 2]
+    data = bytearray(path.read_bytes())
+    start = middle.chunk_start_offset + middle.chunk_length // 2
+    data[start:start + 64] = bytes(64)              # zeros in the compressed data of one chunk
+    damaged = tmp_path / "damaged.mcap"
+    damaged.write_bytes(bytes(data))
+    part, lost = mcap_io.read_run_report(damaged)
+    assert "damaged recording" in lost and "1 damaged chunk(s) skipped" in lost
+    times = [t for t, _ in part["/joint_states"]]
+    assert 1500 < len(times) < 2000 and times[-1] == pytest.approx(0.01 * 1999)   # chunks after it survive

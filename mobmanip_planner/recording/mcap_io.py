@@ -605,6 +605,8 @@ class McapScan:
     size_bytes: int = 0
     readable_bytes: int = 0              # bytes up to the end of the last complete record
     problem: str = ""                    # why the scan stopped early
+    damaged_chunks: int = 0              # chunks that could not be decompressed (skipped)
+    footer: bool = False                 # the file ends with its footer (the writer finished)
 
     @property
     def lost(self) -> str:
@@ -614,8 +616,11 @@ class McapScan:
         span = ""
         if self.messages:
             span = f" up to t = {self.messages[-1].log_time / _NS_PER_S:.3f} s"
-        return (f"{self.path}: incomplete recording (no summary: the writer did not finish; {self.problem}); "
-                f"recovered {len(self.messages)} messages{span}, "
+        damaged = f", {self.damaged_chunks} damaged chunk(s) skipped" if self.damaged_chunks else ""
+        what = ("damaged recording" if self.footer else
+                "incomplete recording (no summary: the writer did not finish; " + self.problem + ")")
+        return (f"{self.path}: {what}; "
+                f"recovered {len(self.messages)} messages{span}{damaged}, "
                 f"{self.size_bytes - self.readable_bytes} trailing bytes unreadable")
 
 
@@ -643,31 +648,45 @@ check_mcap_file = _check_magic
 def scan_mcap(path: str | os.PathLike) -> McapScan:
     """Read every record an MCAP file still holds, in file order, with ``mcap``'s stream reader
     (no summary needed): a crashed or truncated file yields what precedes the damage."""
-    from mcap.records import Channel, Footer, Message, Schema
-    from mcap.stream_reader import StreamReader
+    from mcap.records import Channel, Chunk, Footer, Message, Schema
+    from mcap.stream_reader import StreamReader, breakup_chunk
 
     path = Path(path)
     size = _check_magic(path)
     scan = McapScan(path=path, complete=False, size_bytes=size)
+
+    def take(record) -> None:
+        if isinstance(record, Message):
+            scan.messages.append(record)
+        elif isinstance(record, Schema):
+            scan.schemas[record.id] = record
+        elif isinstance(record, Channel):
+            scan.channels[record.id] = record
+
     with open(path, "rb") as f:
-        reader = StreamReader(f, record_size_limit=size)
+        reader = StreamReader(f, emit_chunks=True, record_size_limit=size)
         try:
             for record in reader.records:
-                if isinstance(record, Message):
-                    scan.messages.append(record)
-                elif isinstance(record, Schema):
-                    scan.schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    scan.channels[record.id] = record
+                if isinstance(record, Chunk):
+                    try:             # a damaged chunk (bad compression, CRC) is skipped, not the rest
+                        inner = breakup_chunk(record, validate_crc=True)
+                    except Exception:  # noqa: BLE001
+                        scan.damaged_chunks += 1
+                        inner = ()
+                    for item in inner:
+                        take(item)
                 elif isinstance(record, Footer):
-                    scan.complete = True
+                    scan.complete = scan.footer = True
+                else:
+                    take(record)
                 scan.readable_bytes = f.tell()
-        except Exception as exc:  # noqa: BLE001 - any damage ends the scan; what came before is kept
+        except Exception as exc:  # noqa: BLE001 - damage to the record stream ends the scan; what came before is kept
             scan.problem = f"stopped at byte {scan.readable_bytes}: {type(exc).__name__}"
-    if scan.complete:
+    if scan.complete and not scan.damaged_chunks:
         scan.readable_bytes = size
     elif not scan.problem:
-        scan.problem = "no footer"
+        scan.problem = f"{scan.damaged_chunks} damaged chunk(s) skipped" if scan.damaged_chunks else "no footer"
+    scan.complete = scan.complete and not scan.damaged_chunks
     scan.messages.sort(key=lambda m: m.log_time)
     return scan
 
