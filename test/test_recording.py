@@ -415,3 +415,17 @@ def test_a_damaged_chunk_is_skipped_and_the_rest_recovered(tmp_path, rng):
     assert "damaged recording" in lost and "1 damaged chunk(s) skipped" in lost
     times = [t for t, _ in part["/joint_states"]]
     assert 1500 < len(times) < 2000 and times[-1] == pytest.approx(0.01 * 1999)   # chunks after it survive
+
+
+def test_flush_if_due_writes_the_messages_of_a_quiet_spell(tmp_path):
+    import time
+
+    rec = RunRecorder(tmp_path / "quiet.mcap", flush_period_s=0.05)
+    rec.flush()
+    for i in range(3):
+        rec.joint_state("/joint_states", 0.1 * i, JOINTS, np.zeros(8), np.zeros(8))
+    time.sleep(0.06)
+    rec.flush_if_due()
+    assert len(mcap_io.read_run(tmp_path / "quiet.mcap")["/joint_states"]) == 3    # on disk, not closed
+    assert not rec.flush_if_due()                                                   # nothing waits
+    rec.close()

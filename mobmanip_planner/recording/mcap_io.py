@@ -317,6 +317,7 @@ class RunRecorder:
         # end the chunk and flush every flush_period_s of wall time (loss on SIGKILL)
         self.flush_period_s = flush_period_s
         self.flush_count = 0
+        self._unflushed = 0
         self._next_flush = time.monotonic() + flush_period_s if flush_period_s else math.inf
 
     # -- context manager -------------------------------------------------------------
@@ -360,8 +361,17 @@ class RunRecorder:
         self._seq[cid] = seq + 1
         self._writer.add_message(channel_id=cid, log_time=ns, data=data, publish_time=ns, sequence=seq)
         self.message_count += 1
-        if self.message_count & 15 == 0 and time.monotonic() >= self._next_flush:
+        self._unflushed += 1
+        if time.monotonic() >= self._next_flush:
             self.flush()
+
+    def flush_if_due(self) -> bool:
+        """Flush when messages wait and the flush period has passed (for a timer of a live
+        recorder, so that the last messages before a quiet spell reach the disk too)."""
+        if self._unflushed and not self._closed and time.monotonic() >= self._next_flush:
+            self.flush()
+            return True
+        return False
 
     def flush(self) -> None:
         """End the current chunk and hand everything written so far to the operating system
@@ -370,6 +380,7 @@ class RunRecorder:
             return
         self._writer.flush()
         self.flush_count += 1
+        self._unflushed = 0
         if self.flush_period_s:
             self._next_flush = time.monotonic() + self.flush_period_s
 
