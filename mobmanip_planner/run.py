@@ -359,7 +359,11 @@ def main(argv: list[str] | None = None) -> int:
         if progress is not None:
             progress.close()
         if bag is not None:
-            bag.finish(tracker.t_s, state, reason)
+            try:
+                bag.finish(tracker.t_s, state, reason)
+            except Exception as exc:  # noqa: BLE001 - e.g. the disk is full: say so, keep the summary
+                print(f"mobmanip-run: the recording {args.bag} could not be closed: {one_line(exc, 200)}",
+                      file=sys.stderr)
     wall = time.perf_counter() - wall_start
     if bad_robot is not None:
         for sig, handler in handlers.items():
@@ -378,7 +382,12 @@ def main(argv: list[str] | None = None) -> int:
             data["bag"] = str(args.bag)
         print(f"mobmanip-run: case {case.name}: {state}: {reason}", file=sys.stderr)
     if args.summary_json is not None:
-        _write_json(args.summary_json, data)
+        try:
+            _write_json(args.summary_json, data)
+        except OSError as exc:
+            print(f"mobmanip-run: cannot write {args.summary_json}: {exc.strerror or exc}", file=sys.stderr)
+            state = state if state == INTERRUPTED else "fault"
+            data["reached"] = False
     for sig, handler in handlers.items():
         signal.signal(sig, handler)
     if state == INTERRUPTED:
