@@ -134,8 +134,8 @@ class RobotModel(abc.ABC):
 
         Computed from f(q): the height over a grid of the coordinates it depends on (limited
         ones over their range, unlimited ones over one turn), each extreme then refined by a
-        projected-gradient search within the limits from the best grid point (~0.1 s, cached
-        per model).
+        projected-gradient search within the limits from the 8 best grid points (~0.1 s for the
+        paper robot, cached per model).
         """
         cached = getattr(self, "_height_range_cache", None)
         if cached is None:
@@ -218,6 +218,8 @@ def _height_range(model: RobotModel, grid_points: int = 20000) -> tuple[float, f
             step *= 2.0
         return sign * min(value, float(np.min(sign * values)))
 
-    z_min = extreme(1.0, mesh[int(np.argmin(values))])
-    z_max = extreme(-1.0, mesh[int(np.argmax(values))])
+    # several starts (the best grid points): a robot with many joints has local extremes
+    starts = min(8, len(values))
+    z_min = min(extreme(1.0, mesh[i]) for i in np.argsort(values)[:starts])
+    z_max = max(extreme(-1.0, mesh[i]) for i in np.argsort(-values)[:starts])
     return float(z_min), float(z_max)
