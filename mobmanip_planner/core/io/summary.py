@@ -22,6 +22,26 @@ def control_ratio(u: np.ndarray, u_min: np.ndarray, u_max: np.ndarray) -> np.nda
     return np.array(ratio)
 
 
+def control_smoothness(u: np.ndarray, u_min: np.ndarray, u_max: np.ndarray, period_s: float,
+                       window_s: float = 0.5) -> tuple[float, float]:
+    """(largest change of a control in one period, RMS left after a ``window_s`` moving average
+    is removed), both as shares of the control's range (u_max - u_min), worst actuator.
+    ``u`` is (steps, n - k), one row per control period."""
+    u = np.asarray(u, dtype=float)
+    if len(u) < 2:
+        return 0.0, 0.0
+    span = np.asarray(u_max, dtype=float) - np.asarray(u_min, dtype=float)
+    jump = float(np.max(np.abs(np.diff(u, axis=0)) / span))
+    width = max(int(round(window_s / period_s)), 1)
+    if len(u) <= width:
+        return jump, 0.0
+    kernel = np.ones(width) / width
+    smooth = np.column_stack([np.convolve(u[:, i], kernel, mode="valid") for i in range(u.shape[1])])
+    centred = u[width // 2: width // 2 + len(smooth)]
+    ripple = float(np.max(np.sqrt(np.mean((centred - smooth) ** 2, axis=0)) / span))
+    return jump, ripple
+
+
 @dataclass
 class RunStatistics:
     """Accumulates what the summary reports, one call of :meth:`add` per control step."""
@@ -95,6 +115,8 @@ class RunSummary:
     real_time_factor: float
     max_planned_control_ratio: float = 0.0    # of (29) of the plan alone (limits kept by plan: <= 1)
     clipped_steps: int = 0                    # control periods in which the clip engaged
+    max_control_jump: float = 0.0             # largest change of a control in one period / its range
+    control_ripple_rms: float = 0.0           # RMS after a 0.5 s moving average is removed / range
     events: list = field(default_factory=list)  # (t, what the planner decided)
     bag: str | None = None
 

@@ -377,16 +377,20 @@ class Planner:
 
     #: |q_dot| of the plan (mixed units) above which it is in motion, not stalled
     STALL_SPEED = 0.05
+    #: planned end-effector error below which the last approach is left to the law (m)
+    FINAL_APPROACH_M = 0.05
 
     def _stalled(self, t_s: float, command: Command) -> bool:
         """No progress for the stall window while the plan is not already there: along a route
         the arc length must grow by ``stall_progress_m``; towards the goal the planned error
         must shrink by that much, or by a quarter of itself when that is less (near the goal
         it converges exponentially by (14), which is not a stall). A plan still in motion
-        towards the goal (an overshoot) is not stalled either."""
-        if command.planned_error_norm <= self.stop.position_tolerance_m:
-            return False
+        towards the goal (an overshoot) is not stalled either, nor is a plan within
+        ``FINAL_APPROACH_M`` of the goal off a route (the law converges there by (14); the
+        time limit ends it if not)."""
         on_route = self._path is not None and not self._path.finished
+        if not on_route and command.planned_error_norm <= self.FINAL_APPROACH_M:
+            return False
         if not on_route and float(np.linalg.norm(command.q_dot_ref)) > self.STALL_SPEED:
             self._stall_t = t_s
             return False

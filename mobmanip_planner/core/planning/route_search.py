@@ -35,16 +35,16 @@ import numpy as np
 
 from .settings import RouteSettings
 
-#: the Dubins turning radius of routes (m): small, as a differential drive may turn in place
-TURNING_RADIUS_M = 0.15
+#: the Dubins turning radius of routes (m): a differential drive could turn in place, but the
+#: end-effector leads the platform by its reach and sweeps wide in tight turns
+TURNING_RADIUS_M = 0.3
 #: spacing of the poses at which a route's validity and end-effector path are sampled (m)
 SAMPLE_SPACING_M = 0.05
 #: final poses tried around the goal (headings, evenly spaced)
 FINAL_POSE_CANDIDATES = 48
-#: OMPL planners: a fast one to find the widest margin that admits a route, then an
-#: asymptotically optimal one to shorten it (RRT-Connect's routes were 30-170 % longer;
-#: PRM* deadlocks with a Python validity checker, its roadmap thread needs the GIL)
-FEASIBILITY_PLANNER = "RRTConnect"
+#: the OMPL planner: asymptotically optimal (RRT-Connect's routes were 30-170 % longer and
+#: varied as much between runs; PRM* deadlocks with a Python validity checker, its roadmap
+#: thread needs the GIL)
 PLANNER = "BITstar"   # asymptotically optimal; RRTConnect routes were 30-170 % longer here; PRM* deadlocks with a Python validity checker
 #: the search area: the scene's bounding box grown by this (m), capped at ``MAX_AREA_SIDE_M``
 AREA_BORDER_M = 2.0
@@ -223,9 +223,11 @@ def _search_area(request: RouteRequest) -> tuple[np.ndarray, np.ndarray]:
     return centre - half, centre + half
 
 
-def _dubins_route(request: RouteRequest, radii: np.ndarray, planner: str, time_s: float) -> np.ndarray | None:
+def _dubins_route(request: RouteRequest, radii: np.ndarray, planner: str, checks: int,
+                  time_s: float) -> np.ndarray | None:
     """A Dubins route (K, 3) of the box, valid for the disc ``radii``, by OMPL's ``planner``
-    within ``time_s``, or None."""
+    within ``checks`` validity checks (so that a search does not depend on the machine's
+    load: OMPL's random numbers are seeded) and at most ``time_s``, or None."""
     finals = final_poses(request, radii)
     if not finals:
         return None
@@ -240,7 +242,10 @@ def _dubins_route(request: RouteRequest, radii: np.ndarray, planner: str, time_s
     setup = og.SimpleSetup(space)
     footprint, floor = request.footprint, request.floor
 
+    calls = [0]
+
     def valid(state) -> bool:
+        calls[0] += 1
         return box_clearance(footprint, (state.getX(), state.getY(), state.getYaw()), floor, radii) > 0
 
     setup.setStateValidityChecker(valid)
@@ -262,7 +267,9 @@ def _dubins_route(request: RouteRequest, radii: np.ndarray, planner: str, time_s
     setup.setStartState(start)
     setup.setGoal(goals)
     setup.setPlanner(getattr(og, planner)(info))
-    if not setup.solve(time_s) or not setup.haveExactSolutionPath():
+    deadline = time.perf_counter() + time_s
+    done = ob.PlannerTerminationCondition(lambda: calls[0] >= checks or time.perf_counter() > deadline)
+    if not setup.solve(done) or not setup.haveExactSolutionPath():
         return None
     setup.simplifySolution()
     path = setup.getSolutionPath()
@@ -322,18 +329,13 @@ def plan_route(request: RouteRequest) -> Route:
     required = hard + settings.footprint_margin_m
     start_clearance = box_clearance(request.footprint, request.platform_pose, request.floor, hard)
     # from outside every safety zone down to the required clearance (or what the start has)
-    levels = [1.0, 2 / 3, 1 / 3, 0.0]
-    radii_of = [required + level * np.maximum(zones - required, 0.0) for level in levels]
+    radii_of = [required + level * np.maximum(zones - required, 0.0) for level in (1.0, 0.5, 0.0)]
     if 0.0 < start_clearance < settings.footprint_margin_m:
         radii_of.append(hard + 0.8 * start_clearance)
-    feasibility_s = max(0.05, 0.2 * settings.planning_time_s / len(radii_of))
     for radii in radii_of:
-        path = _dubins_route(request, radii, FEASIBILITY_PLANNER, feasibility_s)
+        path = _dubins_route(request, radii, PLANNER, settings.planning_checks, settings.planning_time_s)
         if path is None:
             continue
-        better = _dubins_route(request, radii, PLANNER, settings.planning_time_s)
-        if better is not None and path_length_m(better) < path_length_m(path):
-            path = better
         margin = float(np.min(radii - hard)) if len(hard) else math.inf
         return Route("route", platform_path=path, end_effector_path=end_effector_path(request, path),
                      margin_m=margin, search_s=time.perf_counter() - started)
@@ -362,7 +364,8 @@ def request_for(footprint: Footprint, q, end_effector, goal, obstacles, safety_z
         if below < safety_zone_m:                               # its safety zone reaches the platform
             floor.append(Disc(center[0], center[1], 0.0))
             zones.append(math.sqrt(safety_zone_m**2 - max(below, 0.0) ** 2))
-    return RouteRequest(platform_pose=(float(q[0]), float(q[1]), float(q[2])),
+    heading = math.remainder(float(q[2]), 2 * math.pi)          # OMPL's SE(2) yaw is in [-pi, pi]
+    return RouteRequest(platform_pose=(float(q[0]), float(q[1]), heading),
                         end_effector=tuple(float(v) for v in end_effector), goal=tuple(float(v) for v in goal),
                         floor=tuple(floor), floor_zone_m=tuple(zones), arm=tuple(arm), footprint=footprint,
                         settings=settings, allow_direct=allow_direct)

@@ -42,13 +42,14 @@ class RouteSettings:
     enabled: bool = True
     footprint_margin_m: float = 0.10       # clearance of the platform's box to floor obstacles
     arm_clearance_m: float = 0.10          # end-effector path above/beside arm-level obstacles
-    planning_time_s: float = 0.5           # OMPL's time budget for one route
+    planning_checks: int = 5000            # OMPL's budget for one margin, in validity checks (up to 4 margins)
+    planning_time_s: float = 2.0           # ... and its time cap
     max_routes: int = 3                    # re-plans after a stall before `stuck`
     stall_window_s: float = 2.0            # no progress for this long is a stall
     stall_progress_m: float = 0.02
     kick_accel: float = 0.5                # random acceleration kick (SI units), first remedy
     kick_duration_s: float = 0.5
     max_path_speed_m_s: float = 0.8        # ceiling of the route's speed (time law from the limits below it)
-    path_accel_m_s2: float = 0.4           # ceiling of its acceleration
+    path_accel_m_s2: float = 0.8           # ceiling of its acceleration
     control_headroom: float = 0.85         # the route slows down when planned controls pass this share of a limit
     seed: int = 0

@@ -60,6 +60,30 @@ class PathTarget:
         self.jerk = float(jerk_m_s3) if jerk_m_s3 is not None else 10.0 * self.max_accel
         self.s = self.s_dot = self.s_ddot = 0.0
         self.finished = self.length_m < 1e-6
+        self._grid, self._speed_limit = self._speed_profile()
+
+    #: spacing of the speed profile's samples along the path (m)
+    PROFILE_SPACING_M = 0.02
+
+    def _speed_profile(self) -> tuple[np.ndarray, np.ndarray]:
+        """The largest speed along the path at which the target's acceleration stays within
+        ``max_accel``: |P''| s_dot^2 <= max_accel on curves (a preview, so the route slows
+        before a turn, not in it), and a backward pass so that each speed can be braked to the
+        next at half ``max_accel`` (the time-optimal profile of a point on a curve)."""
+        grid = np.linspace(0.0, self.length_m, max(int(self.length_m / self.PROFILE_SPACING_M), 1) + 1)
+        curvature = np.linalg.norm(self._d2(grid), axis=1)
+        limit = np.minimum(self.max_speed, np.sqrt(self.max_accel / np.maximum(curvature, 1e-9)))
+        brake = 0.5 * self.max_accel
+        for i in range(len(grid) - 2, -1, -1):
+            limit[i] = min(limit[i], math.sqrt(limit[i + 1] ** 2 + 2 * brake * (grid[i + 1] - grid[i])))
+        for i in range(1, len(grid)):
+            limit[i] = min(limit[i], math.sqrt(limit[i - 1] ** 2 + 2 * brake * (grid[i] - grid[i - 1])) + 1e-3)
+        return grid, limit
+
+    def speed_limit(self, s: float) -> float:
+        """The profile's speed at s, the least over the next 0.3 m (the filter's lag)."""
+        window = (self._grid >= s) & (self._grid <= s + 0.3)
+        return float(np.min(self._speed_limit[window])) if window.any() else 0.0
 
     def at(self, s: float):
         """P, dP/ds, d2P/ds2 at arc length s (clamped to the path)."""
@@ -98,7 +122,7 @@ class PathTarget:
             return self.target()
         h = period_s
         remaining = self.length_m - self.s
-        wanted = min(max(speed_cap_m_s, 0.0), self.max_speed, self._stopping_speed(remaining))
+        wanted = min(max(speed_cap_m_s, 0.0), self.speed_limit(self.s), self._stopping_speed(remaining))
         accel_wanted = float(np.clip((wanted - self.s_dot) / self.SPEED_RESPONSE_S, -self.max_accel, self.max_accel))
         step = self.jerk * h
         self.s_ddot += float(np.clip(accel_wanted - self.s_ddot, -step, step))
