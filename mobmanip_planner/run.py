@@ -59,6 +59,23 @@ def robot_description(scenario, model) -> str | None:
     return text if isinstance(text, str) and text else None
 
 
+def urdf_root_link(urdf: str | None, default: str = "base_link") -> str:
+    """The root link of a URDF (the link no joint has as child): the frame ``/tf`` places in
+    ``world`` (``base_link`` for the paper robot, ``base_footprint`` for TIAGo)."""
+    if not urdf:
+        return default
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.fromstring(urdf)
+    except ET.ParseError:
+        return default
+    links = [link.get("name") for link in root.findall("link")]
+    children = {child.get("link") for child in root.findall("joint/child")}
+    roots = [name for name in links if name and name not in children]
+    return roots[0] if len(roots) == 1 else default
+
+
 def law_for(scenario):
     """The compiled law of the scenario's robot (the paper robot's is built once per process)."""
     from .core.assemble import paper_robot_law
@@ -79,6 +96,9 @@ def base_transform(q) -> tuple[tuple[float, float, float], tuple[float, float, f
 
 class BagObserver:
     """Records a run on the contract's topics (message stamps in simulated time).
+
+    ``/tf`` holds ``world`` -> the URDF's root link (``base_link`` for the paper robot) at the
+    measured base pose of every control step.
 
     ``prepare`` writes what is known before the run (``/robot_description``, ``/goal``,
     ``/obstacles``); ``step`` the state, reference, commands and ``/tf`` of every control
@@ -105,6 +125,7 @@ class BagObserver:
         urdf = robot_description(scenario, model)
         if urdf:
             self.recorder.string("/robot_description", 0.0, urdf)
+        self.base_frame = urdf_root_link(urdf)
         self.recorder.point("/goal", 0.0, scenario.goal, frame_id=self.frame)
         self.recorder.markers("/obstacles", 0.0, obstacle_markers(scenario.obstacles, scenario.safety_zone,
                                                                   frame_id=self.frame))
@@ -119,7 +140,7 @@ class BagObserver:
         rec, t = self.recorder, command.t_s
         rec.joint_state("/joint_states", t, self.names, q, q_dot)
         xyz, quat = base_transform(q)
-        rec.tf("/tf", t, [(self.frame, "base_link", xyz, quat)])
+        rec.tf("/tf", t, [(self.frame, self.base_frame, xyz, quat)])
         rec.joint_state("/planner/reference", t, self.names, command.q_ref, command.q_dot_ref,
                         np.concatenate([self._effort_pad, command.u]))
         rec.float64_array("/effort_controller/commands", t, command.u)

@@ -147,3 +147,11 @@ def test_a_signal_during_a_run_closes_the_mcap_and_writes_an_interrupted_summary
     data, lost = read_run_report(bag)
     assert lost == "" and data["/planner/status"][-1][1].message == "interrupted"
     assert data["/joint_states"][-1][0] == pytest.approx(summary["final_time"])
+
+
+def test_the_tf_child_is_the_urdf_root_link():
+    from mobmanip_planner.core.model.robots import robot_model, robot_urdf
+
+    assert run.urdf_root_link(robot_urdf(robot_model("paper"))) == "base_link"
+    assert run.urdf_root_link(robot_urdf(robot_model("tiago"))) == "base_footprint"
+    assert run.urdf_root_link(None) == run.urdf_root_link("<not xml") == "base_link"
