@@ -300,7 +300,7 @@ PLANT_SECTION_KEYS: dict[str, str] = {"step_s": "plant_step_s", "disturbance": "
 SECTION_RANGES: dict[str, tuple[float, float]] = {
     "position_tolerance_m": (1e-6, 1.0), "speed_tolerance": (1e-6, 10.0), "tracking_tolerance_m": (1e-6, 1.0),
     "dwell_s": (0.0, 60.0), "kp": (0.0, 1e5), "kd": (0.0, 1e4), "planning_time_s": (1e-3, 60.0),
-    "max_routes": (0, 100), "control_headroom": (0.05, 1.0), "max_path_speed_m_s": (1e-3, 10.0),
+    "max_routes": (0, 100), "planning_checks": (1, 10_000_000), "control_headroom": (0.05, 1.0), "max_path_speed_m_s": (1e-3, 10.0),
     "path_accel_m_s2": (1e-3, 10.0), "seed": (0, 2**32 - 1),
 }
 
@@ -598,7 +598,7 @@ def parse_scenario(data, source: str = "<memory>") -> Scenario:
         raise ScenarioError(f"{source}: safety_zone = {safety_zone:g} m and delta = {delta:g} m must not exceed "
                             f"{MAX_SAFETY_ZONE_M:g} m and {MAX_DELTA_M:g} m")
     for i, o in enumerate(obstacles):
-        size = o.radius if o.type != "revolution" else max(r for _, r in o.profile)
+        size = obstacle_from_spec(o).characteristic_radius_m     # the shape's radius (largest of a profile)
         if safety_zone <= size + delta:
             raise ScenarioError(f"{source}: safety_zone {safety_zone} m does not exceed the size of obstacles[{i}] "
                                 f"({size} m) plus delta: the zone must surround the obstacle")
