@@ -171,3 +171,18 @@ def test_msg_docs_name_every_key_and_every_section_field():
     names |= {f.name for cls in SECTIONS.values() for f in dataclasses.fields(cls)}
     missing = sorted(n for n in names if f"`{n}`" not in text)
     assert not missing, f"msg_docs/scenario.md does not document {missing}"
+
+
+def test_msg_docs_give_each_section_fields_default():
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "msg_docs" / "scenario.md").read_text()
+    for cls in SECTIONS.values():
+        for f in dataclasses.fields(cls):
+            match = re.search(rf"^\| `{f.name}` \| ([^|]+) \|", text, re.M)
+            assert match, f"no table row for {cls.__name__}.{f.name}"
+            written = match.group(1).strip()
+            value = {"true": True, "false": False}.get(written, None)
+            value = value if value is not None else float(written)
+            assert value == f.default, f"{cls.__name__}.{f.name}: the docs say {written}, the class {f.default}"
