@@ -108,7 +108,8 @@ def test_request_for_sees_floor_obstacles_and_zones_that_reach_the_platform(law)
     q = np.array(scene.start_q)
     req = request_for(Footprint.of(law.model), q, law.kinematics(q)[0], scene.goal, scene.obstacles,
                       scene.safety_zone, RouteSettings())
-    # four cylinders touch the platform; sphere 1 (z 0.7) has a zone reaching below its top (0.3): 5 floor items
-    assert len(req.floor) == 5 and len(req.arm) == 2
-    sphere_zone = req.floor_zone_m[-1]
-    assert sphere_zone == pytest.approx(math.sqrt(0.5**2 - 0.4**2))
+    # four cylinders touch the platform; the two spheres are passed by the arm, and the platform
+    # keeps the arm's column from under them: 6 floor items, the spheres' with their whole zone
+    assert len(req.floor) == 6 and len(req.arm) == 2
+    assert [d.radius_m for d in req.floor] == [0.25] * 6
+    assert req.floor_zone_m == (0.5,) * 6

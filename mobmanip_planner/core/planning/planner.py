@@ -104,6 +104,7 @@ class Planner:
         rows = np.flatnonzero(np.any(self.model.input_matrix() != 0, axis=1))
         self._actuated_rows = rows
         self.events: list[tuple[float, str]] = []     # what the planner decided, for reports
+        self.divergences = 0                          # plans restarted from the measured state
         self._state, self._reason, self._goal = State.IDLE, "", None
         self._q_ref = self._q_dot_ref = None
         self._clear_motion(0.0)
@@ -314,7 +315,9 @@ class Planner:
             self._speed_cap = min(self._speed_cap + s.path_accel_m_s2 * self.period_s, s.max_path_speed_m_s)
 
     def _check_divergence(self, t_s: float, q_meas, q_dot_meas) -> None:
-        """Honest tracking: when the robot does not follow the plan, plan from where it is."""
+        """Honest tracking: when the robot does not follow the plan, the plan restarts from
+        where the robot is (the route, if any, is kept: its target waits for the robot, see
+        :meth:`_lag_factor`). Progress is judged by the stall detector, never by the plan alone."""
         track = self.tracking
         ee_error = float(np.linalg.norm(self.law.kinematics(q_meas)[0] - self._planned_end_effector()))
         base_error = float(np.hypot(*(q_meas[:2] - self._q_ref[:2])))
@@ -322,16 +325,14 @@ class Planner:
         if ee_error <= track.replan_end_effector_m and base_error <= track.replan_base_m \
                 and heading_error <= track.replan_heading_rad:
             return
-        what = (f"measured state left the plan (end-effector {ee_error:.3f} m, base {base_error:.3f} m, "
-                f"heading {heading_error:.3f} rad)")
-        if self._replans >= self.route_settings.max_routes:
-            self.reset(q_meas, q_dot_meas)
-            self._stuck(f"{what} after {self._replans} re-plans")
-            return
-        self._replans += 1
-        self.events.append((t_s, f"{what}: re-planned from the measured state"))
+        self.divergences += 1
+        if self.divergences <= self.DIVERGENCE_EVENTS:
+            self.events.append((t_s, f"measured state left the plan (end-effector {ee_error:.3f} m, base "
+                                     f"{base_error:.3f} m, heading {heading_error:.3f} rad): planning from the "
+                                     "measured state"))
         self.reset(q_meas, q_dot_meas)
-        self._request_route(t_s, allow_direct=True)
+        if self._path is None and not self._route_pending:
+            self._follow_direct()
 
     def _controls(self, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas, control_map):
         """(29) of the planned motion plus the PD feedback: (u, u of the plan alone, u before clipping)."""
@@ -375,6 +376,8 @@ class Planner:
         elif self.route_worker is not None and not self._route_pending and self._stalled(t_s, command):
             self._escape(t_s, command)
 
+    #: divergences reported as events (all are counted in ``divergences``)
+    DIVERGENCE_EVENTS = 5
     #: |q_dot| of the plan (mixed units) above which it is in motion, not stalled
     STALL_SPEED = 0.05
     #: planned end-effector error below which the last approach is left to the law (m)

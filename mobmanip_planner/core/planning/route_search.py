@@ -348,36 +348,25 @@ def plan_route(request: RouteRequest) -> Route:
 def request_for(footprint: Footprint, q, end_effector, goal, obstacles, safety_zone_m: float,
                 settings: RouteSettings, allow_direct: bool = True) -> RouteRequest:
     """The route request of a robot at configuration ``q`` (x, y, heading first) among
-    ``obstacles`` (each with ``floor_footprint(platform_top_m) -> (x, y, radius) | None`` and a
-    ``center``)."""
+    ``obstacles`` (shapes or scenario obstacles: ``floor_footprint(platform_top_m)``,
+    ``reference_point``, ``characteristic_radius_m``)."""
     floor, zones, arm = [], [], []
     top = footprint.platform_top_m
     for obstacle in obstacles:
-        disc = _floor_footprint(obstacle, top)
+        obstacle = getattr(obstacle, "shape", obstacle)        # a scenario's obstacle -> its shape
+        disc = obstacle.floor_footprint(top)
         if disc is not None:                                    # the platform can touch it
             floor.append(Disc(*(float(v) for v in disc)))
             zones.append(max(safety_zone_m, float(disc[2])))
             continue
-        center = tuple(float(v) for v in obstacle.center)
+        center = tuple(float(v) for v in obstacle.reference_point)
         arm.append(ArmObstacle(center, float(safety_zone_m)))
-        below = center[2] - top
-        if below < safety_zone_m:                               # its safety zone reaches the platform
-            floor.append(Disc(center[0], center[1], 0.0))
-            zones.append(math.sqrt(safety_zone_m**2 - max(below, 0.0) ** 2))
+        # above the platform: the arm's column rises from the platform's top through the arm's
+        # heights, so the platform keeps the column out from under it (its zone, if it can)
+        floor.append(Disc(center[0], center[1], float(obstacle.characteristic_radius_m)))
+        zones.append(float(safety_zone_m))
     heading = math.remainder(float(q[2]), 2 * math.pi)          # OMPL's SE(2) yaw is in [-pi, pi]
     return RouteRequest(platform_pose=(float(q[0]), float(q[1]), heading),
                         end_effector=tuple(float(v) for v in end_effector), goal=tuple(float(v) for v in goal),
                         floor=tuple(floor), floor_zone_m=tuple(zones), arm=tuple(arm), footprint=footprint,
                         settings=settings, allow_direct=allow_direct)
-
-
-def _floor_footprint(obstacle, platform_top_m: float):
-    if hasattr(obstacle, "floor_footprint"):
-        return obstacle.floor_footprint(platform_top_m)
-    cx, cy, cz = obstacle.center              # a scenario's ObstacleSpec
-    if obstacle.type == "revolution":
-        bottom, radius = cz, max(r for _, r in obstacle.profile)
-    else:
-        bottom = cz - (obstacle.radius if obstacle.type == "sphere" else obstacle.height / 2)
-        radius = obstacle.radius
-    return (cx, cy, radius) if bottom <= platform_top_m else None
