@@ -18,8 +18,7 @@ yourdfpy = pytest.importorskip("yourdfpy")
 from mobmanip_planner.core.model.robots import home_configuration, robot_model, robot_urdf  # noqa: E402
 
 TIAGO_JOINTS = ("base_x", "base_y", "base_theta", "wheel_right_joint", "wheel_left_joint", "torso_lift_joint",
-                "arm_1_joint", "arm_2_joint", "arm_3_joint", "arm_4_joint", "arm_5_joint", "arm_6_joint",
-                "arm_7_joint")
+                "arm_1_joint", "arm_2_joint", "arm_3_joint", "arm_4_joint")
 
 
 @pytest.fixture
@@ -79,21 +78,32 @@ def test_tiago_platform_and_limits_come_from_the_urdf(tiago, urdf):
             assert (tiago.q_min[i], tiago.q_max[i]) == pytest.approx((joint.limit.lower, joint.limit.upper))
 
 
+def configuration(tiago, q):
+    """yourdfpy's cfg: the planned joints of q and the held ones (wrist, head) at their values."""
+    return {**tiago.held_joint_positions(), **dict(zip(TIAGO_JOINTS[3:], q[3:]))}
+
+
+def test_tiago_holds_the_wrist_and_the_head(tiago):
+    assert tiago.held_joint_positions() == {"head_1_joint": 0.0, "head_2_joint": 0.0, "arm_5_joint": -1.57,
+                                            "arm_6_joint": 1.0, "arm_7_joint": 0.0}
+
+
 def test_tiago_forward_kinematics_equal_yourdfpy(tiago, urdf, rng):
-    """f(q) (adam, CasADi) equals yourdfpy's world -> arm_tool_link at 100 random configurations,
-    and every collision sphere centre sits where yourdfpy puts its link."""
+    """f(q) (adam, CasADi, the wrist baked in at its held values) equals yourdfpy's world ->
+    arm_tool_link (original URDF, wrist joints set) at 100 random configurations, and every
+    collision sphere centre sits where yourdfpy puts its link."""
     q_sym = ca.SX.sym("q", tiago.n)
     fn = ca.Function("f", [q_sym], [tiago.end_effector(q_sym), tiago.collision_geometry(q_sym).points])
     spheres = tiago.robot_file.spheres
     worst = 0.0
     for _ in range(100):
         q = random_q(rng, tiago)
-        urdf.update_cfg(dict(zip(TIAGO_JOINTS[3:], q[3:])))
+        urdf.update_cfg(configuration(tiago, q))
         X = planar(q)
         f, points = (np.array(v) for v in fn(q))
         worst = max(worst, float(np.max(np.abs((X @ urdf.get_transform("arm_tool_link", "base_footprint"))[:3, 3]
                                                 - f.ravel()))))
-        for k in (0, len(spheres) // 2, len(spheres) - 1):
+        for k in range(0, len(spheres), 7):
             T = X @ urdf.get_transform(spheres[k].link, "base_footprint")
             worst = max(worst, float(np.max(np.abs(T[:3, :3] @ spheres[k].center + T[:3, 3] - points[k]))))
     assert worst < 1e-9, f"max |yourdfpy - model| = {worst:.3e} m"
@@ -111,7 +121,7 @@ def test_tiago_dynamics_8_equal_mujoco(tiago):
     """M(q) and C q_dot + G of TIAGo's URDF path equal MuJoCo's for the same URDF (50 states)."""
     from mobmanip_planner.bench_robots import dynamics_against_mujoco
 
-    result = dynamics_against_mujoco(tiago, robot_urdf(tiago), tiago.robot_file.gravity_m_s2, states=50)
+    result = dynamics_against_mujoco(tiago, tiago.dynamics_urdf_text, tiago.robot_file.gravity_m_s2, states=50)
     assert result["mass_matrix"] <= 1e-6 and result["bias"] <= 1e-6, result
 
 
@@ -137,7 +147,7 @@ def _run(tiago_law, path, case):
 def _check_run(scenario, summary, states, urdf, model):
     assert summary.reached, summary
     q_final = states[-1][0]
-    urdf.update_cfg(dict(zip(TIAGO_JOINTS[3:], q_final[3:])))
+    urdf.update_cfg(configuration(model, q_final))
     p_final = (planar(q_final) @ urdf.get_transform("arm_tool_link", "base_footprint"))[:3, 3]
     assert np.linalg.norm(p_final - np.array(scenario.goal)) <= 5e-3
     lateral = max(abs(-qd[0] * np.sin(q[2]) + qd[1] * np.cos(q[2])) for q, qd in states)

@@ -7,38 +7,37 @@ end_effector_link: arm_tool_link          # the contract's end-effector for TIAG
 # wheel radius (0.0985 m, the wheel links' collision cylinders) and half-track (0.2022 m, the
 # wheel joints' origins) are read from the URDF
 wheels: {right: wheel_right_joint, left: wheel_left_joint}
-# the joints the planner moves, after the wheels; the head joints stay at 0
-joints: [torso_lift_joint, arm_1_joint, arm_2_joint, arm_3_joint, arm_4_joint, arm_5_joint,
-         arm_6_joint, arm_7_joint]
-# J^R of (11): base_x, base_y, base_theta and these three. Of the 56 triples, this one has the
+# the joints the planner moves, after the wheels: the torso lift and the four joints that place
+# the wrist. The task is the tool point's position (m = 3); the wrist (arm_5..7) moves it by a few
+# centimetres only, has the smallest efforts (3 and 6.6 N m) and is held (held_joints). With the
+# wrist planned, its directions were governed by the posture term alone, and in a hand-written
+# scene it ran to its limits within a second once the control limits bound (measured state 5 cm
+# off the plan); the head stays at 0.
+joints: [torso_lift_joint, arm_1_joint, arm_2_joint, arm_3_joint, arm_4_joint]
+held_joints: {arm_5_joint: -1.57, arm_6_joint: 1.0, arm_7_joint: 0.0}
+# J^R of (11): base_x, base_y, base_theta and these three. Of the triples, this one has the
 # largest smallest |det| of the position-Jacobian block over 300 random arm postures (6e-4;
 # torso + shoulder yaw + shoulder pitch move the tool point along independent directions).
 task_joints: [torso_lift_joint, arm_1_joint, arm_2_joint]
 gravity_m_s2: 9.81
-# control limits: the URDF's efforts (wheels 6 N m, torso 2000 N, arm 39/39/17.86/17.86/3/6.6/6.6 N m)
-# home: PAL's "home" (tucked) posture, torso half up, but arm_6 at 1.0 instead of 1.37 (0.04 rad
-# from its limit there)
-home: {torso_lift_joint: 0.15, arm_1_joint: 0.2, arm_2_joint: -1.34, arm_3_joint: -0.2,
-       arm_4_joint: 1.94, arm_5_joint: -1.57, arm_6_joint: 1.0, arm_7_joint: 0.0}
-# The index's manipulability sqrt(det(J J^T)) over the positioning joints; the wrist (arm_5..7)
-# moves the tool point by a few centimetres only and is held by the posture term (see
-# UrdfRobot.manipulability).
-manipulability_joints: [torso_lift_joint, arm_1_joint, arm_2_joint, arm_3_joint, arm_4_joint]
-# Posture term of (10): weight/2 (s - nominal)^2, nominal = the home posture. The manipulability
-# depends neither on the torso height nor on arm_1 (a turn of the whole arm about a vertical
-# axis): without this term the index has no strict minimum and [E^I_q; A] of (26) is singular.
-# Weights: 0.01 per rad^2 as the paper robot's arm_yaw_weight for the shoulder and elbow; 1.0 for
-# the torso (per m^2; with 0.01 the torso took the height and overran its 0.35 m limit by 0.15 m)
-# and the wrist (held near home).
+# control limits: the URDF's efforts (wheels 6 N m, torso 2000 N, arm 39/39/17.86/17.86 N m)
+# home: PAL's "home" (tucked) posture, torso half up; the wrist held at PAL's home but for arm_6
+# at 1.0 instead of 1.37 (0.04 rad from its limit there)
+home: {torso_lift_joint: 0.15, arm_1_joint: 0.2, arm_2_joint: -1.34, arm_3_joint: -0.2, arm_4_joint: 1.94}
+# Posture term of (10): weight/2 (s - nominal)^2 about a "ready" posture, arm stretched forward
+# (arm_1 = 1.57 turns the arm to the front). The manipulability sqrt(det(J J^T)) depends neither
+# on the torso height nor on arm_1 (a turn of the whole arm about a vertical axis): without this
+# term the index has no strict minimum and [E^I_q; A] of (26) is singular at the goal. Measured
+# reasons for the weights: torso 1.0 per m^2 (with 0.01 the torso took the height and overran its
+# 0.35 m limit by 0.15 m); arm_1 0.1 (with 0.01 about the home posture, a goal 1 m high ended
+# with the tool point above the axle, where the platform can circle the goal with the arm fixed:
+# the robot kept driving round it); 0.01 for the elbow joints, as the paper robot's arm yaw.
 posture:
   torso_lift_joint: {weight: 1.0, nominal: 0.15}
-  arm_1_joint: {weight: 0.01, nominal: 0.2}
-  arm_2_joint: {weight: 0.01, nominal: -1.34}
-  arm_3_joint: {weight: 0.01, nominal: -0.2}
-  arm_4_joint: {weight: 0.01, nominal: 1.94}
-  arm_5_joint: {weight: 1.0, nominal: -1.57}
-  arm_6_joint: {weight: 1.0, nominal: 1.0}
-  arm_7_joint: {weight: 1.0, nominal: 0.0}
+  arm_1_joint: {weight: 0.1, nominal: 1.57}
+  arm_2_joint: {weight: 0.01, nominal: 0.0}
+  arm_3_joint: {weight: 0.01, nominal: 0.0}
+  arm_4_joint: {weight: 0.01, nominal: 1.0}
 # Joint limits: the index's penalty (weight 5, margin 0.1) once more with this weight (105 in
 # all): with 5 alone the manipulability pulled arm_2 0.033 rad past its limit.
 joint_limit_penalty: {weight: 100.0, margin: 0.1}

@@ -9,8 +9,9 @@ collision spheres.
 
 Coordinates: q = (x, y, theta, phi_right, phi_left, s_1 ... s_p), the planar pose of the URDF's
 root link in ``world`` (base_x, base_y, base_theta), the wheel angles, then the planned joints in
-the robot file's order, under their URDF names. Every other non-fixed joint of the URDF is held at
-0 (adam treats joints it is not given as fixed).
+the robot file's order, under their URDF names. Every other non-fixed joint of the URDF is held:
+at its ``held_joints`` value (baked into the URDF the model computes with, ``hold_joints``), else
+at 0 (adam treats joints it is not given as fixed); ``held_joint_positions()`` lists them.
 
 The platform is the (2,0) platform of the paper (Sec. 2) in Pfaffian form: with wheel radius r
 and half-track a taken from the URDF (the wheel links' collision cylinders and the wheel joints'
@@ -51,7 +52,7 @@ from .robot_model import CollisionGeometry, RobotModel
 #: keys a robot file may have (anything else is an error)
 ROBOT_FILE_KEYS = {"name", "description", "urdf", "end_effector_link", "wheels", "joints", "task_joints",
                    "control_limits", "actuator_signs", "gravity_m_s2", "posture", "home", "collision",
-                   "platform", "manipulability_joints", "joint_limit_penalty"}
+                   "platform", "manipulability_joints", "joint_limit_penalty", "held_joints"}
 
 
 @dataclass(frozen=True)
@@ -84,6 +85,7 @@ class RobotFile:
     platform: dict = field(default_factory=dict)
     manipulability_joints: tuple[str, ...] = ()
     joint_limit_penalty: dict = field(default_factory=dict)
+    held_joints: dict = field(default_factory=dict)
 
     @classmethod
     def load(cls, path: str | Path) -> "RobotFile":
@@ -130,7 +132,8 @@ class RobotFile:
                    home=dict(data.get("home") or {}), spheres=tuple(spheres),
                    platform=dict(data.get("platform") or {}),
                    manipulability_joints=tuple(data.get("manipulability_joints") or joints),
-                   joint_limit_penalty=dict(data.get("joint_limit_penalty") or {}))
+                   joint_limit_penalty=dict(data.get("joint_limit_penalty") or {}),
+                   held_joints={str(k): float(v) for k, v in (data.get("held_joints") or {}).items()})
 
 
 @dataclass(frozen=True)
@@ -177,6 +180,57 @@ def cylinder_radius(urdf_text: str, link: str) -> float | None:
                 if shape is not None:
                     return float(shape.get("radius"))
     return None
+
+
+def _rpy(R: np.ndarray) -> tuple[float, float, float]:
+    """URDF roll, pitch, yaw of a rotation matrix (R = Rz(yaw) Ry(pitch) Rx(roll))."""
+    pitch = float(np.arcsin(np.clip(-R[2, 0], -1.0, 1.0)))
+    if abs(R[2, 0]) < 1 - 1e-12:
+        return float(np.arctan2(R[2, 1], R[2, 2])), pitch, float(np.arctan2(R[1, 0], R[0, 0]))
+    return float(np.arctan2(-R[1, 2], R[1, 1])), pitch, 0.0
+
+
+def _axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    a = axis / np.linalg.norm(axis)
+    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+def hold_joints(urdf_text: str, held: dict[str, float]) -> str:
+    """The URDF with each joint of ``held`` made fixed at that value (its motion baked into the
+    joint origin), so that adam, which holds the joints it is not given at 0, holds them there."""
+    if not held:
+        return urdf_text
+    from ...description.mujoco_model import _floats, _rpy_matrix
+
+    root = ET.fromstring(urdf_text)
+    found = set()
+    for joint in root.findall("joint"):
+        name = joint.get("name")
+        if name not in held:
+            continue
+        found.add(name)
+        origin = joint.find("origin")
+        if origin is None:
+            origin = ET.SubElement(joint, "origin")
+        xyz = _floats(origin.get("xyz"), (0, 0, 0))
+        R = _rpy_matrix(_floats(origin.get("rpy"), (0, 0, 0)))
+        axis_el = joint.find("axis")
+        axis = _floats(axis_el.get("xyz") if axis_el is not None else None, (1, 0, 0))
+        value = held[name]
+        if joint.get("type") == "prismatic":
+            xyz = xyz + R @ (axis / np.linalg.norm(axis) * value)
+        elif joint.get("type") in ("revolute", "continuous"):
+            R = R @ _axis_rotation(axis, value)
+        else:
+            raise InputError(f"held_joints: '{name}' is a {joint.get('type')} joint")
+        origin.set("xyz", " ".join(repr(float(v)) for v in xyz))
+        origin.set("rpy", " ".join(repr(v) for v in _rpy(R)))
+        joint.set("type", "fixed")
+    missing = set(held) - found
+    if missing:
+        raise InputError(f"held_joints: no joint(s) {sorted(missing)} in the URDF")
+    return ET.tostring(root, encoding="unicode")
 
 
 def urdf_for_adam(urdf_text: str) -> str:
@@ -242,7 +296,6 @@ class UrdfRobot(RobotModel):
         except OSError as error:
             raise InputError(f"robot file {rf.path}: urdf {rf.urdf_path} cannot be read ({error.strerror})") from error
         joints = parse_urdf_joints(self.urdf_text)
-        self.urdf_joints = joints
         moved = (rf.wheel_right, rf.wheel_left, *rf.joints)
         for name in moved:
             if name not in joints or joints[name].kind == "fixed":
@@ -271,13 +324,28 @@ class UrdfRobot(RobotModel):
         self._signs = np.array([float(rf.actuator_signs.get(name, 1.0)) for name in moved])
 
         gravity = np.array([0.0, 0.0, -rf.gravity_m_s2, 0.0, 0.0, 0.0])
-        self.kindyn = KinDynComputations(urdf_for_adam(self.urdf_text), list(moved), gravity=gravity)
+        for name in rf.held_joints:
+            if name in moved:
+                raise InputError(f"robot file {rf.path}: held_joints.{name} is also moved by the planner")
+        #: the URDF the model computes with: held joints fixed at their values (MuJoCo reads it too)
+        self.dynamics_urdf_text = hold_joints(self.urdf_text, rf.held_joints)
+        self.urdf_joints = parse_urdf_joints(self.dynamics_urdf_text)
+        self.kindyn = KinDynComputations(urdf_for_adam(self.dynamics_urdf_text), list(moved), gravity=gravity)
         _fix_prismatic_motion_subspace(self.kindyn)
         self._fk_cache: dict[str, ca.Function] = {}
         self._mass_matrix_fn = self.kindyn.mass_matrix_fun()
         self._com_fn = self.kindyn.CoM_position_fun()
         self.total_mass_kg = float(self.kindyn.rbdalgos.model.get_total_mass())
         self._init_platform()
+
+    def held_joint_positions(self) -> dict[str, float]:
+        """Every other movable URDF joint and the value the model holds it at (``held_joints``,
+        else 0): for ``/joint_states``, so that robot_state_publisher and RViz place all links."""
+        held = {}
+        for name, joint in parse_urdf_joints(self.urdf_text).items():
+            if joint.kind != "fixed" and name not in self.joint_names:
+                held[name] = float(self.robot_file.held_joints.get(name, 0.0))
+        return held
 
     # --- helpers ------------------------------------------------------------------------
     def _fk(self, link: str) -> ca.Function:
@@ -478,12 +546,17 @@ class UrdfRobot(RobotModel):
         return float(max((c[2] + r for c, r in self._platform_spheres()), default=0.0))
 
     def nominal_reach_m(self):
-        """Horizontal distance from the platform centre to the end-effector at the home posture."""
+        """Horizontal distance from the platform centre to the end-effector in the posture term's
+        nominal posture (the home posture for joints without one)."""
         if "nominal_reach_m" in self.robot_file.platform:
             return float(self.robot_file.platform["nominal_reach_m"])
         from .robots import home_configuration
 
-        p = np.array(ca.evalf(self.end_effector_relative(ca.SX(home_configuration(self))))).ravel()
+        q = home_configuration(self)
+        for name, spec in self.robot_file.posture.items():
+            if not np.isscalar(spec) and "nominal" in spec:
+                q[self.joint_names.index(name)] = float(spec["nominal"])
+        p = np.array(ca.evalf(self.end_effector_relative(ca.SX(q)))).ravel()
         return float(np.hypot(p[0], p[1]))
 
     # --- dynamics (8) ------------------------------------------------------------------
