@@ -42,6 +42,8 @@ TURNING_RADIUS_M = 0.3
 SAMPLE_SPACING_M = 0.05
 #: final poses tried around the goal (headings, evenly spaced)
 FINAL_POSE_CANDIDATES = 48
+#: how far a final pose should keep outside the safety zones, where it can (m)
+FINAL_ZONE_MARGIN_M = 0.1
 #: the OMPL planner: asymptotically optimal (RRT-Connect's routes were 30-170 % longer and
 #: varied as much between runs; PRM* deadlocks with a Python validity checker, its roadmap
 #: thread needs the GIL)
@@ -145,21 +147,23 @@ def segment_clearance(a, b, center, radius_m: float) -> float:
 
 def final_poses(request: RouteRequest, radii: np.ndarray) -> list[tuple[float, float, float]]:
     """Platform poses from which the arm reaches the goal (the goal ``reach`` ahead), valid
-    for the disc ``radii``, best first: outside the safety zones, then the heading closest to
-    the straight way from the platform to the goal."""
+    for the disc ``radii``, best first: clear of the safety zones by ``FINAL_ZONE_MARGIN_M``
+    (the law settles the platform a few centimetres from where the route leaves it), then
+    outside them, then the heading closest to the straight way from the platform to the goal."""
     gx, gy, _ = request.goal
     px, py, _ = request.platform_pose
     straight = math.atan2(gy - py, gx - px)
     reach = request.footprint.reach_m
+    zones = np.array(request.floor_zone_m)
     candidates = []
     for heading in np.linspace(-math.pi, math.pi, FINAL_POSE_CANDIDATES, endpoint=False) + straight:
-        pose = (gx - reach * math.cos(heading), gy - reach * math.sin(heading), float(heading))
+        pose = (gx - reach * math.cos(heading), gy - reach * math.sin(heading), math.remainder(heading, 2 * math.pi))
         if box_clearance(request.footprint, pose, request.floor, radii) <= 0:
             continue
-        outside_zones = box_clearance(request.footprint, pose, request.floor, np.array(request.floor_zone_m)) > 0
+        zone_clearance = box_clearance(request.footprint, pose, request.floor, zones)
         turn = abs(math.remainder(heading - straight, 2 * math.pi))
-        candidates.append((not outside_zones, turn, pose))
-    return [pose for *_, pose in sorted(candidates, key=lambda c: (c[0], c[1]))]
+        candidates.append((zone_clearance <= FINAL_ZONE_MARGIN_M, zone_clearance <= 0, turn, pose))
+    return [pose for *_, pose in sorted(candidates, key=lambda c: c[:3])]
 
 
 def sample_straight(start, end, spacing_m: float = SAMPLE_SPACING_M) -> np.ndarray:
