@@ -1,0 +1,133 @@
+"""The planner built directly: reject, fault and resume, reached, stuck, the route decision,
+divergence, and its public state (the node never writes it)."""
+import numpy as np
+import pytest
+
+from mobmanip_planner.core.assemble import dynamics_of, obstacle_set
+from mobmanip_planner.core.io.scenario import ObstacleSpec, load_scenario
+from mobmanip_planner.core.law.planning_law import Gains
+from mobmanip_planner.core.planning.planner import FINAL_STATES, Planner, State
+from mobmanip_planner.core.planning.settings import RouteSettings, StopCriterion
+
+Q0 = np.array([0.0, 0.0, np.pi / 2, 0.0, 0.0, 0.0, 0.5, 0.3])
+
+
+def planner_of(law, **options):
+    return Planner(law, Gains.uniform(law.model, 3.6, 3.0, 1.0), dynamics=dynamics_of(law), **options)
+
+
+def follow(planner, q, steps, t0=0.0):
+    """Perfect tracking: the measurement is the plan."""
+    q_dot = np.zeros_like(q)
+    command = None
+    for i in range(steps):
+        command = planner.step(t0 + i * planner.period_s, q, q_dot)
+        q, q_dot = planner.reference
+        if command.state in FINAL_STATES:
+            break
+    return command, q, q_dot
+
+
+def test_state_is_an_enum_and_read_only(law):
+    planner = planner_of(law)
+    assert planner.state is State.IDLE and planner.state == "idle"
+    with pytest.raises(AttributeError):
+        planner.state = State.MOVING
+
+
+def test_free_space_goal_is_reached_by_the_direct_motion(law):
+    planner = planner_of(law)
+    planner.reset(Q0)
+    assert planner.set_goal((1.5, 1.0, 0.8), 0.0) is State.MOVING
+    command, q, _ = follow(planner, Q0, 2000)
+    assert command.state is State.REACHED
+    assert np.linalg.norm(law.kinematics(q)[0] - (1.5, 1.0, 0.8)) <= 1e-3
+    assert any("direct motion" in e for _, e in planner.events)
+
+
+@pytest.mark.parametrize("goal, words", [((1.0, 1.0, 5.0), "height"), ((1.0, 1.0, 0.05), "height"),
+                                         ((np.nan, 0.0, 1.0), "finite"), ((0.5, 1.3, 0.7), "inside")])
+def test_impossible_goals_are_rejected_at_once_with_the_reason(law, goal, words):
+    planner = planner_of(law)
+    sphere = ObstacleSpec("sphere", (0.5, 1.3, 0.7), 0.25)
+    planner.set_obstacles([sphere], obstacle_set([sphere], 0.5, 0.005, 3000.0), 0.5)
+    planner.reset(Q0)
+    assert planner.set_goal(goal, 0.0) is State.REJECTED
+    assert words in planner.reason and planner.goal is None
+    command = planner.step(0.0, Q0, np.zeros(8))
+    assert command.state is State.REJECTED and np.all(np.isfinite(command.u))
+
+
+def test_fault_holds_and_resume_goes_on_with_the_goal_from_the_measured_state(law):
+    planner = planner_of(law)
+    planner.reset(Q0)
+    planner.set_goal((1.5, 1.0, 0.8), 0.0)
+    _, q, q_dot = follow(planner, Q0, 50)
+    planner.fault("measurements are stale")
+    command = planner.step(0.5, q, q_dot)
+    assert command.state is State.FAULT and np.allclose(command.q_dot_ref, 0)
+    assert planner.resume(0.6, q, np.zeros(8)) is State.MOVING
+    np.testing.assert_allclose(planner.reference[0], q)
+    command, q, _ = follow(planner, q, 2000, t0=0.6)
+    assert command.state is State.REACHED
+
+
+def test_resume_without_an_active_goal_is_idle(law):
+    planner = planner_of(law)
+    planner.reset(Q0)
+    planner.fault("no measurement")
+    assert planner.resume(0.0, Q0, np.zeros(8)) is State.IDLE
+
+
+def test_a_blocked_straight_way_is_planned_around_before_moving(law):
+    scene = load_scenario()
+    planner = planner_of(law)
+    planner.set_obstacles(scene.obstacles, obstacle_set(scene.obstacles, 0.5, 0.005, 3000.0), 0.5)
+    planner.reset(Q0)
+    planner.set_goal(scene.goal, 0.0)
+    command = planner.step(0.0, Q0, np.zeros(8))
+    assert command.following_route
+    assert planner.events and "route of" in planner.events[0][1]
+
+
+def test_no_route_ends_stuck_with_the_reason(law):
+    ring = [ObstacleSpec("cylinder", (3.0 + 0.9 * np.cos(a), 0.9 * np.sin(a), 0.1), 0.3, 0.2)
+            for a in np.linspace(0, 2 * np.pi, 14, endpoint=False)]
+    planner = planner_of(law, route=RouteSettings(planning_checks=1500))
+    planner.set_obstacles(ring, obstacle_set(ring, 0.5, 0.005, 3000.0), 0.5)
+    planner.reset(Q0)
+    planner.set_goal((3.0, 0.0, 1.0), 0.0)
+    command = planner.step(0.0, Q0, np.zeros(8))
+    assert command.state is State.STUCK and "no route" in command.reason
+
+
+def test_divergence_restarts_the_plan_from_the_measured_state(law):
+    planner = planner_of(law)
+    planner.reset(Q0)
+    planner.set_goal((1.5, 1.0, 0.8), 0.0)
+    follow(planner, Q0, 20)
+    pushed = planner.reference[0].copy()
+    pushed[6] += 0.2                                     # the arm is 20 cm off the plan
+    planner.step(0.2, pushed, np.zeros(8))
+    assert planner.divergences == 1
+    assert "measured state left the plan" in planner.events[-1][1]
+    # the plan now starts where the robot is (one period on)
+    assert abs(planner.reference[0][6] - pushed[6]) < 0.01
+
+
+def test_time_limit_ends_stuck_quoting_the_measured_error(law):
+    planner = planner_of(law, time_limit_s=0.2, stop=StopCriterion())
+    planner.reset(Q0)
+    planner.set_goal((1.5, 1.0, 0.8), 0.0)
+    command, _, _ = follow(planner, Q0, 100)
+    assert command.state is State.STUCK and "measured end-effector error" in command.reason
+
+
+def test_non_finite_measurement_is_a_fault_with_finite_commands(law):
+    planner = planner_of(law)
+    planner.reset(Q0)
+    planner.set_goal((1.5, 1.0, 0.8), 0.0)
+    bad = Q0.copy()
+    bad[0] = np.nan
+    command = planner.step(0.0, bad, np.zeros(8))
+    assert command.state is State.FAULT and np.all(np.isfinite(command.u))
