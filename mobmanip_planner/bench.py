@@ -11,12 +11,15 @@ Groups (``--only`` selects the groups whose name contains NAME):
 ``law_obstacles``   law (26) including the perturbation (21)-(22) of all collision points and
                     all obstacles of the paper scene (Avoidance call + law call), at a state
                     inside safety zones
-``global_search``   one A* route of the platform (global layer) in the paper scene
+``route_search``    one route decision (OMPL) in the paper scene (``bench_planning.py``)
+``control_step_during_search``  Planner.step at 100 Hz while route searches run (p50/p99/max)
 ``plant``           one RK4 plant step (2 ms) and one control period (10 ms)
 ``control_step``    one full ``Planner.step`` (law in RK4 + controls (29) + status), sim2, moving
 ``free_run``        the obstacle-free sim2 run, kinematic and with the plant; TOPP-RA ratio
 ``sim2``            the paper scene's sim2 run (planner + plant); TOPP-RA ratio
 ``online_scaling``  the paper scene's online_scaling run (planner + plant); TOPP-RA ratio
+``clutter_sweep``   20 random cluttered scenes (seed 0), limits, online scaling, disturbance, noise
+``robots``          dynamics (8) against MuJoCo; law (26) for TIAGo (``bench_robots.py``)
 
 TOPP-RA (``toppra``, imported only here): the planned path of a run (its q_ref) is retimed
 time-optimally under the same control limits u_min <= u <= u_max with u from (29)
@@ -32,6 +35,7 @@ import time
 import traceback
 from pathlib import Path
 
+from . import bench_planning as planning
 from .core import assemble
 
 import numpy as np
@@ -39,7 +43,6 @@ import numpy as np
 #: a state of the paper scene with collision points inside safety zones (platform near
 #: cylinder 1, arm raised towards sphere 1)
 OBSTACLE_STATE = np.array([0.15, 0.6, 1.0, 0.0, 0.0, 1.1, 0.6, 0.6])
-SEARCH_START_XY = (0.15, 0.6)
 
 
 # --- output ------------------------------------------------------------------------------
@@ -147,24 +150,6 @@ def bench_law_obstacles(quick: bool, out) -> None:
         emit_stats(name, time_calls(fn, reps=reps, warmup=50), "us", out)
 
 
-def bench_global_search(quick: bool, out) -> None:
-    runner, load_scenario = _core()
-    from .core.planning.global_layer import floor_discs, route_platform
-    from .core.planning.planner import GlobalLayerSettings
-
-    model = assemble.paper_robot_law().model
-    scenario = load_scenario()
-    discs = floor_discs(scenario.obstacles, model.platform_top_m())
-    inflation = model.platform_half_width() + GlobalLayerSettings().route_margin_m
-    reach = model.nominal_reach_m()
-    goal_xy = np.array(scenario.goal[:2])
-    path = route_platform(SEARCH_START_XY, goal_xy, reach, discs, inflation)
-    samples = time_calls(lambda: route_platform(SEARCH_START_XY, goal_xy, reach, discs, inflation),
-                         reps=5 if quick else 30, warmup=1)
-    emit_stats("global_search_ms", samples, "ms", out)
-    emit("global_search_path_cells", float("nan") if path is None else len(path), "count", out)
-
-
 def bench_plant(quick: bool, out) -> None:
     runner, load_scenario = _core()
     law = assemble.paper_robot_law()
@@ -211,6 +196,19 @@ def bench_control_step(quick: bool, out) -> None:
         raise RuntimeError(f"planner left 'moving' at once (state {command.state}: {command.reason})")
     emit_stats("control_step_us", np.array(samples), "us", out)
     emit("control_step_budget_fraction", np.median(samples) / period, "ratio", out)
+
+
+def _emitter(out):
+    return lambda name, value, unit, **extra: emit(name, value, unit, out, **extra)
+
+
+def bench_robots(quick: bool, out) -> None:
+    """Dynamics (8) against MuJoCo and TIAGo's law (``bench_robots.py``)."""
+    from .bench_robots import bench_figures
+
+    for record in bench_figures():
+        record = dict(record)
+        emit(record.pop("name"), record.pop("value"), record.pop("unit"), out, **record)
 
 
 # --- runs and TOPP-RA ----------------------------------------------------------------------
@@ -374,12 +372,17 @@ def bench_online_scaling(quick: bool, out) -> None:
 GROUPS = (
     ("law_free", bench_law_free, "law_free_us", "us", True),
     ("law_obstacles", bench_law_obstacles, "law_obstacles_us", "us", True),
-    ("global_search", bench_global_search, "global_search_ms", "ms", True),
+    ("route_search", lambda quick, out: planning.bench_route_search(quick, _emitter(out)), "route_search_ms", "ms", True),
+    ("control_step_during_search", lambda quick, out: planning.bench_control_step_during_search(quick, _emitter(out)),
+     "control_step_during_search_p99_us", "us", False),
     ("plant", bench_plant, "plant_step_us", "us", True),
     ("control_step", bench_control_step, "control_step_us", "us", True),
     ("free_run", bench_free_run, "free_run_realtime_factor", "x", False),
     ("sim2", bench_sim2, "sim2_realtime_factor", "x", False),
     ("online_scaling", bench_online_scaling, "online_scaling_realtime_factor", "x", False),
+    ("clutter_sweep", lambda quick, out: planning.bench_clutter_sweep(quick, _emitter(out)),
+     "clutter_sweep_reached_share", "ratio", False),
+    ("robots", bench_robots, "mujoco_dynamics_max_rel_error", "", False),
 )
 
 
