@@ -13,3 +13,38 @@ holds the QoS profiles and the subscription that matches any publisher; :mod:`.p
 parameters with descriptors. Topics, QoS and behaviour on bad input: ``msg_docs/nodes.md``.
 Only these modules import rclpy; ``core/``, ``recording/`` and ``visual/`` stay ROS-free.
 """
+
+import os as _os
+import signal as _signal
+import sys as _sys
+
+#: console scripts of the nodes (setup.py)
+_NODE_COMMANDS = ("mobmanip-planner", "mobmanip-plant", "mobmanip-scenario", "mobmanip-record", "mobmanip-replay")
+
+
+def _started_as_node() -> bool:
+    """True when this import is part of starting a node program: ``python -m
+    mobmanip_planner.ros.<node>`` (runpy imports the package while ``sys.argv[0]`` is still
+    ``-m``), a node's console script, or a worker process spawned by one (its ``sys.argv[0]`` is
+    the node's file). Never when a test or another program imports the package."""
+    argv0 = _sys.argv[0] if _sys.argv else ""
+    if argv0 == "-m" or _os.path.basename(argv0) in _NODE_COMMANDS:
+        return True
+    try:
+        return bool(argv0) and _os.path.dirname(_os.path.abspath(argv0)) == _os.path.dirname(_os.path.abspath(__file__))
+    except (OSError, ValueError):
+        return False
+
+
+def _quiet_exit(_signum, _frame) -> None:
+    """Ctrl-C or SIGTERM before the node's own handlers are installed (during the imports of
+    several seconds): nothing to clean up yet, so leave at once, status 0, no traceback."""
+    _os._exit(0)
+
+
+if _started_as_node():
+    for _sig in (_signal.SIGINT, _signal.SIGTERM):
+        try:
+            _signal.signal(_sig, _quiet_exit)
+        except (ValueError, OSError):
+            pass

@@ -4,8 +4,10 @@ The planner node subscribes to ``/obstacles`` *raw* (serialized CDR bytes: takin
 costs no Python objects) and queues the bytes here. A worker thread then, for each array in
 order of arrival:
 
-1. deserialises it with ``rosbags`` (pure Python, so the control thread gets the interpreter
-   every few milliseconds; rclpy's C deserialiser holds it for ~0.5 s for 10,000 markers);
+1. reads it with :func:`parse_marker_array`, a CDR reader of the fields an obstacle needs
+   that yields the interpreter every 128 markers (rclpy's C deserialiser holds the interpreter
+   for ~0.5 s for 10,000 markers, ``rosbags``' for stretches of 0.2 s: either would stop the
+   control thread that long);
 2. applies it to the current marker set (ADD/DELETE/DELETEALL by (ns, id), as RViz does);
 3. reads the obstacles (``visual.markers.obstacles_from_markers``: a malformed array is
    ignored as a whole and reported);
@@ -19,10 +21,13 @@ The worker re-culls the retained set when the goal changes (``retarget``).
 """
 from __future__ import annotations
 
+import gc
+import struct
 import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -42,6 +47,99 @@ class ObstacleUpdate:
     markers: int = 0                # markers in the latest array
     sequence: int = 0
     when: float = field(default_factory=time.monotonic)
+
+
+#: markers read between two explicit yields of the interpreter
+YIELD_EVERY = 128
+#: arrays above this size (about 1,000 markers) are processed with the cyclic collector paused
+LARGE_ARRAY_BYTES = 200_000
+
+
+def parse_marker_array(data: bytes) -> SimpleNamespace:
+    """A serialized visualization_msgs/MarkerArray (CDR, either byte order) as plain objects.
+
+    Each marker has ``header.frame_id``, ``ns``, ``id``, ``type``, ``action``,
+    ``pose.position.{x,y,z}``, ``pose.orientation.{x,y,z,w}``, ``scale`` (x, y, z) and
+    ``text``; the other fields (colour, lifetime, points, colours, texture, uv coordinates,
+    mesh) are skipped. Raises ValueError for a truncated or inconsistent buffer.
+    """
+    data = bytes(data)
+    if len(data) < 8 or data[0] != 0 or data[1] not in (0, 1):
+        raise ValueError("not a CDR-encoded message")
+    e = "<" if data[1] == 1 else ">"
+    u32, i32x3, f64x7, f64x3 = struct.Struct(e + "I"), struct.Struct(e + "3i"), struct.Struct(e + "7d"), \
+        struct.Struct(e + "3d")
+    body = data[4:]
+    size = len(body)
+    pos = 0
+
+    def need(n: int) -> None:
+        if pos + n > size:
+            raise ValueError(f"truncated MarkerArray ({size} bytes)")
+
+    def count(item_size: int, align_items: int = 4) -> int:
+        nonlocal pos
+        pos += (-pos) % 4
+        need(4)
+        n = u32.unpack_from(body, pos)[0]
+        pos += 4
+        if n:
+            pos += (-pos) % align_items
+            need(n * item_size)
+        return n
+
+    def string() -> str:
+        nonlocal pos
+        n = count(1)
+        text = body[pos:pos + max(n - 1, 0)].decode("utf-8", "replace")
+        pos += n
+        return text
+
+    def skip(item_size: int, align_items: int = 4) -> None:
+        nonlocal pos
+        n = count(item_size, align_items)      # (pos += count(...) would add to the old pos)
+        pos += n * item_size
+
+    markers = []
+    total = count(1)
+    if total * 120 > size:                   # a marker takes at least 120 bytes
+        raise ValueError(f"MarkerArray claims {total} markers in {size} bytes")
+    for k in range(total):
+        if k % YIELD_EVERY == YIELD_EVERY - 1:
+            time.sleep(0)                    # let the control thread run
+        pos += (-pos) % 4
+        pos += 8                             # header.stamp
+        frame_id = string()
+        ns = string()
+        pos += (-pos) % 4
+        need(12)
+        mid, mtype, action = i32x3.unpack_from(body, pos)
+        pos += 12
+        pos += (-pos) % 8
+        need(80)
+        px, py, pz, ox, oy, oz, ow = f64x7.unpack_from(body, pos)
+        sx, sy, sz = f64x3.unpack_from(body, pos + 56)
+        pos += 80 + 16 + 8 + 1               # pose, scale; color; lifetime; frame_locked
+        skip(24, 8)                          # points
+        skip(16)                             # colors
+        string()                             # texture_resource
+        pos += (-pos) % 4
+        pos += 8                             # texture.header.stamp
+        string()                             # texture.header.frame_id
+        string()                             # texture.format
+        skip(1)                              # texture.data
+        skip(8)                              # uv_coordinates
+        text = string()
+        string()                             # mesh_resource
+        string()                             # mesh_file.filename
+        skip(1)                              # mesh_file.data
+        need(1)
+        pos += 1                             # mesh_use_embedded_materials
+        markers.append(SimpleNamespace(
+            header=SimpleNamespace(frame_id=frame_id), ns=ns, id=mid, type=mtype, action=action,
+            pose=SimpleNamespace(position=(px, py, pz), orientation=SimpleNamespace(x=ox, y=oy, z=oz, w=ow)),
+            scale=(sx, sy, sz), text=text))
+    return SimpleNamespace(markers=markers)
 
 
 def _bounding_radius(spec) -> float:
@@ -90,9 +188,6 @@ class ObstacleIntake:
 
     def __init__(self, build_set, zone_default: float, world_frame: str, range_m: float, max_z_m: float,
                  cap: int, where, logger, initial_markers=None, max_queue: int = 64):
-        from ..recording.mcap_io import typestore
-
-        self._typestore = typestore()
         self._build_set = build_set          # (specs, zone) -> ObstacleSet
         self._zone_default = zone_default
         self._world_frame = world_frame
@@ -144,11 +239,28 @@ class ObstacleIntake:
                     self._log.error(f"/obstacles processing failed: {exc!r}")
 
     def _process_array(self, data: bytes) -> None:
+        # A large array makes tens of thousands of objects; a full collection of the cyclic
+        # garbage collector over them holds the interpreter ~80 ms (measured), so it is paused
+        # while they are made and they are then moved out of its reach (gc.freeze: objects
+        # without cycles are still freed by reference counting).
+        large = len(data) > LARGE_ARRAY_BYTES
+        paused = large and gc.isenabled()
+        if paused:
+            gc.disable()
+        try:
+            self._process_bytes(data)
+        finally:
+            if large:
+                gc.freeze()
+            if paused:
+                gc.enable()
+
+    def _process_bytes(self, data: bytes) -> None:
         from ..visual.markers import apply_marker_array
 
         start = time.monotonic()
         try:
-            msg = self._typestore.deserialize_cdr(bytes(data), "visualization_msgs/msg/MarkerArray")
+            msg = parse_marker_array(data)
             markers = apply_marker_array(self._markers, msg)
         except Exception as exc:  # noqa: BLE001 - malformed bytes or unknown action: keep the previous set
             self._reject(f"/obstacles update ignored, previous set of {len(self._all)} kept: {exc}", start)

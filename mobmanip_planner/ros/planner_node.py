@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import gc
 import math
 import sys
 import threading
@@ -59,6 +60,8 @@ STATUS_NAME = "mobmanip_planner"
 #: name of the planner's entry on /diagnostics
 DIAGNOSTIC_NAME = "mobmanip_planner: planner"
 BASE = slice(0, 3)
+#: how long the status shows why a measurement was ignored
+ERROR_SHOWN_S = 2.0
 
 
 class PlannerNode(Node):
@@ -141,6 +144,8 @@ class PlannerNode(Node):
         self._joints = None                         # (q[3:] or q, q_dot ..., t) of the latest joint_states
         self._odom = None                           # (pose, rates, t) of the latest odom
         self._meas_error = ""                       # why the latest message was ignored
+        self._meas_error_time = -math.inf           # when (the status shows it for ERROR_SHOWN_S)
+        self._meas_ignored = 0                      # measurements ignored (malformed or implausible)
         self._implausible = ("", -math.inf)         # (reason, time) of the latest implausible measurement
         self._intervals = deque(maxlen=50)          # arrival intervals of the measurement stream
         self._last_arrival = None
@@ -184,8 +189,8 @@ class PlannerNode(Node):
         self._sub_obstacles = qos.subscribe(self, MarkerArray, "obstacles", self._guard(self._intake.submit),
                                             qos.COMMAND_INPUT, raw=True, callback_group=inputs)
         self._sub_state = qos.subscribe(self, JointState, "joint_states", self._guard(self._on_joint_states),
-                                        qos.STREAM_INPUT, callback_group=measurements)
-        self._sub_odom = (qos.subscribe(self, Odometry, "odom", self._guard(self._on_odom), qos.STREAM_INPUT,
+                                        qos.MEASUREMENT_INPUT, callback_group=measurements)
+        self._sub_odom = (qos.subscribe(self, Odometry, "odom", self._guard(self._on_odom), qos.MEASUREMENT_INPUT,
                                         callback_group=measurements) if self.base_from_odom else None)
         self._loop = ControlLoop(period, self._on_timer, self.context)
         self._markers_timer = (self.create_timer(1.0 / self.markers_rate_hz, self._on_markers_timer,
@@ -238,7 +243,7 @@ class PlannerNode(Node):
         try:
             q, q_dot = measurement_from_joint_state(msg, self._joint_names)
         except InputError as exc:
-            self._meas_error = str(exc)
+            self._ignored(str(exc))
             self.get_logger().warn(f"measurement ignored: {exc}", throttle_duration_sec=1.0)
             return
         now = time.monotonic()
@@ -257,7 +262,7 @@ class PlannerNode(Node):
         try:
             pose, rates = base_from_odometry(msg)
         except ValueError as exc:
-            self._meas_error = str(exc)
+            self._ignored(str(exc))
             self.get_logger().warn(f"odom ignored: {exc}", throttle_duration_sec=1.0)
             return
         self._odom = (pose, rates, time.monotonic())
@@ -267,11 +272,14 @@ class PlannerNode(Node):
         reason = self._plausible.check(m)
         if reason:
             self._implausible = (reason, now)
-            self._meas_error = reason
+            self._ignored(reason)
             self.get_logger().warn(reason, throttle_duration_sec=1.0)
             return
         self._meas = m
-        self._meas_error = ""
+
+    def _ignored(self, reason: str) -> None:
+        self._meas_error, self._meas_error_time = reason, time.monotonic()
+        self._meas_ignored += 1
 
     def _on_goal(self, msg: PointStamped) -> None:
         shown = np.array([msg.point.x, msg.point.y, msg.point.z], dtype=float)
@@ -360,8 +368,7 @@ class PlannerNode(Node):
         m = self._meas
         source = "odom and joint_states" if self.base_from_odom else "/joint_states"
         if m is None:
-            return f"no valid {source} received yet" + (f"; last one ignored: {self._meas_error}"
-                                                         if self._meas_error else "")
+            return f"no valid {source} received yet"
         reason, when = self._implausible
         if reason and now - when < self.resume_after_s:
             return reason
@@ -372,8 +379,7 @@ class PlannerNode(Node):
         if age > timeout and late < 0.5 * timeout:
             # stale against the stream's own rate; never when this loop itself was late
             # a stable text (the age is in measurement_age_s): the status changes once, not every period
-            text = f"{source} stale: no valid one for more than {timeout:.3f} s"
-            return text + (f"; last one ignored: {self._meas_error}" if self._meas_error else "")
+            return f"{source} stale: no valid one for more than {timeout:.3f} s"
         return ""
 
     def _timeout(self) -> float:
@@ -388,7 +394,8 @@ class PlannerNode(Node):
         problem = self._measurement_problem(now, late)
         planner = self.planner
         if problem:
-            if problem != self._hold_reason:
+            # a new kind of problem (its text before ':') changes the status; new numbers do not
+            if problem.split(":", 1)[0] != self._hold_reason.split(":", 1)[0]:
                 if not self._hold_reason:
                     self.get_logger().error(f"fault: {problem}; holding")
                 self._hold_reason = problem
@@ -449,7 +456,8 @@ class PlannerNode(Node):
             "obstacles_processing_ms": f"{1e3 * update.seconds:.1f}" if update is not None else "0",
             "obstacle_error": error,
             "measurement_age_s": f"{age:.3f}" if math.isfinite(age) else "inf",
-            "measurement_error": self._meas_error,
+            "measurement_error": self._meas_error if time.monotonic() - self._meas_error_time < ERROR_SHOWN_S else "",
+            "measurements_ignored": str(self._meas_ignored),
             "measurement_timeout_s": f"{self._timeout():.3f}",
             "controls_clipped": "true" if self._stats.clipped else "false",
             **self._stats.values(),
@@ -574,9 +582,17 @@ class _LoopStats:
                 "period_ms_max": f"{1e3 * self._max:.3f}", "step_ms_max": f"{1e3 * self._step_max:.3f}"}
 
 
+def _make_node(**kwargs) -> PlannerNode:
+    node = PlannerNode(**kwargs)
+    # what start-up built (compiled law, model, caches) is kept for good: collections of the
+    # cyclic garbage collector then never walk it (a full one held the interpreter tens of ms)
+    gc.freeze()
+    return node
+
+
 def main(args=None) -> int:
     sys.setswitchinterval(5e-4)         # the control thread gets the interpreter within 0.5 ms
-    return run_node(PlannerNode, "mobmanip_planner", args)
+    return run_node(_make_node, "mobmanip_planner", args)
 
 
 if __name__ == "__main__":

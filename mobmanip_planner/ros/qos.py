@@ -11,8 +11,9 @@ the weakest request that still delivers what the topic needs:
   subscriber side finished discovery (reliable delivery to every reader matched at write
   time; a best-effort request would drop it). A best-effort publisher does not match; the
   node logs a warning that says so.
-* ``/joint_states``, ``odom``, ``/effort_controller/commands`` (:data:`STREAM_INPUT`): best
-  effort, volatile, depth 1: matches every publisher; only the latest sample matters.
+* ``/joint_states``, ``odom`` (:data:`MEASUREMENT_INPUT`, depth 10: every sample is checked
+  for plausibility) and ``/effort_controller/commands`` (:data:`STREAM_INPUT`, depth 1: only
+  the latest matters): best effort, volatile, so every publisher matches.
 * latched data (``/obstacles`` from the project's publishers, ``/robot_description``,
   :data:`LATCHED`): reliable, transient-local, depth 1. A volatile subscriber does not receive
   what was written before it joined, so the project's ``/obstacles`` publishers also publish
@@ -39,6 +40,10 @@ COMMAND_INPUT = RELIABLE
 #: fast streams where only the latest sample matters (measurements, commands)
 STREAM_INPUT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                           durability=DurabilityPolicy.VOLATILE)
+#: measurements (``joint_states``, ``odom``): best effort, volatile, depth 10, so that a burst
+#: from a second publisher is seen message by message by the plausibility checks
+MEASUREMENT_INPUT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                               reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
 #: kept for older callers
 LATEST = STREAM_INPUT
 #: the recorder: reliable, volatile, deep queue (a burst is not lost)
