@@ -154,6 +154,23 @@ def _check_run(scenario, summary, states, urdf, model):
     assert lateral <= 1e-6, f"platform slid sideways at {lateral:.2e} m/s"
     assert summary.max_control_ratio <= 1.0 + 1e-9
     assert summary.min_clearance > 0.0
+    # collision-free with the spheres' radii: surface-to-surface distance, computed here
+    q_sym = ca.SX.sym("q", model.n)
+    centres_fn = ca.Function("c", [q_sym], [model.collision_geometry(q_sym).points])
+    radii = model.collision_radii()
+    worst = np.inf
+    for q, _ in states[::10]:
+        centres = np.array(centres_fn(q))
+        for o in scenario.obstacles:
+            c = np.array(o.center)
+            if o.type == "sphere":
+                d = np.linalg.norm(centres - c, axis=1) - o.radius
+            else:   # upright cylinder: distance to the solid
+                radial = np.maximum(np.linalg.norm(centres[:, :2] - c[:2], axis=1) - o.radius, 0.0)
+                axial = np.maximum(np.abs(centres[:, 2] - c[2]) - o.height / 2, 0.0)
+                d = np.hypot(radial, axial)
+            worst = min(worst, float(np.min(d - radii)))
+    assert worst > 0.0, f"a collision sphere met an obstacle (surface distance {worst:.3f} m)"
 
 
 def test_tiago_reaches_the_shipped_scenario_goal(tiago_law, urdf, config_dir):

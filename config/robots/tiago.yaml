@@ -21,23 +21,25 @@ held_joints: {arm_5_joint: -1.57, arm_6_joint: 1.0, arm_7_joint: 0.0}
 task_joints: [torso_lift_joint, arm_1_joint, arm_2_joint]
 gravity_m_s2: 9.81
 # control limits: the URDF's efforts (wheels 6 N m, torso 2000 N, arm 39/39/17.86/17.86 N m)
-# home: PAL's "home" (tucked) posture, torso half up; the wrist held at PAL's home but for arm_6
-# at 1.0 instead of 1.37 (0.04 rad from its limit there)
-home: {torso_lift_joint: 0.15, arm_1_joint: 0.2, arm_2_joint: -1.34, arm_3_joint: -0.2, arm_4_joint: 1.94}
-# Posture term of (10): weight/2 (s - nominal)^2 about a "ready" posture, arm stretched forward
-# (arm_1 = 1.57 turns the arm to the front). The manipulability sqrt(det(J J^T)) depends neither
+# home: a "ready" posture, torso half up and the arm stretched forward (arm_1 = 1.57 turns it to
+# the front), the posture term's nominal: starting there the transversality error E^T(0) is
+# only the manipulability's gradient. From PAL's tucked home (0.2, -1.34, -0.2, 1.94), 1.4 rad
+# from this nominal, the first seconds swung the arm through its range (arm_1 to its limit
+# within 4 s) and the run failed.
+home: {torso_lift_joint: 0.15, arm_1_joint: 1.57, arm_2_joint: 0.0, arm_3_joint: 0.0, arm_4_joint: 1.0}
+# Posture term of (10): weight/2 (s - nominal)^2 about the home posture. The manipulability sqrt(det(J J^T)) depends neither
 # on the torso height nor on arm_1 (a turn of the whole arm about a vertical axis): without this
 # term the index has no strict minimum and [E^I_q; A] of (26) is singular at the goal. Measured
 # reasons for the weights: torso 1.0 per m^2 (with 0.01 the torso took the height and overran its
-# 0.35 m limit by 0.15 m); arm_1 0.1 (with 0.01 about the home posture, a goal 1 m high ended
-# with the tool point above the axle, where the platform can circle the goal with the arm fixed:
-# the robot kept driving round it); 0.01 for the elbow joints, as the paper robot's arm yaw.
+# 0.35 m limit by 0.15 m); 0.1 per rad^2 for the arm (with 0.01, the paper robot's arm-yaw
+# weight, about PAL's tucked home, a goal 1 m high ended with the tool point above the axle,
+# where the platform can circle the goal with the arm fixed: the robot kept driving round it).
 posture:
   torso_lift_joint: {weight: 1.0, nominal: 0.15}
   arm_1_joint: {weight: 0.1, nominal: 1.57}
-  arm_2_joint: {weight: 0.01, nominal: 0.0}
-  arm_3_joint: {weight: 0.01, nominal: 0.0}
-  arm_4_joint: {weight: 0.01, nominal: 1.0}
+  arm_2_joint: {weight: 0.1, nominal: 0.0}
+  arm_3_joint: {weight: 0.1, nominal: 0.0}
+  arm_4_joint: {weight: 0.1, nominal: 1.0}
 # Joint limits: the index's penalty (weight 5, margin 0.1) once more with this weight (105 in
 # all): with 5 alone the manipulability pulled arm_2 0.033 rad past its limit.
 joint_limit_penalty: {weight: 100.0, margin: 0.1}
