@@ -287,8 +287,8 @@ class Planner:
         command = self._command(t_s, u, u_planned, u_requested, q_ref, q_dot_ref, motion.q_ddot, q_meas, q_dot_meas, clearance)
         command.acceleration_scale = motion.acceleration_scale
         self._q_ref, self._q_dot_ref = motion.q_next, motion.q_dot_next
-        if self._path is not None and control_map is not None:
-            self._update_speed_cap(u_planned, control_map, q_dot_ref)
+        if self._path is not None:
+            self._update_speed_cap(u_planned, control_map)
         self._update_state(t_s, command)
         command.state, command.reason = self._state, self._reason
         return command
@@ -299,15 +299,18 @@ class Planner:
         lag = float(np.linalg.norm(self._planned_end_effector() - self._target[0]))
         return float(np.clip((0.3 - lag) / 0.2, 0.0, 1.0))
 
-    def _update_speed_cap(self, u_planned, control_map, q_dot_ref) -> None:
+    def _update_speed_cap(self, u_planned, control_map) -> None:
         """The route's speed from the control limits: the share of each actuator's remaining
         range that the planned accelerations use; above ``control_headroom`` the route slows
-        in proportion, below it speeds up at its acceleration bound (online form of (31))."""
-        u_hold = control_map[1]                                   # (29) with q_ddot = 0
-        du = u_planned - u_hold
-        room = np.where(du >= 0, self.model.u_max - u_hold, u_hold - self.model.u_min)
-        usage = float(np.max(np.abs(du) / np.maximum(room, 1e-9)))
+        in proportion, below it speeds up at its acceleration bound (online form of (31)).
+        Without control limits (simulation 1) only the path's own bounds apply."""
         s = self.route_settings
+        usage = 0.0
+        if self.clip_controls and control_map is not None:
+            u_hold = control_map[1]                               # (29) with q_ddot = 0
+            du = u_planned - u_hold
+            room = np.where(du >= 0, self.model.u_max - u_hold, u_hold - self.model.u_min)
+            usage = float(np.max(np.abs(du) / np.maximum(room, 1e-9)))
         speed = self._path.s_dot
         if usage > s.control_headroom:
             self._speed_cap = speed * s.control_headroom / usage
