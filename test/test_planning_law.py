@@ -1,5 +1,6 @@
-"""Law (26) against independent references: numpy re-derivations, finite differences, the
-analytic solution of (14), the Lyapunov function (15)."""
+"""core/law/planning_law.py: transversality (11), error (12)-(13) and law (26) against
+independent references: numpy re-derivations, finite differences, the analytic solution of
+(14), the Lyapunov function (15)."""
 import casadi as ca
 import numpy as np
 import pytest
