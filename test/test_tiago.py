@@ -12,8 +12,15 @@ import casadi as ca
 import numpy as np
 import pytest
 
-pytest.importorskip("example_robot_data", reason="example-robot-data (TIAGo's URDF) is not installed")
 yourdfpy = pytest.importorskip("yourdfpy")
+
+from mobmanip_planner.core.base.errors import InputError  # noqa: E402
+from mobmanip_planner.description.resolve import example_robot_data_dir  # noqa: E402
+
+try:  # found without importing example_robot_data (its __init__ imports pinocchio)
+    example_robot_data_dir()
+except InputError:
+    pytest.skip("example-robot-data (TIAGo's URDF) is not installed", allow_module_level=True)
 
 from mobmanip_planner.core.model.robots import home_configuration, robot_model, robot_urdf  # noqa: E402
 
@@ -116,12 +123,27 @@ def test_tiago_platform_is_nonholonomic_with_the_paper_null_space(tiago, rng):
         assert np.max(np.abs(np.array(fn(random_q(rng, tiago))))) < 1e-15
 
 
-@pytest.mark.skipif(pytest.importorskip("mujoco") is None, reason="mujoco missing")
-def test_tiago_dynamics_8_equal_mujoco(tiago):
-    """M(q) and C q_dot + G of TIAGo's URDF path equal MuJoCo's for the same URDF (50 states)."""
-    from mobmanip_planner.bench_robots import dynamics_against_mujoco
+def test_tiago_dynamics_8_equal_mujoco(tiago, tmp_path):
+    """M(q) and C q_dot + G of TIAGo's URDF path (adam) equal MuJoCo's for the same URDF
+    (50 random states). MuJoCo rejects link inertias that violate A + B >= C, and TIAGo's URDF
+    has some: both sides read a copy with those made consistent (``consistent_inertias``)."""
+    pytest.importorskip("mujoco")
+    import yaml
 
-    result = dynamics_against_mujoco(tiago, tiago.dynamics_urdf_text, tiago.robot_file.gravity_m_s2, states=50)
+    from mobmanip_planner.bench_robots import dynamics_against_mujoco
+    from mobmanip_planner.core.model.urdf_robot import UrdfRobot
+    from mobmanip_planner.description.mujoco_model import consistent_inertias
+
+    text, changed = consistent_inertias(tiago.dynamics_urdf_text)
+    assert "arm_1_link" in changed        # the URDF's own inconsistency, reported in msg_docs/robots.md
+    (tmp_path / "tiago.urdf").write_text(text)
+    data = yaml.safe_load(tiago.robot_file.path.read_text())
+    data["urdf"] = str(tmp_path / "tiago.urdf")
+    data.pop("held_joints")               # already fixed in dynamics_urdf_text
+    (tmp_path / "tiago.yaml").write_text(yaml.safe_dump(data))
+    model = UrdfRobot(tmp_path / "tiago.yaml")
+    assert model.joint_names == tiago.joint_names
+    result = dynamics_against_mujoco(model, text, model.robot_file.gravity_m_s2, states=50)
     assert result["mass_matrix"] <= 1e-6 and result["bias"] <= 1e-6, result
 
 

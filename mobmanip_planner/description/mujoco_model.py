@@ -7,11 +7,11 @@ same URDF the planner reads (for the paper robot, the URDF generated from
 * the root link carries three joints, slide x, slide y and hinge z, in that order: the planar
   pose (base_x, base_y, base_theta) of the root in ``world`` (MuJoCo composes a body's joints in
   order, so both slides act along the world axes);
-* every other link is a body at its joint's origin; the joints named in ``movable`` become
-  hinges (revolute, continuous) or slides (prismatic) with the URDF axis, all others are welded
-  (the planner holds them at 0, as adam does);
-* each link's URDF inertial becomes the body's ``inertial`` (``fullinertia`` at the inertial
-  origin); links without one are massless. No geometry, no contacts, no armature or damping:
+* every link behind a joint named in ``movable`` is a body at that joint's origin, the joint a
+  hinge (revolute, continuous) or a slide (prismatic) with the URDF axis; links behind any other
+  joint are welded to their parent's body (the planner holds them at 0, as adam does);
+* each body's ``inertial`` is the exact composite of its links' URDF inertials; links without one
+  are massless. No geometry, no contacts, no armature or damping:
   MuJoCo's M(q) (``mj_fullM``) and bias forces (``qfrc_bias`` = C(q, q_dot) q_dot + G(q))
   are then those of (8) without friction.
 
@@ -93,8 +93,49 @@ class MujocoRobot:
         mujoco.mj_forward(self.model, self.data)
 
 
+def _origin(element: ET.Element | None) -> np.ndarray:
+    """4 x 4 transform of a URDF ``origin`` element (identity when absent)."""
+    X = np.eye(4)
+    if element is not None:
+        X[:3, :3] = _rpy_matrix(_floats(element.get("rpy"), (0, 0, 0)))
+        X[:3, 3] = _floats(element.get("xyz"), (0, 0, 0))
+    return X
+
+
+def _link_inertia(link: ET.Element, X: np.ndarray) -> tuple[float, np.ndarray, np.ndarray] | None:
+    """(mass, centre of mass, inertia about it) of a URDF link, expressed in a frame where the
+    link frame sits at ``X``; None without an inertial."""
+    element = link.find("inertial")
+    if element is None:
+        return None
+    mass = float(element.find("mass").get("value"))
+    Xi = X @ _origin(element.find("origin"))
+    i = element.find("inertia")
+    get = lambda key: float(i.get(key, 0)) if i is not None else 0.0  # noqa: E731
+    I_local = np.array([[get("ixx"), get("ixy"), get("ixz")], [get("ixy"), get("iyy"), get("iyz")],
+                        [get("ixz"), get("iyz"), get("izz")]])
+    return mass, Xi[:3, 3], Xi[:3, :3] @ I_local @ Xi[:3, :3].T
+
+
+def _composite(parts) -> tuple[float, np.ndarray, np.ndarray]:
+    """Mass, centre and inertia (about the centre) of rigidly joined parts (parallel-axis theorem)."""
+    mass = sum(m for m, _, _ in parts)
+    if mass <= 0:
+        return 0.0, np.zeros(3), np.zeros((3, 3))
+    centre = sum(m * c for m, c, _ in parts) / mass
+    inertia = np.zeros((3, 3))
+    for m, c, I in parts:
+        d = c - centre
+        inertia += I + m * (d @ d * np.eye(3) - np.outer(d, d))
+    return mass, centre, inertia
+
+
 def mjcf_from_urdf(urdf_text: str, movable: set[str], gravity_m_s2: float = 9.81) -> str:
-    """MJCF of a URDF robot whose root sits on a planar base (see the module docstring)."""
+    """MJCF of a URDF robot whose root sits on a planar base (see the module docstring).
+
+    Links joined by fixed (or welded, not ``movable``) joints form one MuJoCo body, their inertias
+    combined exactly (parallel-axis theorem): MuJoCo checks each body's inertia for physical
+    consistency, and a URDF may give a tiny link an inconsistent one (TIAGo's antennas)."""
     root = ET.fromstring(urdf_text)
     links = {link.get("name"): link for link in root.findall("link")}
     children: dict[str, list[ET.Element]] = {}
@@ -106,49 +147,53 @@ def mjcf_from_urdf(urdf_text: str, movable: set[str], gravity_m_s2: float = 9.81
     if len(roots) != 1:
         raise ValueError(f"URDF must have one root link, found {roots}")
 
-    def inertial(link: ET.Element, indent: str) -> str:
-        element = link.find("inertial")
-        if element is None:  # massless link: MuJoCo rejects a massless moving body
+    def gather(link_name: str, X: np.ndarray):
+        """Inertias of the rigid group of ``link_name`` (at X in the body frame) and the movable
+        joints leaving it, with their frames in the body frame."""
+        parts, leaving = [], []
+        inertia = _link_inertia(links[link_name], X)
+        if inertia is not None:
+            parts.append(inertia)
+        for joint in children.get(link_name, []):
+            Xj = X @ _origin(joint.find("origin"))
+            child = joint.find("child").get("link")
+            if joint.get("name") in movable:
+                leaving.append((joint, Xj))
+            else:
+                more, more_leaving = gather(child, Xj)
+                parts += more
+                leaving += more_leaving
+        return parts, leaving
+
+    def inertial(parts, indent: str) -> str:
+        mass, centre, I = _composite(parts)
+        if mass <= 0:  # massless group: MuJoCo rejects a massless moving body
             return f'{indent}<inertial pos="0 0 0" mass="{MIN_INERTIA!r}" diaginertia="{_fmt([MIN_INERTIA] * 3)}"/>\n'
-        mass = float(element.find("mass").get("value"))
-        origin = element.find("origin")
-        xyz = _floats(origin.get("xyz") if origin is not None else None, (0, 0, 0))
-        R = _rpy_matrix(_floats(origin.get("rpy") if origin is not None else None, (0, 0, 0)))
-        i = element.find("inertia")
-        I_local = np.array([[float(i.get("ixx", 0)), float(i.get("ixy", 0)), float(i.get("ixz", 0))],
-                            [float(i.get("ixy", 0)), float(i.get("iyy", 0)), float(i.get("iyz", 0))],
-                            [float(i.get("ixz", 0)), float(i.get("iyz", 0)), float(i.get("izz", 0))]])
-        I_link = R @ I_local @ R.T
-        values, vectors = np.linalg.eigh(I_link)
+        values, vectors = np.linalg.eigh(I)
         if np.linalg.det(vectors) < 0:
             vectors[:, 0] *= -1
         values = np.maximum(values, MIN_INERTIA)
-        return (f'{indent}<inertial pos="{_fmt(xyz)}" quat="{_fmt(_quat(vectors))}" '
-                f'mass="{max(mass, MIN_INERTIA)!r}" diaginertia="{_fmt(values)}"/>\n')
+        return (f'{indent}<inertial pos="{_fmt(centre)}" quat="{_fmt(_quat(vectors))}" '
+                f'mass="{mass!r}" diaginertia="{_fmt(values)}"/>\n')
 
-    def body(link_name: str, joint: ET.Element | None, indent: str) -> str:
-        out = []
+    def body(link_name: str, joint: ET.Element | None, X: np.ndarray, indent: str) -> str:
+        out = [f'{indent}<body name="{link_name}" pos="{_fmt(X[:3, 3])}" quat="{_fmt(_quat(X[:3, :3]))}">\n']
         if joint is None:
-            out.append(f'{indent}<body name="{link_name}">\n')
             out.append(f'{indent}  <joint name="base_x" type="slide" axis="1 0 0"/>\n')
             out.append(f'{indent}  <joint name="base_y" type="slide" axis="0 1 0"/>\n')
             out.append(f'{indent}  <joint name="base_theta" type="hinge" axis="0 0 1"/>\n')
         else:
-            origin = joint.find("origin")
-            xyz = _floats(origin.get("xyz") if origin is not None else None, (0, 0, 0))
-            rpy = _floats(origin.get("rpy") if origin is not None else None, (0, 0, 0))
-            out.append(f'{indent}<body name="{link_name}" pos="{_fmt(xyz)}" quat="{_fmt(_quat(_rpy_matrix(rpy)))}">\n')
             name, kind = joint.get("name"), joint.get("type")
-            if name in movable:
-                axis_el = joint.find("axis")
-                axis = _floats(axis_el.get("xyz") if axis_el is not None else None, (1, 0, 0))
-                mj_type = {"revolute": "hinge", "continuous": "hinge", "prismatic": "slide"}.get(kind)
-                if mj_type is None:
-                    raise ValueError(f"joint {name}: type {kind} cannot be movable")
-                out.append(f'{indent}  <joint name="{name}" type="{mj_type}" axis="{_fmt(axis)}"/>\n')
-        out.append(inertial(links[link_name], indent + "  "))
-        for child in children.get(link_name, []):
-            out.append(body(child.find("child").get("link"), child, indent + "  "))
+            axis_el = joint.find("axis")
+            axis = _floats(axis_el.get("xyz") if axis_el is not None else None, (1, 0, 0))
+            mj_type = {"revolute": "hinge", "continuous": "hinge", "prismatic": "slide"}.get(kind)
+            if mj_type is None:
+                raise ValueError(f"joint {name}: type {kind} cannot be movable")
+            out.append(f'{indent}  <joint name="{name}" type="{mj_type}" axis="{_fmt(axis)}"/>\n')
+        parts, leaving = gather(link_name, np.eye(4))
+        out.append(inertial(parts, indent + "  "))
+        for child_joint, Xj in leaving:
+            out.append(body(child_joint.find("child").get("link"), child_joint, Xj, indent + "  "))
         out.append(f"{indent}</body>\n")
         return "".join(out)
 
@@ -156,7 +201,7 @@ def mjcf_from_urdf(urdf_text: str, movable: set[str], gravity_m_s2: float = 9.81
             '  <compiler angle="radian" inertiafromgeom="false" boundmass="0" boundinertia="0"/>\n'
             f'  <option gravity="0 0 {-gravity_m_s2!r}" integrator="RK4">\n'
             '    <flag contact="disable"/>\n  </option>\n'
-            '  <worldbody>\n' + body(roots[0], None, "    ") + '  </worldbody>\n</mujoco>\n')
+            '  <worldbody>\n' + body(roots[0], None, np.eye(4), "    ") + '  </worldbody>\n</mujoco>\n')
 
 
 def mujoco_robot(urdf_text: str, joint_names: tuple[str, ...], gravity_m_s2: float = 9.81) -> MujocoRobot:
@@ -170,3 +215,31 @@ def mujoco_robot(urdf_text: str, joint_names: tuple[str, ...], gravity_m_s2: flo
     qpos = np.array([model.joint(name).qposadr[0] for name in joint_names])
     dofs = np.array([model.joint(name).dofadr[0] for name in joint_names])
     return MujocoRobot(model, data, qpos, dofs)
+
+
+def consistent_inertias(urdf_text: str) -> tuple[str, list[str]]:
+    """The URDF with every link inertia that violates the triangle inequality of principal
+    moments (A + B >= C, which MuJoCo enforces) made consistent by raising its smallest moments
+    just enough, and the names of the links changed. For comparisons that feed the same
+    corrected URDF to both sides (TIAGo's URDF has such links)."""
+    root = ET.fromstring(urdf_text)
+    changed = []
+    for link in root.findall("link"):
+        element = link.find("inertial")
+        inertia = element.find("inertia") if element is not None else None
+        if inertia is None:
+            continue
+        keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+        ixx, ixy, ixz, iyy, iyz, izz = (float(inertia.get(k, 0)) for k in keys)
+        I = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+        values, vectors = np.linalg.eigh(I)
+        a, b, c = values
+        if a + b >= c * (1 + 1e-9):
+            continue
+        deficit = c * (1 + 1e-6) - (a + b)
+        values = np.array([a + deficit / 2, b + deficit / 2, c])
+        J = vectors @ np.diag(values) @ vectors.T
+        for key, value in zip(keys, (J[0, 0], J[0, 1], J[0, 2], J[1, 1], J[1, 2], J[2, 2])):
+            inertia.set(key, repr(float(value)))
+        changed.append(link.get("name"))
+    return ET.tostring(root, encoding="unicode"), changed
