@@ -77,15 +77,10 @@ def urdf_root_link(urdf: str | None, default: str = "base_link") -> str:
 
 
 def law_for(scenario):
-    """The compiled law of the scenario's robot (the paper robot's is built once per process)."""
-    from .core.assemble import paper_robot_law
+    """The compiled law of the scenario's robot (``assemble.law_of``; built once per process)."""
+    from .core.assemble import law_of
 
-    if getattr(scenario, "robot", "paper") == "paper":
-        return paper_robot_law()
-    from .core.law.planning_law import PlanningLaw
-    from .core.model.robots import robot_model
-
-    return PlanningLaw(robot_model(scenario.robot))
+    return law_of(scenario)
 
 
 def base_transform(q) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:

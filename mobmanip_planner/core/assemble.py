@@ -11,6 +11,7 @@ from functools import lru_cache
 from .io.scenario import Case, Scenario, obstacle_set
 from .law.planning_law import Gains, PlanningLaw
 from .model.paper_robot import PaperRobot
+from .model.robots import robot_model
 from .planning.galicki import GalickiController
 from .planning.planner import Planner
 from .planning.route_worker import InlineRouteWorker
@@ -19,13 +20,27 @@ from .planning.scaling import OnlineScaling
 from .sim.dynamics import Dynamics
 from .sim.plant import Disturbance, MeasurementNoise, Plant
 
-__all__ = ["paper_robot_law", "dynamics_of", "build_planner", "build_plant", "obstacle_set", "SIM3_NOISE"]
+__all__ = ["paper_robot_law", "robot_law", "law_of", "dynamics_of", "build_planner", "build_plant", "obstacle_set", "SIM3_NOISE"]
 
 
 @lru_cache(maxsize=None)
 def paper_robot_law() -> PlanningLaw:
     """The paper robot's compiled law (built once per process; C code cached on disk)."""
     return PlanningLaw(PaperRobot())
+
+
+@lru_cache(maxsize=None)
+def robot_law(robot: str = "paper") -> PlanningLaw:
+    """The compiled law of a robot by name (``paper``, ``tiago``, a robot file in
+    ``config/robots/``) or robot-file path; built once per process."""
+    if robot == "paper":
+        return paper_robot_law()
+    return PlanningLaw(robot_model(robot))
+
+
+def law_of(scenario: Scenario) -> PlanningLaw:
+    """The compiled law of a scenario's robot (top-level key ``robot``, default the paper's)."""
+    return robot_law(str(getattr(scenario, "robot", "paper") or "paper"))
 
 
 @lru_cache(maxsize=None)

@@ -11,12 +11,14 @@ from typing import Callable
 
 import numpy as np
 
-from .assemble import build_planner, build_plant, obstacle_set, paper_robot_law
+from .assemble import build_planner, build_plant, law_of, obstacle_set
 from .io.scenario import Case, Scenario
 from .io.summary import RunStatistics, RunSummary, control_ratio, control_smoothness
 from .law.planning_law import PlanningLaw
 from .obstacles.avoidance import Avoidance
+from .planning.feasibility import check_task
 from .planning.planner import FINAL_STATES, Command, Planner, State
+from .sim.plant import PlantFault
 
 
 class KinematicPlant:
@@ -53,19 +55,23 @@ def run_case(scenario: Scenario, case: Case, observer: RunObserver | None = None
     ``kinematic=True`` replaces the plant by perfect tracking of the plan (no dynamics).
     """
     observer = observer or RunObserver()
-    law = law or paper_robot_law()
+    law = law or law_of(scenario)
     model = law.model
-    planner = build_planner(scenario, case, law)
-    q0 = np.array(scenario.start_q)
+    q0 = np.array(scenario.start_configuration(model), dtype=float)
     goal = np.array(scenario.goal)
+    obstacles = obstacle_set(scenario.obstacles, scenario.safety_zone, scenario.delta, case.rho) \
+        if scenario.obstacles else None
+    rejection = check_task(law, q0, goal, obstacles)
+    if rejection:                   # impossible before any motion: no step, no plant
+        return _rejected(scenario, case, law, q0, rejection)
+    planner = build_planner(scenario, case, law)
     if kinematic:
         plant = KinematicPlant(planner, q0)
     else:
         plant = build_plant(case, law)
         plant.reset(q0)
     # clearances are reported for every obstacle, whether the planner avoids them or not
-    referee = Avoidance(law, obstacle_set(scenario.obstacles, scenario.safety_zone, scenario.delta, case.rho)) \
-        if scenario.obstacles else None
+    referee = Avoidance(law, obstacles) if obstacles is not None else None
     planner.reset(q0)
     planner.set_goal(np.array(scenario.goal), 0.0)
     observer.on_start(scenario, case, planner)
@@ -95,8 +101,8 @@ def run_case(scenario: Scenario, case: Case, observer: RunObserver | None = None
             break
         try:
             plant.step(command.u, period)
-        except (FloatingPointError, ArithmeticError, ValueError) as exc:
-            fault = f"the plant diverged at t = {t:.2f} s ({exc})"
+        except PlantFault as exc:
+            fault = f"the plant failed at t = {t:.2f} s: {exc}"
             break
         t += period
     wall = time.perf_counter() - wall_start
@@ -149,3 +155,18 @@ def _judge_reached(planner: Planner, final_error_m: float, stats: RunStatistics,
     if control_limits and planned_ratio > 1.0 + 1e-9:
         return State.STUCK, f"goal reached, but the plan asked for {planned_ratio:.3f} x a control limit"
     return State.REACHED, ""
+
+
+def _rejected(scenario: Scenario, case: Case, law: PlanningLaw, q0: np.ndarray, reason: str) -> RunSummary:
+    """The summary of a task refused before any motion (``feasibility.check_task``)."""
+    model = law.model
+    error = float(np.linalg.norm(law.kinematics(q0)[0] - np.array(scenario.goal))) if np.all(np.isfinite(q0)) \
+        else float("nan")
+    nan = float("nan")
+    return RunSummary(
+        reached=False, state=str(State.REJECTED), reason=reason, case=case.name, scenario=scenario.source,
+        goal=list(scenario.goal), final_time=0.0, final_error=error, min_clearance=nan, max_constraint_residual=0.0,
+        max_control_ratio=0.0, peak_control_ratio=[0.0] * (model.n - model.k),
+        peak_abs_control=[0.0] * (model.n - model.k), manipulability_initial=nan, manipulability_final=nan,
+        manipulability_max=nan, manipulability_max_possible=model.manipulability_max(),
+        max_joint_limit_violation=0.0, collided_obstacles=[], steps=0, wall_time_s=0.0, real_time_factor=nan)
