@@ -3,8 +3,9 @@
 Independent references: yourdfpy for the forward kinematics, MuJoCo for the dynamics (8), both
 reading the same URDF; the offline loop with the dynamic plant for a goal among obstacles.
 
-The first run on a machine generates and compiles TIAGo's law (about 2.5 min on 2 cores, then
-cached on disk, ``core/base/codegen.py``); later runs take seconds.
+The first run on a machine generates and compiles TIAGo's law and dynamics (measured: 73 s and
+15 s on 2 shared cores; cached on disk, ``core/base/codegen.py``); later runs of this file take
+about 8 s.
 """
 from dataclasses import replace
 
