@@ -46,13 +46,29 @@ def tiago_law(tiago):
     return PlanningLaw(tiago)
 
 
-@pytest.fixture(scope="module")
-def urdf(tiago, tmp_path_factory):
+def _load(text, tmp_path_factory):
     from mobmanip_planner.description.resolve import urdf_with_absolute_meshes
 
     path = tmp_path_factory.mktemp("tiago") / "tiago.urdf"
-    path.write_text(urdf_with_absolute_meshes(robot_urdf(tiago)))
+    path.write_text(urdf_with_absolute_meshes(text))
     return yourdfpy.URDF.load(str(path), load_meshes=False, build_scene_graph=True, build_collision_scene_graph=False)
+
+
+@pytest.fixture(scope="module")
+def urdf(tiago, tmp_path_factory):
+    """TIAGo's URDF as installed (wrist and head movable)."""
+    return _load(tiago.urdf_text, tmp_path_factory)
+
+
+@pytest.fixture(scope="module")
+def published(tiago, tmp_path_factory):
+    """The URDF the recordings carry on /robot_description (``robot_urdf``)."""
+    return _load(robot_urdf(tiago), tmp_path_factory)
+
+
+def test_published_urdf_moves_exactly_the_joints_of_q(tiago, published):
+    assert tuple(published.actuated_joint_names) == TIAGO_JOINTS[3:]
+    assert published.base_link == "base_footprint"
 
 
 def planar(q):
@@ -167,11 +183,14 @@ def _run(tiago_law, path, case):
     return scenario, summary, states
 
 
-def _check_run(scenario, summary, states, urdf, model):
+def _check_run(scenario, summary, states, published, model):
+    """Reached; the final error from the published URDF and q's joints alone (as an outside
+    reader of the recording computes it) <= 5 mm; no sideways slip; control limits; no sphere
+    meets an obstacle."""
     assert summary.reached, summary
     q_final = states[-1][0]
-    urdf.update_cfg(configuration(model, q_final))
-    p_final = (planar(q_final) @ urdf.get_transform("arm_tool_link", "base_footprint"))[:3, 3]
+    published.update_cfg(dict(zip(TIAGO_JOINTS[3:], q_final[3:])))
+    p_final = (planar(q_final) @ published.get_transform("arm_tool_link", "base_footprint"))[:3, 3]
     assert np.linalg.norm(p_final - np.array(scenario.goal)) <= 5e-3
     lateral = max(abs(-qd[0] * np.sin(q[2]) + qd[1] * np.cos(q[2])) for q, qd in states)
     assert lateral <= 1e-6, f"platform slid sideways at {lateral:.2e} m/s"
@@ -196,12 +215,12 @@ def _check_run(scenario, summary, states, urdf, model):
     assert worst > 0.0, f"a collision sphere met an obstacle (surface distance {worst:.3f} m)"
 
 
-def test_tiago_reaches_the_shipped_scenario_goal(tiago_law, urdf, config_dir):
+def test_tiago_reaches_the_shipped_scenario_goal(tiago_law, published, config_dir):
     scenario, summary, states = _run(tiago_law, config_dir / "tiago_scenario.yaml", "sim2")
-    _check_run(scenario, summary, states, urdf, tiago_law.model)
+    _check_run(scenario, summary, states, published, tiago_law.model)
 
 
-def test_tiago_reaches_a_hand_written_scenario(tiago_law, urdf, tmp_path):
+def test_tiago_reaches_a_hand_written_scenario(tiago_law, published, tmp_path):
     """A scene written here (not tuned): goal to the left and behind, two cylinders and a sphere."""
     path = tmp_path / "other.yaml"
     path.write_text(
@@ -215,4 +234,4 @@ def test_tiago_reaches_a_hand_written_scenario(tiago_law, urdf, tmp_path):
         "cases:\n"
         "  run: {lambda_v: 1.62, lambda_l: 0.6075, lambda_ll: 1.0, control_limits: true, time_limit_s: 60.0}\n")
     scenario, summary, states = _run(tiago_law, path, "run")
-    _check_run(scenario, summary, states, urdf, tiago_law.model)
+    _check_run(scenario, summary, states, published, tiago_law.model)

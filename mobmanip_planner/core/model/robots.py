@@ -101,9 +101,10 @@ def home_configuration(model: RobotModel) -> np.ndarray:
 
 
 def robot_urdf(model: RobotModel) -> str:
-    """The URDF text of a model (for ``/robot_description``): the robot file's URDF, or the
-    generated paper-robot URDF."""
-    text = getattr(model, "urdf_text", None)
+    """The URDF text of a model (for ``/robot_description``): the robot file's URDF with every
+    joint outside q fixed at its held value (``UrdfRobot.description_urdf_text``: the joints of
+    ``/joint_states`` are then all its movable joints), or the generated paper-robot URDF."""
+    text = getattr(model, "description_urdf_text", None)
     if text is not None:
         return text
     from ...description.paper_urdf import paper_robot_urdf

@@ -330,6 +330,10 @@ class UrdfRobot(RobotModel):
         #: the URDF the model computes with: held joints fixed at their values (MuJoCo reads it too)
         self.dynamics_urdf_text = hold_joints(self.urdf_text, rf.held_joints)
         self.urdf_joints = parse_urdf_joints(self.dynamics_urdf_text)
+        #: the URDF for ``/robot_description``: every movable joint that is not in q fixed at its
+        #: held value, so that the joints of ``/joint_states`` (q's names) place every link and an
+        #: independent reader of a recording (URDF + joint states) computes the same f(q)
+        self.description_urdf_text = hold_joints(self.urdf_text, self.held_joint_positions())
         self.kindyn = KinDynComputations(urdf_for_adam(self.dynamics_urdf_text), list(moved), gravity=gravity)
         _fix_prismatic_motion_subspace(self.kindyn)
         self._fk_cache: dict[str, ca.Function] = {}
@@ -339,8 +343,8 @@ class UrdfRobot(RobotModel):
         self._init_platform()
 
     def held_joint_positions(self) -> dict[str, float]:
-        """Every other movable URDF joint and the value the model holds it at (``held_joints``,
-        else 0): for ``/joint_states``, so that robot_state_publisher and RViz place all links."""
+        """Every movable joint of the original URDF that is not in q, and the value the model holds
+        it at (``held_joints``, else 0); ``description_urdf_text`` has them fixed there."""
         held = {}
         for name, joint in parse_urdf_joints(self.urdf_text).items():
             if joint.kind != "fixed" and name not in self.joint_names:
