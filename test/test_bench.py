@@ -43,3 +43,27 @@ def test_clean_path_drops_blown_up_tail():
     assert len(bench.clean_path(path)) == 4
     path[3, 0] = np.nan
     assert len(bench.clean_path(path)) == 3
+
+
+def _records(args):
+    buffer = io.StringIO()
+    with contextlib.redirect_stdout(buffer):
+        assert bench.main(args) == 0
+    return {r["name"]: r for r in (json.loads(line) for line in buffer.getvalue().splitlines() if line.strip())}
+
+
+def test_quick_clutter_sweep_reaches_its_scenes_and_never_claims_a_false_success():
+    """The sweep's figures come from measured states; an exception would be an "error" record."""
+    from mobmanip_planner import bench_planning
+
+    figures = {}
+    bench_planning.bench_clutter_sweep(True, lambda name, value, unit, **extra: figures.update({name: value}))
+    assert figures["clutter_sweep_scenes"] == 4
+    assert figures["clutter_sweep_false_successes"] == 0
+    assert figures["clutter_sweep_reached_share"] >= 0.75
+    assert figures["clutter_sweep_min_clearance_m"] > 0.0
+
+
+def test_route_search_figure_is_measured_not_swallowed():
+    records = _records(["--quick", "--only", "route_search"])
+    assert "error" not in records["route_search_ms"] and records["route_search_ms"]["value"] > 0

@@ -131,3 +131,36 @@ def test_non_finite_measurement_is_a_fault_with_finite_commands(law):
     bad[0] = np.nan
     command = planner.step(0.0, bad, np.zeros(8))
     assert command.state is State.FAULT and np.all(np.isfinite(command.u))
+
+
+def test_a_route_from_the_worker_process_is_handed_over_without_a_jump(law):
+    """While the search runs the law holds the robot at rest; the route starts where the
+    end-effector is, at rest: the planned controls change smoothly at the hand-over (the
+    accelerations ramp at the route's jerk bound; in wheel angles that is ~0.8 rad/s^2 per period)."""
+    from mobmanip_planner.core.planning.route_worker import ProcessRouteWorker
+
+    scene = load_scenario()
+    planner = planner_of(law, route_worker=ProcessRouteWorker)
+    try:
+        planner.set_obstacles(scene.obstacles, obstacle_set(scene.obstacles, 0.5, 0.005, 3000.0), 0.5)
+        planner.reset(Q0)
+        planner.set_goal(scene.goal, 0.0)
+        q, q_dot = Q0, np.zeros(8)
+        accelerations, following = [], []
+        import time
+        deadline = time.perf_counter() + 60.0
+        while time.perf_counter() < deadline:
+            command = planner.step(len(accelerations) * 0.01, q, q_dot)
+            q, q_dot = planner.reference
+            accelerations.append(command.u_planned / (law.model.u_max - law.model.u_min))
+            following.append(command.following_route)
+            if len(following) > 50 and following[-50]:
+                break
+            time.sleep(0.002)
+        assert any(following), "no route arrived"
+        first = following.index(True)
+        assert first > 0                                    # the step did not wait for the search
+        jumps = np.abs(np.diff(np.array(accelerations), axis=0)).max(axis=1)
+        assert jumps[first - 1: first + 5].max() < 0.05     # share of each control's range per period
+    finally:
+        planner.close()
