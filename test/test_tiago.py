@@ -235,3 +235,9 @@ def test_tiago_reaches_a_hand_written_scenario(tiago_law, published, tmp_path):
         "  run: {lambda_v: 1.62, lambda_l: 0.6075, lambda_ll: 1.0, control_limits: true, time_limit_s: 60.0}\n")
     scenario, summary, states = _run(tiago_law, path, "run")
     _check_run(scenario, summary, states, published, tiago_law.model)
+
+
+def test_robot_for_joint_names_finds_tiago(tiago):
+    from mobmanip_planner.core.model.robots import robot_for_joint_names
+
+    assert robot_for_joint_names(TIAGO_JOINTS) is tiago

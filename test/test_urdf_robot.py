@@ -119,3 +119,10 @@ def test_fitted_collision_spheres_cover_the_urdf_collision_geometry(pair, rng):
             radii = np.array([s.radius for s in mine])
             distance = np.linalg.norm(points[:, None, :] - centres[None], axis=2) - radii[None]
             assert np.all(distance.min(axis=1) <= 1e-9), f"{link.get('name')}: a point outside every sphere"
+
+
+def test_robot_for_joint_names_finds_the_paper_robot():
+    from mobmanip_planner.core.model.robots import robot_for_joint_names
+
+    assert isinstance(robot_for_joint_names(PaperRobot.joint_names), PaperRobot)
+    assert robot_for_joint_names(("base_x", "no_such_joint")) is None

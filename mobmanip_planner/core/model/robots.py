@@ -110,3 +110,18 @@ def robot_urdf(model: RobotModel) -> str:
     from ...description.paper_urdf import paper_robot_urdf
 
     return paper_robot_urdf(getattr(model, "params", None))
+
+
+def robot_for_joint_names(names) -> RobotModel | None:
+    """The robot whose q has exactly these joint names (e.g. a recording's ``/joint_states``),
+    among ``paper`` and ``config/robots/``; None when none matches. The paper robot wins over
+    its URDF twin (``config/robots/paper.yaml``), which has the same names."""
+    names = tuple(names)
+    for name in (DEFAULT_ROBOT, *[n for n in robot_names() if n != DEFAULT_ROBOT]):
+        try:
+            model = robot_model(name)
+        except InputError:
+            continue   # e.g. TIAGo without example-robot-data installed
+        if tuple(model.joint_names) == names:
+            return model
+    return None
