@@ -50,19 +50,3 @@ def test_online_scale_changes_at_a_bounded_rate(law):
     scaling.choose(law, dyn, q, np.zeros(8), (q[:3] * 0 + law.kinematics(q)[0], Z3, Z3), np.zeros(8), 0.01)
     assert scaling.c - first <= scaling.rise_per_s * 0.01 + 1e-12
 
-
-def test_paper_procedure_finds_the_largest_constant_time_scale(config_dir):
-    """(Sec. 3.3) bisection over whole planned motions: at c the peak planned control ratio is
-    within the limits, at c + 0.05 it is not (obstacle-free task, sim-1 gains)."""
-    from dataclasses import replace
-
-    from mobmanip_planner.core.runner import run_case
-    from mobmanip_planner.core.gain_search import largest_constant_scale
-    from mobmanip_planner.core.io.scenario import load_scenario
-
-    scene = load_scenario(config_dir / "free_space_scenario.yaml")
-    case = scene.case("sim1")
-    c, peak = largest_constant_scale(scene, case, tolerance=0.02)
-    assert 0.3 < c < 1.0 and peak <= 1.0
-    above = replace(case, lambda_v=case.lambda_v * (c + 0.05), lambda_l=case.lambda_l * (c + 0.05) ** 2)
-    assert run_case(scene, above, kinematic=True).max_control_ratio > 1.0

@@ -1,0 +1,103 @@
+"""core/gain_search.py: the paper's procedure for the largest constant time scale c of the gains
+(Sec. 3.3, simulation 2): bisection over whole offline plans, against a known threshold and on
+the obstacle-free task."""
+from dataclasses import replace
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from mobmanip_planner.core import gain_search
+from mobmanip_planner.core.gain_search import largest_constant_scale
+from mobmanip_planner.core.io.scenario import ScenarioError, load_scenario
+from mobmanip_planner.core.runner import run_case
+
+
+@pytest.fixture(scope="module")
+def free_space(config_dir):
+    return load_scenario(config_dir / "free_space_scenario.yaml")
+
+
+@pytest.fixture
+def fake_runs(monkeypatch, free_space):
+    """run_case replaced by a peak control ratio known in closed form, ``peak(c)``; records the trials."""
+    trials = []
+
+    def install(peak, reached=lambda c: True):
+        nominal = free_space.case("sim1")
+
+        def run(scenario, case, law=None, kinematic=False):
+            c = case.lambda_v / nominal.lambda_v
+            trials.append(SimpleNamespace(c=c, case=case, law=law, kinematic=kinematic))
+            return SimpleNamespace(reached=reached(c), max_control_ratio=peak(c))
+
+        monkeypatch.setattr(gain_search, "run_case", run)
+        return nominal
+
+    install.trials = trials
+    return install
+
+
+def test_bisection_finds_the_threshold_from_below(free_space, fake_runs):
+    """peak(c) = 2 c^2 keeps the limits up to c* = 1/sqrt(2)."""
+    case = fake_runs(lambda c: 2 * c * c)
+    c, peak = largest_constant_scale(free_space, case, tolerance=0.01, law="the law")
+    c_star = 1 / np.sqrt(2)
+    assert c_star - 0.01 <= c <= c_star and peak == pytest.approx(2 * c * c) and peak <= 1.0
+    # log2(1 / 0.01) = 7 halvings, one trial at c = 1 and one for the peak at the answer
+    assert len(fake_runs.trials) == 9
+
+
+def test_each_trial_is_a_kinematic_plan_with_time_scaled_gains_and_no_limits(free_space, fake_runs):
+    case = fake_runs(lambda c: 2 * c * c)
+    case = replace(case, control_limits=True, online_scaling=True)
+    largest_constant_scale(free_space, case, tolerance=0.05, law="the law")
+    for trial in fake_runs.trials:
+        # (31): lambda_v scales with c, lambda_l with c^2; lambda_ll is not a gain of (14)'s time scale
+        assert trial.case.lambda_l == pytest.approx(case.lambda_l * trial.c**2)
+        assert trial.case.lambda_ll == case.lambda_ll
+        assert trial.case.control_limits is False and trial.case.online_scaling is False
+        assert trial.kinematic is True and trial.law == "the law"
+    assert sorted({round(t.c, 6) for t in fake_runs.trials})[-1] == 1.0
+
+
+def test_gains_within_the_limits_at_c_1_are_kept(free_space, fake_runs):
+    case = fake_runs(lambda c: 0.8 * c)
+    assert largest_constant_scale(free_space, case) == (1.0, pytest.approx(0.8))
+
+
+def test_a_trial_that_does_not_reach_counts_as_a_violation(free_space, fake_runs):
+    """Below c = 0.3 the plan no longer reaches: such trials count as beyond the limits."""
+    case = fake_runs(lambda c: 2 * c * c, reached=lambda c: c > 0.3)
+    c, _ = largest_constant_scale(free_space, case, tolerance=0.01)
+    assert 1 / np.sqrt(2) - 0.01 <= c <= 1 / np.sqrt(2)
+    case = fake_runs(lambda c: 0.1, reached=lambda c: False)
+    assert largest_constant_scale(free_space, case, tolerance=0.05) == (0.0, float("inf"))
+
+
+def test_no_scale_within_the_limits_gives_zero_and_inf(free_space, fake_runs):
+    """E.g. an obstacle push of (21) alone beyond the limits, whatever the gains."""
+    case = fake_runs(lambda c: 1.5 + c)
+    assert largest_constant_scale(free_space, case, tolerance=0.05) == (0.0, float("inf"))
+    assert all(t.c > 0 for t in fake_runs.trials)
+
+
+@pytest.mark.xfail(strict=True, raises=ScenarioError,
+                   reason="gain_search builds trial cases with lambda_l = c^2 lambda_l: at the default "
+                          "tolerance the bisection reaches c = 1/64, lambda_l = 3.0/4096 < 1e-3, and "
+                          "Case's range check raises instead of returning (0.0, inf)")
+def test_no_scale_within_the_limits_at_the_default_tolerance(free_space, fake_runs):
+    case = fake_runs(lambda c: 1.5 + c)
+    assert largest_constant_scale(free_space, case) == (0.0, float("inf"))
+
+
+def test_paper_procedure_on_the_obstacle_free_task_gives_the_documented_c(free_space):
+    """config/paper_scenario.yaml: the procedure gives c = 0.469 for the sim-1 gains on the
+    obstacle-free task. Whole kinematic plans at 20 Hz (the peak of (29) is at the start of the
+    motion, the same at 100 Hz): at c the planned controls keep the limits, at c + 0.03 they
+    do not."""
+    case = replace(free_space.case("sim1"), control_rate_hz=20.0)
+    c, peak = largest_constant_scale(free_space, case, tolerance=0.02)
+    assert c == pytest.approx(0.469, abs=0.01) and peak <= 1.0
+    above = replace(case, lambda_v=case.lambda_v * (c + 0.03), lambda_l=case.lambda_l * (c + 0.03) ** 2)
+    assert run_case(free_space, above, kinematic=True).max_control_ratio > 1.0
