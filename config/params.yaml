@@ -15,7 +15,7 @@
     use_scenario_obstacles: true
     base_from_odom: false          # true: base pose and twist from nav_msgs/Odometry on odom
     limit_margin: 0.1              # m or rad beyond a joint limit: implausible
-    max_speed: 50.0                # m/s or rad/s: implausible above
+    max_speed: 200.0               # m/s or rad/s: implausible above
     obstacle_range_m: 6.0
     obstacle_max_z_m: 3.0
     max_obstacles: 48

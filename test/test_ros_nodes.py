@@ -318,7 +318,11 @@ def test_live_run_to_the_paper_goal_streams_commands_without_gaps(robot):
     assert gaps.size > 0.9 * PAPER_RUN_WATCH_S / PERIOD_S, f"only {gaps.size} commands in {PAPER_RUN_WATCH_S} s"
     print(f"\npaper goal, first {PAPER_RUN_WATCH_S:g} s: {gaps.size + 1} commands, interval mean "
           f"{1e3 * gaps.mean():.2f} ms, p99 {1e3 * np.percentile(gaps, 99):.2f} ms, max {1e3 * gaps.max():.2f} ms")
-    assert gaps.max() <= 2 * PERIOD_S, f"a gap of {1e3 * gaps.max():.1f} ms between commands (> 2 periods)"
+    own = [(round(t - start, 2), {k: v for k, v in ((kv.key, kv.value) for kv in m.values)
+                                   if k in ("period_ms_max", "step_ms_max")}) for t, m in robot.status[n:]]
+    slow = [o for o in own if float(o[1].get("period_ms_max", 0)) > 2e3 * PERIOD_S]
+    assert gaps.max() <= 2 * PERIOD_S, (f"a gap of {1e3 * gaps.max():.1f} ms between commands (> 2 periods); "
+                                        f"the node's own timing around it: {slow[:5]}")
     q = np.array(robot.joint_states[-1][1].position)
     assert np.hypot(q[0], q[1]) > 0.05 or robot.wait_status("reached", 0.1, after=n), "the robot did not move"
 
@@ -426,13 +430,15 @@ def test_odometry_and_arm_only_joint_states_drive_a_live_run(robot1, law):
 
 
 # --- shutdown of everything started above ---------------------------------------------------------
-def test_sigint_stops_every_node_cleanly(stack, robot, robot1):
-    """Ctrl-C: exit status 0, no traceback, within 2 s, for every node process of this module."""
+def test_sigint_and_sigterm_stop_every_node_cleanly(stack, robot, robot1):
+    """Ctrl-C (the root robot) and SIGTERM (/robot1): exit status 0, no traceback, within 2 s."""
     from mobmanip_planner.ros import runtime
 
     assert runtime.SHUTDOWN_DEADLINE_S < SHUTDOWN_LIMIT_S
-    times = {name: assert_clean_exit(node) for name, node in stack.nodes.items() if node.proc.poll() is None}
-    print("\nSIGINT to exit: " + ", ".join(f"{k} {1e3 * v:.0f} ms" for k, v in times.items()))
+    times = {f"{name} ({'SIGTERM' if name.endswith('1') else 'SIGINT'})":
+             assert_clean_exit(node, signal.SIGTERM if name.endswith("1") else signal.SIGINT)
+             for name, node in stack.nodes.items() if node.proc.poll() is None}
+    print("\nsignal to exit: " + ", ".join(f"{k} {1e3 * v:.0f} ms" for k, v in times.items()))
     assert len(times) >= 4
 
 
@@ -485,7 +491,11 @@ def test_a_live_recording_holds_the_urdf_and_tf_at_the_recorded_base_pose(ros_co
         assert plant.wait_line("plant up", 60.0), plant.output
         record = NodeProcess("record_node", domain, args=["--output", str(path)])
         assert record.wait_line("recording", 30.0), record.output
-        time.sleep(2.0)
+        # the file is flushed every 0.25 s: it grows once discovery is done and messages arrive
+        end = time.monotonic() + 30.0
+        while time.monotonic() < end and (not path.exists() or path.stat().st_size < 30_000):
+            time.sleep(0.1)
+        time.sleep(1.5)
         assert_clean_exit(record)
     finally:
         plant.kill()
@@ -505,3 +515,27 @@ def test_a_live_recording_holds_the_urdf_and_tf_at_the_recorded_base_pose(ros_co
     assert math.isclose(transform.transform.translation.y, q["base_y"], abs_tol=1e-6)
     r = transform.transform.rotation
     assert math.isclose(2 * math.atan2(r.z, r.w), q["base_theta"], abs_tol=1e-6)
+
+    # and the recording plays back onto its topics (mobmanip-replay, into an empty domain)
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    try:
+        node = rclpy.create_node("replay_probe", context=context)
+        received = []
+        node.create_subscription(JointState, "joint_states", received.append, 1000)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        replay = NodeProcess("replay_node", domain, args=[str(path), "--rate", "1", "--topics", "/joint_states",
+                                                          "--linger", "0.5"])
+        end = time.monotonic() + 30.0
+        while replay.proc.poll() is None and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        replay.kill()
+        executor.spin_once(timeout_sec=0.1)
+        assert replay.proc.returncode == 0, replay.output[-2000:]
+        assert len(received) >= 0.8 * len(run["/joint_states"]), f"{len(received)} of {len(run['/joint_states'])}"
+        assert list(received[-1].name) == list(JOINT_NAMES)
+        executor.shutdown()
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)

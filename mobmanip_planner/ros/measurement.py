@@ -58,7 +58,7 @@ def base_from_odometry(msg) -> tuple[np.ndarray, np.ndarray]:
 class Plausibility:
     """Checks of one robot's measurements (module docstring); ``check`` returns '' or the reason."""
 
-    def __init__(self, names, q_min, q_max, limit_margin: float = 0.1, max_speed: float = 50.0,
+    def __init__(self, names, q_min, q_max, limit_margin: float = 0.1, max_speed: float = 200.0,
                  jump_margin: float = 0.05, position_bound: float = 1e4, fresh_s: float = 0.5):
         self.names = tuple(names)
         self.q_min = np.asarray(q_min, dtype=float)

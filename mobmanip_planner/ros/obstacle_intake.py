@@ -187,13 +187,14 @@ class ObstacleIntake:
     ``latest`` (an :class:`ObstacleUpdate` or None) read by the control thread."""
 
     def __init__(self, build_set, zone_default: float, world_frame: str, range_m: float, max_z_m: float,
-                 cap: int, where, logger, initial_markers=None, max_queue: int = 64):
+                 cap: int, where, logger, initial_markers=None, max_queue: int = 64, on_start=None):
         self._build_set = build_set          # (specs, zone) -> ObstacleSet
         self._zone_default = zone_default
         self._world_frame = world_frame
         self._range_m, self._max_z_m, self._cap = range_m, max_z_m, cap
         self._where = where                  # () -> (platform xy, goal or None)
         self._log = logger
+        self._on_start = on_start           # called first in the worker thread (e.g. its scheduling)
         self._queue: deque = deque(maxlen=max_queue)
         self._wake = threading.Event()
         self._stop = threading.Event()
@@ -225,6 +226,8 @@ class ObstacleIntake:
         self._thread.join(timeout=0.5)
 
     def _run(self) -> None:
+        if self._on_start is not None:
+            self._on_start()
         while not self._stop.is_set():
             self._wake.wait(0.5)
             self._wake.clear()

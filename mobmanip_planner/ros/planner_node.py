@@ -26,6 +26,7 @@ import copy
 import dataclasses
 import gc
 import math
+import os
 import sys
 import threading
 import time
@@ -104,7 +105,7 @@ class PlannerNode(Node):
             self, "limit_margin", 0.1, "a measured position beyond a joint limit by more than this is implausible",
             0.0, 10.0, "m or rad")
         self.max_speed = declare_number(
-            self, "max_speed", 50.0, "a measured speed above this is implausible", 0.1, 1e4, "m/s or rad/s")
+            self, "max_speed", 200.0, "a measured speed above this is implausible", 0.1, 1e4, "m/s or rad/s")
         self.obstacle_range_m = declare_number(
             self, "obstacle_range_m", 6.0, "obstacles farther than this from the way from the platform to the "
             "goal are culled", 0.1, 1e4, "m")
@@ -113,6 +114,9 @@ class PlannerNode(Node):
             0.0, 1e4, "m")
         self.max_obstacles = declare_int(
             self, "max_obstacles", 48, "obstacles kept after culling, nearest first", 0, 1000)
+        self.realtime_priority = declare_int(
+            self, "realtime_priority", 20, "SCHED_FIFO priority of the control thread where the system allows it "
+            "(root, or an rtprio limit as ros2_control's set-up gives); 0: ordinary scheduling", 0, 99)
 
     def _setup(self) -> None:
         self._declare_parameters()
@@ -126,6 +130,7 @@ class PlannerNode(Node):
         self.model = self.law.model
         if tuple(self.model.joint_names) != JOINT_NAMES or tuple(self.model.actuator_names) != ACTUATOR_NAMES:
             raise ValueError(f"robot model joint order {self.model.joint_names} differs from the contract")
+        _warm_up(self.scenario, self.case, self.law)
         # route searches in a process of their own: they hold nothing the control thread needs
         self.planner = build_planner(self.scenario, self.case, self.law, route_worker=ProcessRouteWorker)
         self.names = JOINT_NAMES
@@ -173,7 +178,8 @@ class PlannerNode(Node):
         self._intake = ObstacleIntake(
             lambda specs, zone: obstacle_set(specs, zone, self.scenario.delta, self.case.rho),
             self.scenario.safety_zone, self.world_frame, self.obstacle_range_m, self.obstacle_max_z_m,
-            self.max_obstacles, self._where, self.get_logger(), initial_markers=initial)
+            self.max_obstacles, self._where, self.get_logger(), initial_markers=initial,
+            on_start=lambda: realtime_thread(1 if self.realtime_priority else 0))
         self._apply_obstacles()
 
         inputs = MutuallyExclusiveCallbackGroup()
@@ -192,7 +198,7 @@ class PlannerNode(Node):
                                         qos.MEASUREMENT_INPUT, callback_group=measurements)
         self._sub_odom = (qos.subscribe(self, Odometry, "odom", self._guard(self._on_odom), qos.MEASUREMENT_INPUT,
                                         callback_group=measurements) if self.base_from_odom else None)
-        self._loop = ControlLoop(period, self._on_timer, self.context)
+        self._loop = ControlLoop(period, self._on_timer, self.context, self.realtime_priority, self.get_logger())
         self._markers_timer = (self.create_timer(1.0 / self.markers_rate_hz, self._on_markers_timer,
                                                  callback_group=drawing) if self.markers_rate_hz > 0 else None)
         self.get_logger().info(
@@ -265,6 +271,9 @@ class PlannerNode(Node):
             self._ignored(str(exc))
             self.get_logger().warn(f"odom ignored: {exc}", throttle_duration_sec=1.0)
             return
+        if self._odom is not None:           # odometry's yaw is wrapped to (-pi, pi]; q's theta is not
+            previous = self._odom[0][2]
+            pose[2] = previous + math.remainder(pose[2] - previous, math.tau)
         self._odom = (pose, rates, time.monotonic())
 
     def _accept(self, q: np.ndarray, q_dot: np.ndarray, now: float, stamp: float | None) -> None:
@@ -503,6 +512,21 @@ class PlannerNode(Node):
             self._last_status_key = key
 
 
+def _warm_up(scenario, case, law) -> None:
+    """A few moving steps of a throw-away planner (no route search), so that the first step
+    after the first goal does not pay for first calls (measured: 26 ms instead of 2 ms)."""
+    try:
+        planner = build_planner(scenario, case, law, route_worker=None)
+        q = np.asarray(scenario.start_q, dtype=float)
+        planner.reset(q)
+        planner.set_goal(law.kinematics(q)[0] + np.array([0.05, 0.0, 0.0]), 0.0)
+        for k in range(3):
+            planner.step(k * 0.01, q, np.zeros_like(q))
+        planner.close()
+    except Exception:  # noqa: BLE001 - only an optimisation
+        pass
+
+
 class ControlLoop:
     """Calls ``tick()`` every ``period_s`` in a thread of its own, on a deadline schedule.
 
@@ -510,10 +534,16 @@ class ControlLoop:
     the other threads); a tick that ends after the next deadline is followed at once by the
     next one, and deadlines more than a period in the past are dropped (no burst of ticks)."""
 
-    def __init__(self, period_s: float, tick, context):
+    #: the shortest sleep between two ticks, s
+    MIN_SLEEP_S = 5e-4
+
+    def __init__(self, period_s: float, tick, context, realtime_priority: int = 0, logger=None):
         self.period_s = float(period_s)
         self._tick = tick
         self._context = context
+        self._priority = int(realtime_priority)
+        self._logger = logger
+        self.scheduling = "ordinary"
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="control-loop", daemon=True)
 
@@ -525,7 +555,15 @@ class ControlLoop:
         if self._thread.is_alive() and threading.current_thread() is not self._thread:
             self._thread.join(timeout=1.0)
 
+    def _raise_priority(self) -> None:
+        """SCHED_FIFO for this thread (as a real robot's control loop runs), where permitted:
+        then other processes on the machine cannot delay a period; otherwise nothing changes."""
+        self.scheduling = realtime_thread(self._priority)
+        if self._logger is not None and self._priority > 0:
+            self._logger.info(f"control loop: {self.scheduling}")
+
     def _run(self) -> None:
+        self._raise_priority()
         deadline = time.monotonic()
         while not self._stop.is_set() and self._context.ok():
             self._tick()
@@ -533,8 +571,8 @@ class ControlLoop:
             delay = deadline - time.monotonic()
             if delay < -self.period_s:
                 deadline = time.monotonic()          # far behind: start afresh, no burst
-                continue
-            if delay > 0 and self._stop.wait(delay):
+            # never less than MIN_SLEEP_S: a real-time thread that overruns still leaves the CPU
+            if self._stop.wait(max(delay, self.MIN_SLEEP_S)):
                 return
 
 
@@ -582,8 +620,23 @@ class _LoopStats:
                 "period_ms_max": f"{1e3 * self._max:.3f}", "step_ms_max": f"{1e3 * self._step_max:.3f}"}
 
 
+def realtime_thread(priority: int) -> str:
+    """SCHED_FIFO ``priority`` for the calling thread where permitted; what it got."""
+    if priority <= 0 or not hasattr(os, "sched_setscheduler"):
+        return "ordinary"
+    try:
+        # 0: the calling thread; SCHED_RESET_ON_FORK: processes it starts run ordinary again
+        os.sched_setscheduler(0, os.SCHED_FIFO | getattr(os, "SCHED_RESET_ON_FORK", 0), os.sched_param(priority))
+        return f"SCHED_FIFO {priority}"
+    except (PermissionError, OSError) as exc:
+        return f"ordinary ({exc.strerror or exc})"
+
+
 def _make_node(**kwargs) -> PlannerNode:
     node = PlannerNode(**kwargs)
+    # the executor's thread takes the measurements and holds the interpreter now and then: it
+    # runs just below the control thread, so another process cannot stall it while it holds it
+    realtime_thread(max(node.realtime_priority - 10, 1) if node.realtime_priority else 0)
     # what start-up built (compiled law, model, caches) is kept for good: collections of the
     # cyclic garbage collector then never walk it (a full one held the interpreter tens of ms)
     gc.freeze()
