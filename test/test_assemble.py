@@ -50,6 +50,15 @@ def test_the_law_and_the_dynamics_are_built_once(law):
     assert dynamics_of(law).model is law.model
 
 
+def test_the_law_of_a_scenario_is_that_of_its_robot(paper, law, monkeypatch):
+    assert assemble.law_of(paper) is assemble.robot_law("paper") is law
+    asked = []
+    monkeypatch.setattr(assemble, "robot_law", lambda robot: asked.append(robot) or "law of " + robot)
+    assert assemble.law_of(replace(paper, robot="tiago")) == "law of tiago"
+    assert assemble.law_of(replace(paper, robot="")) == "law of paper"        # default: the paper's robot
+    assert asked == ["tiago", "paper"]
+
+
 def test_every_case_of_the_paper_scenario_is_listed(paper):
     assert set(paper.cases) == set(EXPECTED)
 
