@@ -241,3 +241,25 @@ def test_robot_for_joint_names_finds_tiago(tiago):
     from mobmanip_planner.core.model.robots import robot_for_joint_names
 
     assert robot_for_joint_names(TIAGO_JOINTS) is tiago
+
+
+def test_fitted_spheres_cover_the_arm_collision_meshes(tiago):
+    """Every vertex of the arm links' collision meshes lies in one of its link's spheres."""
+    import xml.etree.ElementTree as ET
+
+    from mobmanip_planner.description.spheres import _geometry_points
+
+    spheres = tiago.robot_file.spheres
+    checked = 0
+    for link in ET.fromstring(tiago.urdf_text).findall("link"):
+        name = link.get("name")
+        if not name.startswith("arm_") or name == "arm_tool_link":
+            continue
+        mine = [s for s in spheres if s.link == name]
+        for collision in link.findall("collision"):
+            points, _ = _geometry_points(collision, tiago.robot_file.urdf_path.parent)
+            centres, radii = np.array([s.center for s in mine]), np.array([s.radius for s in mine])
+            gap = (np.linalg.norm(points[:, None, :] - centres[None], axis=2) - radii[None]).min(axis=1)
+            assert gap.max() <= 1e-3, f"{name}: a vertex {gap.max():.4f} m outside its spheres"
+            checked += len(points)
+    assert checked > 1000
