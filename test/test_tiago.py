@@ -263,3 +263,16 @@ def test_fitted_spheres_cover_the_arm_collision_meshes(tiago):
             assert gap.max() <= 1e-3, f"{name}: a vertex {gap.max():.4f} m outside its spheres"
             checked += len(points)
     assert checked > 1000
+
+
+@pytest.mark.parametrize("name", ["paper", "tiago"])
+def test_robot_file_spheres_are_the_fitters_output(name):
+    """collision.spheres of config/robots/<name>.yaml is what description/spheres.py fits today."""
+    from mobmanip_planner.core.model.robots import robot_file_path
+    from mobmanip_planner.core.model.urdf_robot import UrdfRobot
+    from mobmanip_planner.description.spheres import fit_spheres
+
+    model = UrdfRobot(robot_file_path(f"config/robots/{name}.yaml"))
+    stored = [(s.link, list(s.center), s.radius) for s in model.robot_file.spheres]
+    fitted = [(s["link"], s["center"], s["radius"]) for s in fit_spheres(model)]
+    assert stored == fitted, f"regenerate: python -m mobmanip_planner.description.spheres config/robots/{name}.yaml"

@@ -78,7 +78,7 @@ def fit_link_spheres(points: np.ndarray, all_cells: bool, min_cell_m: float = 0.
 def fit_spheres(model, min_cell_m: float = 0.06, max_cell_m: float = 0.25) -> list[dict]:
     """Spheres for a :class:`UrdfRobot` (its ``collision.spheres`` ignored): the links moved by
     the planned joints and the platform's links, from their URDF collision geometry."""
-    root = ET.fromstring(model.urdf_text)
+    root = ET.fromstring(model.dynamics_urdf_text)
     base_dir = model.robot_file.urdf_path.parent
     wanted_links = set(_links_to_cover(model))
     out = []
@@ -142,13 +142,13 @@ def _links_to_cover(model) -> list[str]:
     root = next(link for link in {j.parent for j in joints.values()} if link not in parents)
     out = []
 
-    def walk(link: str, moving_ok: bool) -> None:
+    def walk(link: str) -> None:
         out.append(link)
         for j in children.get(link, []):
             if j.kind == "fixed" or j.name in model.planned_joints:
-                walk(j.child, moving_ok)
+                walk(j.child)
 
-    walk(root, True)
+    walk(root)
     return out
 
 
