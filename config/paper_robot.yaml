@@ -36,5 +36,5 @@ geometry:
   ring_heights_m: [0.05, 0.15, 0.30]
 posture:
   # Secondary term of the index (10): weight/2 * q1^2, arm pointing forward.
-  # Makes the final configuration a strict minimum (see core/index.py).
+  # Makes the final configuration a strict minimum (see core/model/index.py).
   arm_yaw_weight: 0.01

@@ -17,7 +17,7 @@ cases:
   # Sec. 4, simulation 1: gains that violate the control limits (Fig. 4)
   sim1: {lambda_v: 3.6, lambda_l: 3.0, lambda_ll: 1.0, control_limits: false, disturbance: false}
   # simulation 2: the constant gains of Sec. 3.3 for THIS model's inertias. The paper's procedure
-  # (core/scaling.py: largest_constant_scale) gives the time scale c = 0.469 of the sim-1 gains
+  # (core/gain_search.py: largest_constant_scale) gives the time scale c = 0.469 of the sim-1 gains
   # (lambda_v = c 3.6, lambda_l = c^2 3.0) on the obstacle-free task; rounded down to c = 0.45.
   # (The paper's own robot gave c = 0.61: 2.2 and 1.1.)
   sim2: {lambda_v: 1.62, lambda_l: 0.6075, lambda_ll: 1.0, control_limits: true, disturbance: false}

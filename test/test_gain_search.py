@@ -9,7 +9,7 @@ import pytest
 
 from mobmanip_planner.core import gain_search
 from mobmanip_planner.core.gain_search import largest_constant_scale
-from mobmanip_planner.core.io.scenario import ScenarioError, load_scenario
+from mobmanip_planner.core.io.scenario import load_scenario
 from mobmanip_planner.core.runner import run_case
 
 
@@ -82,10 +82,6 @@ def test_no_scale_within_the_limits_gives_zero_and_inf(free_space, fake_runs):
     assert all(t.c > 0 for t in fake_runs.trials)
 
 
-@pytest.mark.xfail(strict=True, raises=ScenarioError,
-                   reason="gain_search builds trial cases with lambda_l = c^2 lambda_l: at the default "
-                          "tolerance the bisection reaches c = 1/64, lambda_l = 3.0/4096 < 1e-3, and "
-                          "Case's range check raises instead of returning (0.0, inf)")
 def test_no_scale_within_the_limits_at_the_default_tolerance(free_space, fake_runs):
     case = fake_runs(lambda c: 1.5 + c)
     assert largest_constant_scale(free_space, case) == (0.0, float("inf"))

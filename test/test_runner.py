@@ -94,14 +94,15 @@ def test_kinematic_plant_follows_the_plan_exactly(law, free_space):
 
 def test_clearances_are_refereed_even_when_the_planner_ignores_the_obstacles(free_space, quick, law):
     """A sphere on the end-effector's straight way, avoidance off: the run goes through it, and
-    the summary's clearance is min over the run of |P_l - centre| - radius - delta (clearance (20))."""
+    the summary's clearance is min over the run of |P_l - centre| - radius: the distance to the
+    obstacle's surface (contract), not the law's clearance (20), which subtracts delta too."""
     centre = (paper_f(Q0) + GOAL) / 2
     scene = replace(free_space, obstacles=(ObstacleSpec("sphere", tuple(centre), 0.1),))
     case = replace(quick, collision_avoidance=False, global_layer=False)
     trace = Trace()
     summary = run_case(scene, case, observer=trace, kinematic=True)
     distance = min(float(np.min(np.linalg.norm(law.points_and_jacobians(q)[0] - centre, axis=1))) for q in trace.q)
-    assert summary.min_clearance == pytest.approx(distance - 0.1 - scene.delta, abs=1e-9)
+    assert summary.min_clearance == pytest.approx(distance - 0.1, abs=1e-9)
     assert summary.min_clearance < -0.05 and summary.collided_obstacles == [0]
 
 

@@ -9,6 +9,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from .base.errors import InputError
 from .runner import run_case
 
 
@@ -21,14 +22,18 @@ def largest_constant_scale(scenario, case, tolerance: float = 0.01, law=None) ->
     gains). Each trial is a full offline run of the plan.
     """
     def peak(c):
-        trial = replace(case, lambda_v=case.lambda_v * c, lambda_l=case.lambda_l * c * c,
-                        control_limits=False, online_scaling=False)
+        try:
+            trial = replace(case, lambda_v=case.lambda_v * c, lambda_l=case.lambda_l * c * c,
+                            control_limits=False, online_scaling=False)
+        except InputError:          # gains below the allowed range: no usable time scale
+            return np.inf
         summary = run_case(scenario, trial, law=law, kinematic=True)
         return summary.max_control_ratio if summary.reached else np.inf
 
     lo, hi = 0.0, 1.0
-    if peak(hi) <= 1.0:
-        return 1.0, peak(hi)
+    at_one = peak(hi)
+    if at_one <= 1.0:
+        return 1.0, at_one
     while hi - lo > tolerance:
         mid = 0.5 * (lo + hi)
         if peak(mid) <= 1.0:

@@ -94,7 +94,9 @@ def run_case(scenario: Scenario, case: Case, observer: RunObserver | None = None
         _, A_q_dot, w = law.monitor(q_true, q_dot_true)
         residual, w = float(np.linalg.norm(A_q_dot)), float(w[0])
         excess = max(max(lo - x, x - hi, 0.0) for x, lo, hi in zip(q_true.tolist(), q_min, q_max))
-        clearance = referee.clearance_per_obstacle(q_true) if referee is not None else None
+        # the contract's clearance: distance to the obstacle's surface (the law's clearance (20)
+        # is that less the enlargement delta)
+        clearance = referee.clearance_per_obstacle(q_true) + scenario.delta if referee is not None else None
         stats.add(t, command.u, clearance, residual, w, excess)
         observer.on_step(command, q_meas, q_dot_meas)
         if command.state in FINAL_STATES:

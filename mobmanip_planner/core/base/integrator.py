@@ -2,7 +2,8 @@
 
 Fixed steps keep offline and live runs identical step for step; RK4's O(h^4) local error
 at h = 10 ms keeps the end-effector error within ~1e-8 m of the analytic solution of (14)
-and |A q_dot| below 1e-8 (measured in test_integrator.py / test_law.py).
+(2.6e-9 m with the sim-2 gains, 2e-8 m with the sim-1 gains) and |A q_dot| below 1e-8 with the
+sim-2 gains (4e-8 with sim 1) (measured in test_integrator.py / test_planning_law.py).
 """
 from __future__ import annotations
 

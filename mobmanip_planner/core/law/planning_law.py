@@ -1,8 +1,8 @@
 r"""The planning law of Sec. 3.1-3.2: transversality (11), error E (12)-(13), law (26).
 
-Everything is built symbolically from a :class:`~mobmanip_planner.core.robot_model.RobotModel`
+Everything is built symbolically from a :class:`~mobmanip_planner.core.model.robot_model.RobotModel`
 and differentiated exactly by CasADi; the numeric functions are generated C code
-(:mod:`.codegen`). The law knows nothing about a particular robot.
+(:mod:`..base.codegen`). The law knows nothing about a particular robot.
 
 With J = [j; A] split into J^R (columns not in ``model.free_columns``) and J^F, the
 transversality conditions (11) are

@@ -35,7 +35,7 @@ class TrackingGains:
 
 @dataclass(frozen=True)
 class RouteSettings:
-    """Route planning before the motion (``route_planner.py``): when the direct motion of law
+    """Route planning before the motion (``route_search.py``, ``target_path.py``): when the direct motion of law
     (26) is not free, a route of the whole robot around the obstacles, walked as fast as the
     control limits allow; kicks and re-plans when a motion stalls."""
 
