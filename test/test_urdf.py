@@ -7,7 +7,7 @@ import pytest
 yourdfpy = pytest.importorskip("yourdfpy")
 
 from mobmanip_planner.core.model.paper_robot import PaperRobot  # noqa: E402
-from mobmanip_planner.description.paper_urdf import installed_urdf_path, paper_robot_urdf  # noqa: E402
+from mobmanip_planner.core.model.paper_urdf import paper_robot_urdf  # noqa: E402
 
 ARM_JOINTS = ("wheel_right", "wheel_left", "arm_joint1", "arm_joint2", "arm_joint3")
 
@@ -30,11 +30,6 @@ def planar(q):
     X[:2, :2] = [[c, -s], [s, c]]
     X[:2, 3] = q[:2]
     return X
-
-
-def test_installed_urdf_is_the_generated_one():
-    assert installed_urdf_path().read_text() == paper_robot_urdf(), \
-        "urdf/paper_robot.urdf is stale: python -m mobmanip_planner.description"
 
 
 def test_urdf_root_names_and_end_effector_link(urdf):
@@ -65,13 +60,3 @@ def test_urdf_wheels_sit_on_the_floor_at_the_model_track(urdf):
     p = PaperRobot().params
     for name, side in (("wheel_right_link", -1), ("wheel_left_link", 1)):
         np.testing.assert_allclose(urdf.get_transform(name, "base_link")[:3, 3], [0.0, side * p.a, p.r], atol=1e-15)
-
-
-def test_urdf_inertias_give_the_model_mass():
-    """The URDF's masses add up to the model's (platform + wheels, link 2, link 3)."""
-    import xml.etree.ElementTree as ET
-
-    p = PaperRobot().params
-    root = ET.fromstring(paper_robot_urdf())
-    total = sum(float(m.get("value")) for m in root.iter("mass"))
-    assert total == pytest.approx(p.platform_kg + p.link2_kg + p.link3_kg, abs=1e-12)

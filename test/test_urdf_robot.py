@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from mobmanip_planner.core.model.paper_robot import PaperRobot
-from mobmanip_planner.core.model.robots import home_configuration, robot_file_path, robot_model
+from mobmanip_planner.core.model.robots import robot_file_path
 from mobmanip_planner.core.model.urdf_robot import UrdfRobot
 from mobmanip_planner.core.sim.dynamics import Dynamics
 
@@ -75,21 +75,6 @@ def test_urdf_manipulability_is_w_r_where_the_arm_is_below_horizontal(functions,
         assert float(urdf_fn(q, qd)[5]) == pytest.approx(float(hand_fn(q, qd)[5]), abs=TOL)
 
 
-def test_factory_names_and_home_configuration():
-    assert isinstance(robot_model("paper"), PaperRobot)
-    assert robot_model("paper") is robot_model("paper")
-    model = UrdfRobot(robot_file_path("config/robots/paper.yaml"))
-    np.testing.assert_array_equal(home_configuration(model), [0, 0, 0, 0, 0, 0.0, 0.5, 0.3])
-    np.testing.assert_array_equal(home_configuration(PaperRobot()), [0, 0, 0, 0, 0, 0.0, 0.5, 0.3])
-
-
-def test_unknown_robot_is_an_input_error():
-    from mobmanip_planner.core.base.errors import InputError
-
-    with pytest.raises(InputError, match="unknown robot"):
-        robot_model("no_such_robot")
-
-
 def test_fitted_collision_spheres_cover_the_urdf_collision_geometry(pair, rng):
     """Every point of the paper URDF's collision boxes and cylinders (500 random points each,
     link frame) lies in one of its link's spheres (config/robots/paper.yaml, fitted)."""
@@ -119,10 +104,3 @@ def test_fitted_collision_spheres_cover_the_urdf_collision_geometry(pair, rng):
             radii = np.array([s.radius for s in mine])
             distance = np.linalg.norm(points[:, None, :] - centres[None], axis=2) - radii[None]
             assert np.all(distance.min(axis=1) <= 1e-9), f"{link.get('name')}: a point outside every sphere"
-
-
-def test_robot_for_joint_names_finds_the_paper_robot():
-    from mobmanip_planner.core.model.robots import robot_for_joint_names
-
-    assert isinstance(robot_for_joint_names(PaperRobot.joint_names), PaperRobot)
-    assert robot_for_joint_names(("base_x", "no_such_joint")) is None

@@ -98,13 +98,6 @@ class RobotModel(abc.ABC):
         geometry = self.collision_geometry(ca.SX.sym("q", self.n))
         return np.zeros(geometry.points.shape[0])
 
-    def home_configuration(self) -> np.ndarray:
-        """q of the robot's home posture at the world origin, heading +x (a scenario without
-        ``start_q``). See ``core/model/robots.py: home_configuration``."""
-        from .robots import home_configuration
-
-        return home_configuration(self)
-
     def footprint_radius(self) -> float:
         """Radius of a disc around (x, y) that contains the platform (for the global layer)."""
         return 0.0

@@ -72,31 +72,24 @@ def robot_model(name_or_path: str | Path = DEFAULT_ROBOT) -> RobotModel:
 def home_configuration(model: RobotModel) -> np.ndarray:
     """q of the robot's home posture at the world origin, heading +x.
 
-    * a URDF robot: the robot file's ``home`` values for the planned joints; a joint without
-      one sits at 0, or at the middle of its limits when 0 lies outside them;
+    * a URDF robot: its robot file's ``home`` (``UrdfRobot.home_configuration``);
     * the paper robot: the arm posture of the paper's q0 (q1 = 0, q2 = 0.5, q3 = 0.3);
-    * any other model: every coordinate at 0, or at the middle of its limits when 0 lies outside.
+    * any other model with a ``home_configuration()`` method: that;
+    * else every coordinate at 0, or at the middle of its limits when 0 lies outside.
     """
     from .paper_robot import PaperRobot
 
-    q = np.zeros(model.n)
-    rf = getattr(model, "robot_file", None)
     if isinstance(model, PaperRobot):
+        q = np.zeros(model.n)
         q[5:] = (0.0, 0.5, 0.3)
         return q
-    home = dict(rf.home) if rf is not None else {}
-    for i in range(3, model.n):
-        name = model.joint_names[i]
-        lo, hi = model.q_min[i], model.q_max[i]
-        value = float(home.get(name, 0.0))
-        if name not in home and not lo <= value <= hi:
-            value = 0.5 * (lo + hi)
-        if not lo <= value <= hi:
-            raise InputError(f"robot file {rf.path}: home.{name} = {value} lies outside its limits [{lo}, {hi}]")
-        q[i] = value
-    unknown = set(home) - set(model.joint_names[5:])
-    if unknown:
-        raise InputError(f"robot file {rf.path}: home names joints that are not planned: {sorted(unknown)}")
+    home = getattr(model, "home_configuration", None)
+    if callable(home):
+        return np.asarray(home(), dtype=float)
+    lo, hi = np.asarray(model.q_min, dtype=float), np.asarray(model.q_max, dtype=float)
+    q = np.zeros(model.n)
+    outside = (q < lo) | (q > hi)
+    q[outside] = 0.5 * (lo[outside] + hi[outside])
     return q
 
 
@@ -107,7 +100,7 @@ def robot_urdf(model: RobotModel) -> str:
     text = getattr(model, "description_urdf_text", None)
     if text is not None:
         return text
-    from ...description.paper_urdf import paper_robot_urdf
+    from .paper_urdf import paper_robot_urdf
 
     return paper_robot_urdf(getattr(model, "params", None))
 
