@@ -19,6 +19,7 @@
     obstacle_range_m: 6.0
     obstacle_max_z_m: 3.0
     max_obstacles: 48
+    realtime_priority: 20          # SCHED_FIFO of the control thread where permitted; 0: ordinary
 
 /**/mobmanip_plant:
   ros__parameters:

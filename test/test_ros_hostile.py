@@ -327,11 +327,27 @@ def test_spoofed_joint_states_hold_the_robot_within_its_limits(live, law, what, 
 
 
 # --- 20 SIGINT shutdowns of every node ----------------------------------------------------------------
+def wait_mapped(node, library: str, timeout: float) -> bool:
+    """Wait until the node's process has loaded ``library`` (read from /proc/PID/maps)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and node.proc.poll() is None:
+        try:
+            with open(f"/proc/{node.proc.pid}/maps") as maps:
+                if library in maps.read():
+                    return True
+        except OSError:
+            return False
+        time.sleep(0.01)
+    return False
+
+
 @pytest.mark.slow
 def test_twenty_sigint_shutdowns_of_every_node_end_within_two_seconds(tmp_path):
     """Rounds of planner, plant, scenario and recorder started together; each gets SIGINT (to its
-    process group, as Ctrl-C in a terminal does) at a different moment, from mid-start-up to
-    running: exit status 0, no traceback, within 2 s, every time."""
+    process group, as Ctrl-C in a terminal does) at a different moment: while its modules load
+    (once rclpy's C library is in the process), 0.3 s later, as it comes up, 1 s after: exit
+    status 0, no traceback, within 2 s, every time. (A signal before the interpreter has started
+    the node's code at all ends it as the operating system's default does.)"""
     domain = (DOMAIN_ID + 50) % 100 + 1
     modules = {"planner_node": [], "plant_node": [], "scenario_node": [], "record_node": ["--output"]}
     times = {m: [] for m in modules}
@@ -341,13 +357,13 @@ def test_twenty_sigint_shutdowns_of_every_node_end_within_two_seconds(tmp_path):
         for module, args in modules.items():
             extra = [str(tmp_path / f"r{i}.mcap")] if args else []
             nodes[module] = NodeProcess(module, domain, args=args + extra)
-        wait = (0.3, 1.0, 2.0, None)[i % 4]          # None: until the node is up
-        if wait is None:
-            for node in nodes.values():
-                node.wait_line(" up" if node.module in ("planner_node", "plant_node") else "", 60.0)
-            time.sleep(0.3)
-        else:
-            time.sleep(wait)
+        phase = i % 4
+        for node in nodes.values():
+            if phase < 2:      # mid-start-up: the node's code runs (rclpy's C library is loaded)
+                wait_mapped(node, "librcl", 60.0)
+            else:              # running
+                node.wait_line(" up" if node.module in ("planner_node", "plant_node") else "INFO", 60.0)
+        time.sleep((0.0, 0.3, 0.0, 1.0)[phase])
         for module, node in nodes.items():
             start = time.monotonic()
             os.killpg(node.proc.pid, signal.SIGINT)
@@ -360,7 +376,7 @@ def test_twenty_sigint_shutdowns_of_every_node_end_within_two_seconds(tmp_path):
             times[module].append(took)
             out = node.output
             if node.proc.returncode != 0 or took >= 2.0 or "Traceback" in out:
-                failures.append(f"round {i} {module}: status {node.proc.returncode}, {took:.2f} s\n{out[-1500:]}")
+                failures.append(f"round {i} {module}: status {node.proc.returncode}, {took:.2f} s\n{out[-4000:]}")
             node.kill()
     summary = ", ".join(f"{m} max {max(t):.3f} s" for m, t in times.items())
     print(f"\n{SHUTDOWN_ROUNDS} SIGINT shutdowns per node: {summary}")

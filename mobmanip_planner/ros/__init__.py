@@ -48,3 +48,5 @@ if _started_as_node():
             _signal.signal(_sig, _quiet_exit)
         except (ValueError, OSError):
             pass
+    # (a worker process of a node starts with these ignored, lest Ctrl-C reach it while it
+    # imports: planner_node's route worker; from here on the quiet handler takes them)

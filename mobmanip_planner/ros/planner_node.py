@@ -27,6 +27,7 @@ import dataclasses
 import gc
 import math
 import os
+import signal
 import sys
 import threading
 import time
@@ -131,8 +132,11 @@ class PlannerNode(Node):
         if tuple(self.model.joint_names) != JOINT_NAMES or tuple(self.model.actuator_names) != ACTUATOR_NAMES:
             raise ValueError(f"robot model joint order {self.model.joint_names} differs from the contract")
         _warm_up(self.scenario, self.case, self.law)
-        # route searches in a process of their own: they hold nothing the control thread needs
-        self.planner = build_planner(self.scenario, self.case, self.law, route_worker=ProcessRouteWorker)
+        # route searches in a process of their own: they hold nothing the control thread needs.
+        # It starts with SIGINT/SIGTERM ignored (a Ctrl-C to the process group while it imports
+        # would print a traceback); mobmanip_planner.ros sets its quiet handler there.
+        with _signals_blocked():
+            self.planner = build_planner(self.scenario, self.case, self.law, route_worker=ProcessRouteWorker)
         self.names = JOINT_NAMES
         self.u_min = np.asarray(self.model.u_min, dtype=float)
         self.u_max = np.asarray(self.model.u_max, dtype=float)
@@ -510,6 +514,34 @@ class PlannerNode(Node):
         if key != self._last_status_key or now >= self._next_status:
             self._publish_status(_Ack(state=State.FAULT, reason=reason), now)
             self._last_status_key = key
+
+
+class _signals_blocked:
+    """While processes are started: SIGINT and SIGTERM *ignored*, so that the started processes
+    begin with them ignored (an ignored disposition survives exec; a blocked mask does not, as
+    Python's process spawning clears it) until ``mobmanip_planner.ros`` sets its quiet handler in
+    them. They are also blocked here meanwhile, so a signal to this process is not lost: it is
+    delivered when the handlers are back."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __enter__(self):
+        self._mask = self._handlers = None
+        if threading.current_thread() is not threading.main_thread():
+            return self
+        try:
+            self._mask = signal.pthread_sigmask(signal.SIG_BLOCK, set(self.SIGNALS))
+            self._handlers = {s: signal.signal(s, signal.SIG_IGN) for s in self.SIGNALS}
+        except (AttributeError, ValueError, OSError):
+            pass
+        return self
+
+    def __exit__(self, *exc):
+        for sig, handler in (self._handlers or {}).items():
+            signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
+        if self._mask is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, self._mask)
+        return False
 
 
 def _warm_up(scenario, case, law) -> None:
