@@ -366,7 +366,11 @@ def test_twenty_sigint_shutdowns_of_every_node_end_within_two_seconds(tmp_path):
         time.sleep((0.0, 0.3, 0.0, 1.0)[phase])
         for module, node in nodes.items():
             start = time.monotonic()
-            os.killpg(node.proc.pid, signal.SIGINT)
+            try:
+                os.killpg(node.proc.pid, signal.SIGINT)
+            except ProcessLookupError:
+                failures.append(f"round {i} {module}: died before the signal\n{node.output[-2000:]}")
+                continue
             try:
                 node.proc.wait(timeout=10.0)
             except Exception:  # noqa: BLE001

@@ -664,11 +664,22 @@ def realtime_thread(priority: int) -> str:
         return f"ordinary ({exc.strerror or exc})"
 
 
+#: SCHED_FIFO priority of the executor's thread (and of the threads it starts: the route
+#: worker's result thread), below the control thread's default 20
+EXECUTOR_PRIORITY = 10
+
+
 def _make_node(**kwargs) -> PlannerNode:
+    # the executor's thread takes the measurements and the route worker's results thread (made
+    # while the node is built) unpickles routes: both hold the interpreter now and then, so they
+    # run just below the control thread, lest another process stall them while they hold it
+    realtime_thread(EXECUTOR_PRIORITY)
     node = PlannerNode(**kwargs)
-    # the executor's thread takes the measurements and holds the interpreter now and then: it
-    # runs just below the control thread, so another process cannot stall it while it holds it
-    realtime_thread(max(node.realtime_priority - 10, 1) if node.realtime_priority else 0)
+    if node.realtime_priority == 0 and hasattr(os, "sched_setscheduler"):
+        try:
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        except OSError:
+            pass
     # what start-up built (compiled law, model, caches) is kept for good: collections of the
     # cyclic garbage collector then never walk it (a full one held the interpreter tens of ms)
     gc.freeze()

@@ -58,8 +58,13 @@ def _tf_message_class():
 def robot_description() -> str:
     """The paper robot's URDF ('' when the description package cannot build it)."""
     try:
-        from ..description import paper_robot_urdf
-
+        from ..core.model.paper_urdf import paper_robot_urdf
+    except ImportError:
+        try:
+            from ..description import paper_robot_urdf
+        except ImportError:
+            return ""
+    try:
         return paper_robot_urdf()
     except Exception:  # noqa: BLE001 - the plant still runs without a description
         return ""
