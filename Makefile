@@ -9,9 +9,10 @@ STAMP  := $(VENV)/.mobmanip-installed
 venv: $(STAMP)
 
 # The stamp is newer than everything it was built from, so a second `make venv` does nothing.
-$(STAMP): requirements.txt setup.py setup.cfg package.xml
+$(STAMP): requirements.txt requirements-nodeps.txt setup.py setup.cfg package.xml
 	test -x $(VPY) || $(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install -r requirements.txt
+	$(VPY) -m pip install --no-deps -r requirements-nodeps.txt
 	$(VPY) -m pip install --no-deps --no-build-isolation --use-pep517 -e .
 	touch $@
 

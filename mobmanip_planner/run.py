@@ -130,7 +130,7 @@ class BagObserver:
 
     def step(self, command, q, q_dot) -> None:
         from .core.planning.planner import status_values
-        from .visual.markers import robot_markers
+        from .visual.robot_markers import robot_markers
 
         rec, t = self.recorder, command.t_s
         rec.joint_state("/joint_states", t, self.names, q, q_dot)

@@ -8,6 +8,7 @@ from conftest import GOAL, Q0
 
 from mobmanip_planner.core.io.scenario import ObstacleSpec, load_scenario
 from mobmanip_planner.recording import MarkerSpec, RunRecorder, read_run
+from mobmanip_planner.visual.robot_markers import robot_markers, sphere_robot_markers
 from mobmanip_planner.visual.markers import (
     COLORS,
     ROBOT_IDS,
@@ -15,7 +16,6 @@ from mobmanip_planner.visual.markers import (
     apply_marker_array,
     obstacle_markers,
     obstacles_from_markers,
-    robot_markers,
 )
 
 REVOLUTION = ObstacleSpec(type="revolution", center=(3.0, -1.0, 0.0), profile=((0.0, 0.2), (0.5, 0.1), (1.0, 0.3)))
@@ -215,3 +215,25 @@ def test_revolution_solid_is_a_mesh_with_its_profile_and_a_cylinder_zone():
     # the zone: bounding cylinder of the 0.2 m thick zone about the axis, centred at mid-height
     assert zone.type == "cylinder" and tuple(zone.position) == (3.0, -1.0, 0.5)
     assert zone.scale == pytest.approx((1.0, 1.0, 1.4))
+
+
+def test_a_urdf_robot_is_drawn_by_its_box_and_collision_spheres(law):
+    """Robots without the paper's stick drawing: the platform box and every collision point."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    q = np.array([1.0, 2.0, 0.3, 0.0, 0.0, 0.0, 0.8, 1.0])
+    markers = sphere_robot_markers(law, q, (3.5, 2.0, 1.0))
+    box = markers[0]
+    assert box.type == "cube" and box.position[2] == law.model.platform_top_m() / 2
+    spheres = [m for m in markers if m.type == "sphere_list"]
+    assert sum(len(m.points) for m in spheres) == law.n_collision_points
+    np.testing.assert_allclose([m.position for m in markers if m.id == ROBOT_IDS["end_effector"]][0],
+                               law.kinematics(q)[0], atol=1e-12)
+    # robot_markers draws a model without paper parameters this way
+    urdf_like = SimpleNamespace(**{k: getattr(law, k) for k in ("kinematics", "collision_points_only",
+                                                                "collision_body", "points_and_jacobians")})
+    urdf_like.model = SimpleNamespace(platform_box_m=law.model.platform_box_m,
+                                      platform_top_m=law.model.platform_top_m)
+    assert [m.type for m in robot_markers(urdf_like, q, None)][:1] == ["cube"]

@@ -48,7 +48,8 @@ from ..core.assemble import build_planner, obstacle_set, paper_robot_law
 from ..core.io.scenario import load_scenario
 from ..core.planning.planner import STATE_LEVEL, State, status_values
 from ..core.planning.route_worker import ProcessRouteWorker
-from ..visual.markers import apply_marker_array, obstacle_markers, robot_markers
+from ..visual.markers import apply_marker_array, obstacle_markers
+from ..visual.robot_markers import robot_markers
 from . import qos
 from .conversions import (ACTUATOR_NAMES, JOINT_NAMES, InputError, all_finite, float64_array_msg,
                           goal_from_point_stamped, joint_state_msg, marker_array_msg,
