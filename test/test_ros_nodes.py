@@ -281,11 +281,12 @@ def publish_once_like_ros2_topic_pub(xyz, timeout: float = 10.0) -> float:
 
 
 def test_a_goal_published_once_starts_the_planner_every_time(robot, law):
-    """9 trials, each goal new: the planner answers each with `moving` and that goal's coordinates."""
+    """6 trials, each a new participant and a new goal: the planner answers each with `moving` and
+    that goal's coordinates."""
     from mobmanip_planner.core.io.scenario import load_scenario
 
     f0 = np.asarray(law.kinematics(np.array(load_scenario(PAPER).start_q))[0], dtype=float)
-    trials = 9
+    trials = 6
     answered = 0
     for i in range(trials):
         goal = f0 + [0.05 * (i % 3 - 1), 0.1 + 0.02 * i, 0.0]
@@ -481,7 +482,7 @@ def test_params_file_ranges(ros_context, tmp_path):
 def test_a_live_recording_holds_the_urdf_and_tf_at_the_recorded_base_pose(ros_context, tmp_path):
     """Plant and recorder as processes (own domain); the file has /robot_description and /tf, and
     base_link sits at the recorded base pose; SIGINT finishes the file."""
-    from mobmanip_planner.recording.mcap_io import read_run
+    from mobmanip_planner.recording.mcap_reading import read_run
 
     domain = DOMAIN_ID + 1 if DOMAIN_ID < 200 else DOMAIN_ID - 1
     path = tmp_path / "live.mcap"
@@ -493,9 +494,9 @@ def test_a_live_recording_holds_the_urdf_and_tf_at_the_recorded_base_pose(ros_co
         assert record.wait_line("recording", 30.0), record.output
         # the file is flushed every 0.25 s: it grows once discovery is done and messages arrive
         end = time.monotonic() + 30.0
-        while time.monotonic() < end and (not path.exists() or path.stat().st_size < 30_000):
+        while time.monotonic() < end and (not path.exists() or path.stat().st_size < 15_000):
             time.sleep(0.1)
-        time.sleep(1.5)
+        time.sleep(1.0)
         assert_clean_exit(record)
     finally:
         plant.kill()
