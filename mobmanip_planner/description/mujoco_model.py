@@ -26,21 +26,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.model.robot_file import floats, rpy_matrix
+
 #: floor for the principal inertias handed to MuJoCo (kg m^2)
 MIN_INERTIA = 1e-12
-
-
-def _floats(text: str | None, default: tuple[float, ...]) -> np.ndarray:
-    return np.array([float(v) for v in text.split()]) if text else np.array(default, dtype=float)
-
-
-def _rpy_matrix(rpy: np.ndarray) -> np.ndarray:
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
-    Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
-    Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
-    return Rz @ Ry @ Rx
 
 
 def _quat(R: np.ndarray) -> np.ndarray:
@@ -97,8 +86,8 @@ def _origin(element: ET.Element | None) -> np.ndarray:
     """4 x 4 transform of a URDF ``origin`` element (identity when absent)."""
     X = np.eye(4)
     if element is not None:
-        X[:3, :3] = _rpy_matrix(_floats(element.get("rpy"), (0, 0, 0)))
-        X[:3, 3] = _floats(element.get("xyz"), (0, 0, 0))
+        X[:3, :3] = rpy_matrix(floats(element.get("rpy"), (0, 0, 0)))
+        X[:3, 3] = floats(element.get("xyz"), (0, 0, 0))
     return X
 
 
@@ -185,7 +174,7 @@ def mjcf_from_urdf(urdf_text: str, movable: set[str], gravity_m_s2: float = 9.81
         else:
             name, kind = joint.get("name"), joint.get("type")
             axis_el = joint.find("axis")
-            axis = _floats(axis_el.get("xyz") if axis_el is not None else None, (1, 0, 0))
+            axis = floats(axis_el.get("xyz") if axis_el is not None else None, (1, 0, 0))
             mj_type = {"revolute": "hinge", "continuous": "hinge", "prismatic": "slide"}.get(kind)
             if mj_type is None:
                 raise ValueError(f"joint {name}: type {kind} cannot be movable")

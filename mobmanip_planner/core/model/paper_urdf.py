@@ -113,21 +113,20 @@ def paper_robot_urdf(params: PaperRobotParameters | None = None) -> str:
                f'    <child link="arm_link2"/>\n    <origin xyz="0 0 0" rpy="0 0 0"/>\n    <axis xyz="0 0 1"/>\n'
                f'    <limit lower="{_f(p.q_arm_min[1])}" upper="{_f(p.q_arm_max[1])}" effort="{_f(efforts[3])}" '
                f'velocity="1.0"/>\n  </joint>\n')
-    rod = lambda m, L: (0.0, m * L**2 / 12.0, m * L**2 / 12.0)  # noqa: E731 - slender rod along x
-    out.append('  <link name="arm_link2">\n')
-    out.append(_inertial(p.link2_kg, (p.l2 / 2, 0.0, 0.0), *rod(p.link2_kg, p.l2)))
-    out.append(_both(f'<cylinder radius="{_f(link_radius)}" length="{_f(p.l2)}"/>', (p.l2 / 2, 0.0, 0.0),
-                     (0.0, np.pi / 2, 0.0), "arm"))
-    out.append('  </link>\n')
+    def rod_link(name: str, mass: float, length: float) -> None:
+        """A uniform slender rod along the link's x axis (no inertia about its own axis)."""
+        out.append(f'  <link name="{name}">\n')
+        out.append(_inertial(mass, (length / 2, 0.0, 0.0), 0.0, mass * length**2 / 12.0, mass * length**2 / 12.0))
+        out.append(_both(f'<cylinder radius="{_f(link_radius)}" length="{_f(length)}"/>', (length / 2, 0.0, 0.0),
+                         (0.0, np.pi / 2, 0.0), "arm"))
+        out.append('  </link>\n')
+
+    rod_link("arm_link2", p.link2_kg, p.l2)
     out.append(f'  <joint name="arm_joint3" type="revolute">\n    <parent link="arm_link2"/>\n'
                f'    <child link="arm_link3"/>\n    <origin xyz="{_vec(p.l2, 0.0, 0.0)}" rpy="0 0 0"/>\n'
                f'    <axis xyz="0 1 0"/>\n    <limit lower="{_f(p.q_arm_min[2])}" upper="{_f(p.q_arm_max[2])}" '
                f'effort="{_f(efforts[4])}" velocity="3.0"/>\n  </joint>\n')
-    out.append('  <link name="arm_link3">\n')
-    out.append(_inertial(p.link3_kg, (p.l3 / 2, 0.0, 0.0), *rod(p.link3_kg, p.l3)))
-    out.append(_both(f'<cylinder radius="{_f(link_radius)}" length="{_f(p.l3)}"/>', (p.l3 / 2, 0.0, 0.0),
-                     (0.0, np.pi / 2, 0.0), "arm"))
-    out.append('  </link>\n')
+    rod_link("arm_link3", p.link3_kg, p.l3)
     out.append(f'  <joint name="end_effector_joint" type="fixed">\n    <parent link="arm_link3"/>\n'
                f'    <child link="end_effector"/>\n    <origin xyz="{_vec(p.l3, 0.0, 0.0)}" rpy="0 0 0"/>\n'
                f'  </joint>\n')
