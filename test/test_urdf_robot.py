@@ -80,7 +80,7 @@ def test_fitted_collision_spheres_cover_the_urdf_collision_geometry(pair, rng):
     link frame) lies in one of its link's spheres (config/robots/paper.yaml, fitted)."""
     import xml.etree.ElementTree as ET
 
-    from mobmanip_planner.description.mujoco_model import _floats, _rpy_matrix
+    from mobmanip_planner.core.model.robot_file import floats, rpy_matrix
 
     urdf = pair[1]
     spheres = urdf.robot_file.spheres
@@ -92,14 +92,14 @@ def test_fitted_collision_spheres_cover_the_urdf_collision_geometry(pair, rng):
                 continue
             shape = collision.find("geometry")[0]
             if shape.tag == "box":
-                half = _floats(shape.get("size"), (0, 0, 0)) / 2
+                half = floats(shape.get("size"), (0, 0, 0)) / 2
                 local = rng.uniform(-half, half, (500, 3))
             else:
                 r, h = float(shape.get("radius")), float(shape.get("length"))
                 angle, rho = rng.uniform(0, 2 * np.pi, 500), r * np.sqrt(rng.uniform(0, 1, 500))
                 local = np.column_stack([rho * np.cos(angle), rho * np.sin(angle), rng.uniform(-h / 2, h / 2, 500)])
             origin = collision.find("origin")
-            points = local @ _rpy_matrix(_floats(origin.get("rpy"), (0, 0, 0))).T + _floats(origin.get("xyz"), (0, 0, 0))
+            points = local @ rpy_matrix(floats(origin.get("rpy"), (0, 0, 0))).T + floats(origin.get("xyz"), (0, 0, 0))
             centres = np.array([s.center for s in mine])
             radii = np.array([s.radius for s in mine])
             distance = np.linalg.norm(points[:, None, :] - centres[None], axis=2) - radii[None]

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .mujoco_model import _floats, _rpy_matrix
+from ..core.model.robot_file import floats, rpy_matrix
 from .resolve import resolve_uri
 
 
@@ -31,13 +31,13 @@ def _geometry_points(collision: ET.Element, base_dir: Path) -> tuple[np.ndarray,
     """Points spanning one collision element in its link frame; True when they are vertices of a
     mesh (only some cells are occupied) rather than the corners of a primitive's box."""
     origin = collision.find("origin")
-    xyz = _floats(origin.get("xyz") if origin is not None else None, (0, 0, 0))
-    R = _rpy_matrix(_floats(origin.get("rpy") if origin is not None else None, (0, 0, 0)))
+    xyz = floats(origin.get("xyz") if origin is not None else None, (0, 0, 0))
+    R = rpy_matrix(floats(origin.get("rpy") if origin is not None else None, (0, 0, 0)))
     geometry = collision.find("geometry")
     shape = geometry[0]
     mesh = False
     if shape.tag == "box":
-        half = _floats(shape.get("size"), (0, 0, 0)) / 2
+        half = floats(shape.get("size"), (0, 0, 0)) / 2
         local = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
     elif shape.tag == "cylinder":
         r, h = float(shape.get("radius")), float(shape.get("length"))
@@ -50,7 +50,7 @@ def _geometry_points(collision: ET.Element, base_dir: Path) -> tuple[np.ndarray,
 
         path = resolve_uri(shape.get("filename"), base_dir)
         loaded = trimesh.load(str(path), force="mesh")
-        local = np.asarray(loaded.vertices) * _floats(shape.get("scale"), (1, 1, 1))
+        local = np.asarray(loaded.vertices) * floats(shape.get("scale"), (1, 1, 1))
         mesh = True
     else:
         raise ValueError(f"collision geometry <{shape.tag}> is not supported")
