@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from mobmanip_planner import plot
+from mobmanip_planner.plotting import figures, run_data
 from mobmanip_planner.core.runner import RunObserver, run_case
 from mobmanip_planner.core.io.scenario import load_scenario
 from mobmanip_planner.recording import RunRecorder
@@ -49,8 +50,8 @@ def recorded(tmp_path_factory, config_dir):
 @pytest.fixture(scope="module")
 def single(recorded, law):
     path, log = recorded["sim1"]
-    run = plot.load_run(path)
-    return run, log, plot.make_figures([run], law=law)
+    run = run_data.load_run(path)
+    return run, log, figures.make_figures([run], law=law)
 
 
 def lines(fig, prefix):
@@ -77,7 +78,7 @@ def test_load_run_maps_joints_by_name(tmp_path):
     q = np.arange(8.0)
     with RunRecorder(tmp_path / "shuffled.mcap") as rec:
         rec.joint_state("/joint_states", 1.5, [JOINTS[i] for i in order], q[order], q[order] * 10)
-    run = plot.load_run(tmp_path / "shuffled.mcap")
+    run = run_data.load_run(tmp_path / "shuffled.mcap")
     np.testing.assert_allclose(run.q[0], q)
     np.testing.assert_allclose(run.q_dot[0], q * 10)
     assert run.t0_s == 1.5 and run.t[0] == 0.0 and run.u.shape == (0, 5) and run.goal is None
@@ -85,7 +86,7 @@ def test_load_run_maps_joints_by_name(tmp_path):
 
 def test_figures_have_the_expected_names_and_labels(single):
     _, _, figs = single
-    assert tuple(figs) == plot.FIGURE_NAMES
+    assert tuple(figs) == figures.FIGURE_NAMES
     for name, fig in figs.items():
         assert tuple(fig.get_size_inches()) in ((8.0, 4.5), (8.0, 6.0)), name
         assert fig.dpi == 120
@@ -127,7 +128,7 @@ def test_obstacle_distance_conventions():
     cyl = ObstacleSpec(type="cylinder", center=(1.0, 0.0, 0.1), radius=0.25, height=0.2)
     sph = ObstacleSpec(type="sphere", center=(0.0, 0.0, 1.0), radius=0.25)
     pts = np.array([[[1.3, 0.4, 0.15]], [[1.0, 0.3, 0.6]]])  # within the height; 0.4 above the top
-    d = plot.obstacle_distances(pts, [cyl, sph])
+    d = run_data.obstacle_distances(pts, [cyl, sph])
     np.testing.assert_allclose(d[:, 0], [0.5, 0.5])
     np.testing.assert_allclose(d[:, 1], [np.linalg.norm([1.3, 0.4, -0.85]), np.linalg.norm([1.0, 0.3, -0.4])])
 
@@ -201,8 +202,8 @@ def test_errors_figure(single, law):
 
 
 def test_several_runs_are_labelled_series(recorded, law):
-    runs = [plot.load_run(recorded[c][0]) for c in ("sim1", "sim2")]
-    figs = plot.make_figures(runs, law=law)
+    runs = [run_data.load_run(recorded[c][0]) for c in ("sim1", "sim2")]
+    figs = figures.make_figures(runs, law=law)
     assert len(lines(figs["distances"], "sim1/distance/")) == len(lines(figs["distances"], "sim2/distance/")) == 6
     labels = [ln.get_label() for ln in figs["manipulability"].axes[0].get_lines()]
     assert any("sim1" in s for s in labels) and any("sim2" in s for s in labels)
@@ -225,7 +226,7 @@ def test_command_line_writes_the_pngs(recorded, tmp_path, capsys):
     out = tmp_path / "figs"
     assert plot.main([str(recorded["sim1"][0]), "--out", str(out)]) == 0
     printed = capsys.readouterr().out
-    for name in plot.FIGURE_NAMES:
+    for name in figures.FIGURE_NAMES:
         png = out / f"{name}.png"
         assert png.is_file() and str(png) in printed
     assert _png_size(out / "distances.png") == (960, 540)
@@ -242,9 +243,9 @@ def test_a_bare_recording_draws_what_it_holds_and_says_what_not(tmp_path, law, c
     with RunRecorder(tmp_path / "bare.mcap") as rec:
         for i in range(5):
             rec.joint_state("/joint_states", 0.1 * i, JOINTS, [0.1 * i, 0, 0, 0, 0, 0, 0.5, 0.3], np.zeros(8))
-    run = plot.load_run(tmp_path / "bare.mcap")
-    assert set(plot.figure_gaps([run])) == {"controls_wheels", "controls_arm", "distances"}
-    figs = plot.make_figures([run], law=law)
+    run = run_data.load_run(tmp_path / "bare.mcap")
+    assert set(figures.figure_gaps([run])) == {"controls_wheels", "controls_arm", "distances"}
+    figs = figures.make_figures([run], law=law)
     assert tuple(figs) == ("manipulability", "top_view", "errors")
     assert lines(figs["top_view"], "goal") == []
     (w,) = lines(figs["manipulability"], "bare/manipulability")
@@ -268,8 +269,8 @@ def test_the_reference_bag_cut_at_half_is_drawn_from_its_readable_part(tmp_path,
     data = REFERENCE_BAG.read_bytes()
     half = tmp_path / "half.mcap"
     half.write_bytes(data[:len(data) // 2])
-    full = plot.load_run(REFERENCE_BAG)
-    run = plot.load_run(half)
+    full = run_data.load_run(REFERENCE_BAG)
+    run = run_data.load_run(half)
     assert full.lost == "" and "incomplete recording" in run.lost
     # a prefix of the full run, and a substantial one
     assert 0.25 * len(full.t) < len(run.t) < len(full.t)
@@ -280,9 +281,9 @@ def test_the_reference_bag_cut_at_half_is_drawn_from_its_readable_part(tmp_path,
     assert plot.main([str(half), "--out", str(out)]) == 0
     err = capsys.readouterr().err
     assert "incomplete recording" in err and "recovered" in err
-    for name in plot.FIGURE_NAMES:
+    for name in figures.FIGURE_NAMES:
         assert (out / f"{name}.png").stat().st_size > 10_000
-    (u1,) = lines(plot.make_figures([run], law=law)["controls_wheels"], "half/u/0")
+    (u1,) = lines(figures.make_figures([run], law=law)["controls_wheels"], "half/u/0")
     assert len(u1.get_xdata()) == len(run.t_u) > 1000
 
 

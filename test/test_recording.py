@@ -1,4 +1,4 @@
-"""Round trips through mobmanip_planner.recording.mcap_io.
+"""Round trips through mobmanip_planner.recording (mcap_io writes, mcap_reading reads, cdr encodes).
 
 The file must read back through two independent decoders: rosbags (``read_run``, which
 uses the definitions embedded in the file) and mcap_ros2 (its own CDR decoder). The
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from mobmanip_planner.recording import MarkerSpec, RunRecorder, read_run
-from mobmanip_planner.recording import mcap_io
+from mobmanip_planner.recording import cdr, mcap_reading
 
 JOINTS = [
     "base_x",
@@ -246,7 +246,7 @@ def _encoded(tmp_path: Path, write) -> tuple[bytes, str]:
 
 @pytest.mark.parametrize("frame", ["", "w", "world", "odom_frame"])  # frame lengths hit every padding case
 def test_encoders_match_rosbags_serializer(tmp_path, rng, frame):
-    ts = mcap_io.typestore()
+    ts = cdr.typestore()
     cases = [
         lambda r: r.joint_state("/a", 1.25, JOINTS, rng.normal(size=8), rng.normal(size=8), rng.normal(size=8), frame),
         lambda r: r.joint_state("/a", 2.0, ["j"] * 3, rng.normal(size=3), (), rng.normal(size=3), frame),
@@ -271,7 +271,7 @@ def test_encoders_match_rosbags_serializer(tmp_path, rng, frame):
 
 
 def test_write_message_and_write_raw(tmp_path):
-    ts = mcap_io.typestore()
+    ts = cdr.typestore()
     path = tmp_path / "generic.mcap"
     Vector3 = ts.types["geometry_msgs/msg/Vector3"]
     with RunRecorder(path) as rec:
@@ -340,11 +340,11 @@ def test_a_recorder_killed_with_sigkill_loses_at_most_half_a_second(tmp_path):
     killed_at = time.time()
     os.kill(child.pid, signal.SIGKILL)
     child.wait(timeout=10)
-    scan = mcap_io.scan_mcap(path)
+    scan = mcap_reading.scan_mcap(path)
     assert not scan.complete and scan.messages
     last = scan.messages[-1].log_time / 1e9
     assert killed_at - last <= 0.5, f"lost {killed_at - last:.3f} s"
-    data, lost = mcap_io.read_run_report(path)
+    data, lost = mcap_reading.read_run_report(path)
     assert "incomplete recording" in lost and len(data["/joint_states"]) == len(scan.messages) > 100
 
 
@@ -354,10 +354,10 @@ def test_without_periodic_flushes_the_same_kill_loses_more(tmp_path):
     for i in range(2000):
         rec.joint_state("/joint_states", i * 0.002, JOINTS, np.zeros(8), np.zeros(8))
     rec._file.flush()                    # what the OS has when the process dies now
-    with pytest.raises(mcap_io.RecordingError, match="nothing to read"):
-        mcap_io.read_run_report(tmp_path / "open.mcap")
+    with pytest.raises(mcap_reading.RecordingError, match="nothing to read"):
+        mcap_reading.read_run_report(tmp_path / "open.mcap")
     rec.flush()
-    assert len(mcap_io.read_run(tmp_path / "open.mcap")["/joint_states"]) == 2000
+    assert len(mcap_reading.read_run(tmp_path / "open.mcap")["/joint_states"]) == 2000
     rec.close()
 
 
@@ -367,7 +367,7 @@ def test_without_periodic_flushes_the_same_kill_loses_more(tmp_path):
 def test_readers_refuse_files_that_are_not_recordings(tmp_path, content, message):
     bad = tmp_path / "bad.mcap"
     bad.write_bytes(content)
-    with pytest.raises(mcap_io.RecordingError, match=message):
+    with pytest.raises(mcap_reading.RecordingError, match=message):
         read_run(bad)
 
 
@@ -379,12 +379,12 @@ def test_truncated_file_yields_a_prefix_and_says_what_was_lost(tmp_path, rng):
             rec.joint_state("/joint_states", 0.01 * i, JOINTS, rng.normal(size=8), rng.normal(size=8))
             rec.float64_array("/effort_controller/commands", 0.01 * i, rng.normal(size=5))
     data = path.read_bytes()
-    full, lost = mcap_io.read_run_report(path)
+    full, lost = mcap_reading.read_run_report(path)
     assert lost == ""
     for fraction in (0.5, 0.9):
         cut = tmp_path / f"cut_{int(fraction * 100)}.mcap"
         cut.write_bytes(data[:int(len(data) * fraction)])
-        part, lost = mcap_io.read_run_report(cut)
+        part, lost = mcap_reading.read_run_report(cut)
         assert "incomplete recording" in lost and "recovered" in lost
         n = len(part["/joint_states"])
         assert 0.8 * fraction * 3000 < n < 3000
@@ -411,7 +411,7 @@ def test_a_damaged_chunk_is_skipped_and_the_rest_recovered(tmp_path, rng):
     data[start:start + 64] = bytes(64)              # zeros in the compressed data of one chunk
     damaged = tmp_path / "damaged.mcap"
     damaged.write_bytes(bytes(data))
-    part, lost = mcap_io.read_run_report(damaged)
+    part, lost = mcap_reading.read_run_report(damaged)
     assert "damaged recording" in lost and "1 damaged chunk(s) skipped" in lost
     times = [t for t, _ in part["/joint_states"]]
     assert 1500 < len(times) < 2000 and times[-1] == pytest.approx(0.01 * 1999)   # chunks after it survive
@@ -426,6 +426,6 @@ def test_flush_if_due_writes_the_messages_of_a_quiet_spell(tmp_path):
         rec.joint_state("/joint_states", 0.1 * i, JOINTS, np.zeros(8), np.zeros(8))
     time.sleep(0.06)
     rec.flush_if_due()
-    assert len(mcap_io.read_run(tmp_path / "quiet.mcap")["/joint_states"]) == 3    # on disk, not closed
+    assert len(mcap_reading.read_run(tmp_path / "quiet.mcap")["/joint_states"]) == 3    # on disk, not closed
     assert not rec.flush_if_due()                                                   # nothing waits
     rec.close()

@@ -1,12 +1,12 @@
-"""Scenario files: the contract's minimal schema, the shipped files, sections, strict YAML, clear errors."""
+"""Scenario files: the contract's minimal schema, the shipped files, cases, clear errors (strict YAML:
+test_yaml_reading.py; a case and its sections: test_case.py, test_case_sections.py)."""
 import dataclasses
 
 import pytest
 import yaml
 
-from mobmanip_planner.core.io.scenario import (BUILTIN_CASES, SECTIONS, ScenarioError, load_scenario,
-                                               load_yaml_text, parse_scenario)
-from mobmanip_planner.core.planning.settings import RouteSettings, StopCriterion, TrackingGains
+from mobmanip_planner.core.io.case_sections import PLANT_SECTION_KEYS, SECTIONS
+from mobmanip_planner.core.io.scenario import BUILTIN_CASES, ScenarioError, load_scenario, parse_scenario
 
 MINIMAL = """
 start_q: [0.0, 0.0, 1.5707963267948966, 0.0, 0.0, 0.0, 0.5, 0.3]
@@ -107,43 +107,10 @@ def test_robot_is_paper_tiago_or_an_existing_file(tmp_path):
     assert load_scenario(scenario_file).robot == str(robot_file.resolve())   # relative to the scenario
 
 
-def test_case_sections_fill_the_settings_classes_field_by_field():
-    data = yaml.safe_load(MINIMAL)
-    data["cases"]["sim1"].update(stop={"position_tolerance_m": 0.002, "dwell_s": 0.5},
-                                 tracking={"kp": 100.0, "kd": 20},
-                                 route={"enabled": False, "max_routes": 5},
-                                 plant={"step_s": 0.001, "noise": True})
-    c = parse_scenario(data).case("sim1")
-    assert isinstance(c.stop, StopCriterion) and isinstance(c.tracking, TrackingGains)
-    assert isinstance(c.route, RouteSettings)
-    assert c.stop == dataclasses.replace(StopCriterion(), position_tolerance_m=0.002, dwell_s=0.5)
-    assert c.tracking == dataclasses.replace(TrackingGains(), kp=100.0, kd=20)
-    assert c.route.max_routes == 5 and not c.route.enabled and not c.global_layer
-    assert c.plant_step_s == 0.001 and c.noise and not c.disturbance
-    # absent sections: the classes' defaults; every field of every section is a key
-    plain = parse_scenario(yaml.safe_load(MINIMAL)).case("sim1")
-    assert (plain.stop, plain.tracking, plain.route) == (StopCriterion(), TrackingGains(), RouteSettings())
-    for key, cls in SECTIONS.items():
-        for f in dataclasses.fields(cls):
-            value = getattr(cls(), f.name)
-            data = yaml.safe_load(MINIMAL)
-            data["cases"]["sim1"][key] = {f.name: value}
-            assert getattr(getattr(parse_scenario(data).case("sim1"), key), f.name) == value
-
-
 def test_flat_global_layer_and_route_enabled_agree():
     assert not BUILTIN_CASES["sim1_no_avoidance"]["global_layer"]
     s = parse_scenario({"start_q": None, "goal": [3.5, 2.0, 1.0]})
     assert not s.case("sim1_no_avoidance").route.enabled and s.case("sim2").route.enabled
-
-
-def test_yaml_12_numbers_and_strict_mappings():
-    data = load_yaml_text("a: 1e-3\nb: 010\nc: yes\nd: 1:20\ne: .inf\nf: 0x10\n", "t.yaml")
-    assert data == {"a": 1e-3, "b": 10, "c": "yes", "d": "1:20", "e": float("inf"), "f": 16}
-    with pytest.raises(ScenarioError, match=r"duplicate key 'goal' \(line 2"):
-        load_yaml_text("goal: [1, 2, 3]\ngoal: [3, 2, 1]\n", "t.yaml")
-    with pytest.raises(ScenarioError, match="anchors and aliases"):
-        load_yaml_text("a: &x [1, 2]\nb: *x\n", "t.yaml")
 
 
 def test_a_case_gain_written_1e_minus_3_style_is_a_number(tmp_path):
@@ -152,37 +119,14 @@ def test_a_case_gain_written_1e_minus_3_style_is_a_number(tmp_path):
     assert load_scenario(f).case("sim1").lambda_ll == 0.5
 
 
-def test_the_pure_python_loader_is_as_strict_as_the_libyaml_one():
-    from mobmanip_planner.core.io.scenario import StrictLoader
-
-    assert yaml.load("a: 1e-3\nb: 010\nc: on\n", Loader=StrictLoader) == {"a": 1e-3, "b": 10, "c": "on"}
-    for text, error in (("a: 1\na: 2\n", "duplicate key"), ("a: &x 1\nb: *x\n", "anchors and aliases")):
-        with pytest.raises(yaml.YAMLError, match=error):
-            yaml.load(text, Loader=StrictLoader)
-
-
 def test_msg_docs_name_every_key_and_every_section_field():
     from pathlib import Path
 
-    from mobmanip_planner.core.io.scenario import CASE_KEYS, PLANT_SECTION_KEYS, SCENARIO_KEYS
+    from mobmanip_planner.core.io.case import CASE_KEYS
+    from mobmanip_planner.core.io.scenario import SCENARIO_KEYS
 
     text = (Path(__file__).resolve().parents[1] / "msg_docs" / "scenario.md").read_text()
     names = set(SCENARIO_KEYS) | set(CASE_KEYS) | set(PLANT_SECTION_KEYS)
     names |= {f.name for cls in SECTIONS.values() for f in dataclasses.fields(cls)}
     missing = sorted(n for n in names if f"`{n}`" not in text)
     assert not missing, f"msg_docs/scenario.md does not document {missing}"
-
-
-def test_msg_docs_give_each_section_fields_default():
-    import re
-    from pathlib import Path
-
-    text = (Path(__file__).resolve().parents[1] / "msg_docs" / "scenario.md").read_text()
-    for cls in SECTIONS.values():
-        for f in dataclasses.fields(cls):
-            match = re.search(rf"^\| `{f.name}` \| ([^|]+) \|", text, re.M)
-            assert match, f"no table row for {cls.__name__}.{f.name}"
-            written = match.group(1).strip()
-            value = {"true": True, "false": False}.get(written, None)
-            value = value if value is not None else float(written)
-            assert value == f.default, f"{cls.__name__}.{f.name}: the docs say {written}, the class {f.default}"
