@@ -15,6 +15,7 @@ from functools import cached_property
 from pathlib import Path
 
 from ..base.paths import config_dir
+from ..model.robots import home_configuration
 from ..obstacles.obstacle_set import ObstacleSet
 from ..obstacles.shapes import SHAPE_TYPES, shape_from_spec
 from ..planning.feasibility import MAX_COORDINATE_M
@@ -89,15 +90,11 @@ class Scenario:
         return replace(self, goal=vector(goal, 3, "goal", self.source, bound=MAX_COORDINATE_M))
 
     def start_configuration(self, model) -> tuple[float, ...]:
-        """``start_q``, or without it the model's home configuration (``home_configuration()``
-        when the model has one, else every coordinate at 0 clipped into its joint limits)."""
+        """``start_q``, or without it the robot's home configuration at the world origin
+        (``core.model.robots.home_configuration``)."""
         if self.start_q is not None:
             return self.start_q
-        home = getattr(model, "home_configuration", None)
-        if callable(home):
-            return tuple(float(v) for v in home())
-        lo, hi = (list(map(float, v)) for v in (model.q_min, model.q_max))
-        return tuple(min(max(0.0, a), b) for a, b in zip(lo, hi))
+        return tuple(float(v) for v in home_configuration(model))
 
 
 SCENARIO_KEYS = {"start_q", "goal", "obstacles", "safety_zone", "delta", "world_frame", "description", "cases",
