@@ -9,13 +9,18 @@ writes into DIR (PNG, 120 dpi):
 ``distances.png``        Fig. 3: distance from the robot to each obstacle vs time, obstacle radius
                          (dashed) and safety-zone radius (dotted)
 ``controls_wheels.png``  Figs. 4a/5a/8a/9a: u1, u2 (wheel torques) with their limits
-``controls_arm.png``     Figs. 4b/5b/8b/9b: u3, u5 (torques, top) and u4 (force, bottom) with limits
-``manipulability.png``   Figs. 6/10: holonomic manipulability w^r(t) and w^r_max
+``controls_arm.png``     Figs. 4b/5b/8b/9b: the arm's controls with their limits, torques (top) and
+                         prismatic forces (bottom); the paper robot: u3, u5 and u4
+``manipulability.png``   Figs. 6/10: holonomic manipulability w^r(t) and w^r_max (when the model knows it)
 ``top_view.png``         Fig. 7: platform and end-effector paths in the x-y plane, obstacles and
                          safety zones, platform outline every few seconds, goal
 ``errors.png``           end-effector error |f(q) - P_f| and constraint residual |A(q) q_dot| (log)
 
-Several recordings give the same figures with one labelled series per run (label = file stem).
+The robot is the one whose joints ``/joint_states`` names (the paper robot, TIAGo, or another
+robot of ``config/robots/``): its actuator names label the controls, its control limits and
+platform box are drawn, and f(q), w^r and the collision points are recomputed with its law.
+
+Several recordings (of one robot) give the same figures with one labelled series per run (label = file stem).
 A figure whose data no run holds is not drawn (no empty figures): :func:`figure_gaps` says
 which and why, and ``mobmanip-plot`` prints it (``controls_*`` need ``/effort_controller/commands``
 or the efforts of ``/planner/reference``; ``distances`` needs ``/obstacles``). A recording that
@@ -67,6 +72,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         figures = make_figures(runs, out, outline_every_s=args.outline_every)
     except OSError as exc:
         print(f"mobmanip-plot: cannot write the figures in {out}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except ValueError as exc:  # e.g. runs of different robots
+        print(f"mobmanip-plot: {one_line(exc)}", file=sys.stderr)
         return 2
     for name, why in figure_gaps(runs).items():
         print(f"mobmanip-plot: {name}.png not drawn: {why}", file=sys.stderr)

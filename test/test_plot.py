@@ -300,3 +300,123 @@ def test_command_line_gives_one_line_for_a_file_that_is_not_a_recording(tmp_path
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "figs").exists()
+
+
+# --- another robot: TIAGo --------------------------------------------------------------------
+
+def record_tiago(path: Path, config_dir: Path, time_limit_s: float = 2.0) -> dict:
+    """The first seconds of TIAGo's sim2 case, recorded with TIAGo's joint and actuator names."""
+    from dataclasses import replace
+
+    from mobmanip_planner.core.assemble import law_of
+
+    scenario = load_scenario(config_dir / "tiago_scenario.yaml")
+    law = law_of(scenario)
+    names = law.model.joint_names
+    log = {"q": [], "u": []}
+    with RunRecorder(path) as rec:
+        def on_start(scenario_, case_, planner):
+            rec.point("/goal", 0.0, scenario.goal)
+            rec.markers("/obstacles", 0.0, obstacle_markers(scenario.obstacles, scenario.safety_zone))
+
+        def on_step(command, q, q_dot):
+            rec.joint_state("/joint_states", command.t_s, names, q, q_dot)
+            rec.float64_array("/effort_controller/commands", command.t_s, command.u)
+            log["q"].append(np.array(q, dtype=float))
+            log["u"].append(np.array(command.u, dtype=float))
+
+        case = replace(scenario.case("sim2"), time_limit_s=time_limit_s)
+        summary = run_case(scenario, case, RunObserver(on_start=on_start, on_step=on_step), law=law)
+    return {"q": np.array(log["q"]), "u": np.array(log["u"]), "summary": summary, "law": law,
+            "n_obstacles": len(scenario.obstacles)}
+
+
+@pytest.fixture(scope="module")
+def tiago(tmp_path_factory, config_dir):
+    from mobmanip_planner.core.base.errors import InputError
+    from mobmanip_planner.core.model.robots import robot_model
+
+    try:
+        robot_model("tiago")
+    except InputError as error:  # example-robot-data not installed
+        pytest.skip(str(error))
+    path = tmp_path_factory.mktemp("tiago") / "tiago.mcap"
+    log = record_tiago(path, config_dir)
+    run = run_data.load_run(path)
+    return run, log, figures.make_figures([run])
+
+
+def legend_texts(fig):
+    return [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+
+
+def test_a_tiago_recording_is_read_with_tiagos_joints_and_actuators(tiago):
+    run, log, _ = tiago
+    model = log["law"].model
+    assert run.model is model and model.joint_names[3] == "wheel_right_joint"
+    np.testing.assert_allclose(run.q, log["q"], atol=0)
+    np.testing.assert_allclose(run.u, log["u"], atol=0)
+    assert run.u.shape[1] == len(model.actuator_names) == 7
+
+
+def test_tiago_figures_are_drawn_with_tiagos_actuator_names_and_limits(tiago):
+    run, log, figs = tiago
+    model = log["law"].model
+    assert tuple(figs) == figures.FIGURE_NAMES
+    wheels, arm = figs["controls_wheels"], figs["controls_arm"]
+    assert [ln.get_label() for ln in lines(wheels, "tiago/u/")] == [
+        f"$u_{k + 1}$ ({model.actuator_names[k]})" for k in (0, 1)]
+    assert hline_values(wheels, "limit/0") == [model.u_min[0], model.u_max[0]] == [-6.0, 6.0]
+    assert "[N m]" in wheels.axes[0].get_ylabel()
+    arm_legends = legend_texts(arm)
+    for k in range(2, len(model.actuator_names)):
+        (ln,) = lines(arm, f"tiago/u/{k}")
+        assert ln.get_label() == f"$u_{k + 1}$ ({model.actuator_names[k]})" and ln.get_label() in arm_legends
+        np.testing.assert_allclose(ln.get_ydata(), log["u"][:, k])
+        limit = [g for g in lines(arm, "limit/") if str(k) in g.get_gid()[len("limit/"):].split(",")]
+        assert sorted({float(v) for g in limit for v in g.get_ydata()}) == [model.u_min[k], model.u_max[k]]
+        assert all(g.axes is ln.axes for g in limit)
+    # the torso lift is prismatic: a force in N, apart from the arm's torques in N m
+    (torso,) = lines(arm, "tiago/u/2")
+    assert model.actuator_names[2] == "torso_lift_joint" and torso.axes.get_ylabel() == "prismatic force [N]"
+    assert [ax.get_ylabel() for ax in arm.axes] == ["joint torque [N m]", "prismatic force [N]"]
+    assert not any("arm_joint" in text or "wheel_right)" in text for f in figs.values() for text in legend_texts(f))
+
+
+def test_tiago_manipulability_top_view_and_distances(tiago):
+    run, log, figs = tiago
+    model, law = log["law"].model, log["law"]
+    assert np.isnan(model.manipulability_max()) and lines(figs["manipulability"], "w_max") == []
+    (w,) = lines(figs["manipulability"], "tiago/manipulability")
+    assert np.max(w.get_ydata()) == pytest.approx(log["summary"].manipulability_max, abs=1e-12)
+    outline = lines(figs["top_view"], "tiago/outline")[0]
+    corners = np.column_stack([outline.get_xdata(), outline.get_ydata()])  # at q0: origin, heading +x
+    (x0, x1), (y0, y1) = model.platform_box_m()
+    np.testing.assert_allclose(corners.min(axis=0), [x0, y0], atol=1e-12)
+    np.testing.assert_allclose(corners.max(axis=0), [x1, y1], atol=1e-12)
+    (ee,) = lines(figs["top_view"], "tiago/ee_path")
+    assert (ee.get_xdata()[-1], ee.get_ydata()[-1]) == pytest.approx(tuple(law.kinematics(log["q"][-1])[0][:2]))
+    assert len(lines(figs["top_view"], "tiago/arm")) == len(lines(figs["top_view"], "tiago/outline"))
+    assert len(lines(figs["distances"], "tiago/distance/")) == log["n_obstacles"]
+
+
+def test_runs_of_different_robots_are_not_mixed(tiago, single, tmp_path, capsys):
+    with pytest.raises(ValueError, match="different robots|draw each robot's runs apart"):
+        figures.make_figures([single[0], tiago[0]])
+    assert plot.main([str(single[0].path), str(tiago[0].path), "--out", str(tmp_path / "f")]) == 2
+    assert "draw each robot's runs apart" in capsys.readouterr().err
+
+
+def test_a_recording_of_no_known_robot_names_the_missing_joints(tmp_path):
+    with RunRecorder(tmp_path / "odd.mcap") as rec:
+        rec.joint_state("/joint_states", 0.0, JOINTS[:3] + JOINTS[4:], np.zeros(7), np.zeros(7))
+    with pytest.raises(ValueError, match="missing joint.s. wheel_right of robot paper"):
+        run_data.load_run(tmp_path / "odd.mcap")
+
+
+def test_control_units_follow_the_joint_types(law):
+    from types import SimpleNamespace
+
+    assert figures.control_units(law.model) == ("N m", "N m", "N m", "N", "N m")  # arm_joint2 is prismatic
+    unknown = SimpleNamespace(actuator_names=("a", "b", "c"))
+    assert figures.control_units(unknown) == ("N or N m",) * 3

@@ -2,6 +2,13 @@
 :func:`make_figures` draws those of :data:`FIGURE_NAMES` whose data some run holds
 (:func:`figure_gaps` says which cannot be drawn and why).
 
+Any robot: the figures take the recorded robot's model (``RunData.model``). The wheels figure
+shows its first two actuators, the arm figure the others (one axes per unit: torques in N m of
+revolute joints, forces in N of prismatic ones, from the robot's URDF), each labelled with
+``model.actuator_names[i]`` and drawn with its own limits ``u_min[i]``, ``u_max[i]``; the top view
+draws the platform box ``model.platform_box_m()``; the manipulability figure draws the line of
+``model.manipulability_max()`` when the model knows it.
+
 Matplotlib is imported inside the functions and draws on the Agg canvas directly (no pyplot,
 no global backend change).
 """
@@ -13,7 +20,7 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from ..core.io.scenario import ObstacleSpec
-from .run_data import RunData, axis_segment, derive, load_run
+from .run_data import RunData, axis_segment, derive, law_of_model, load_run, robot_label
 
 FIGURE_NAMES = ("distances", "controls_wheels", "controls_arm", "manipulability", "top_view", "errors")
 
@@ -80,63 +87,123 @@ def _limit_lines(ax, low, high, color, ls, label, gid):
     ax.axhline(low, color=color, ls=ls, lw=1.2, gid=gid)
 
 
-def _controls_wheels_figure(runs, u_min, u_max):
+#: unit of a control by the URDF type of its joint (None: the model does not tell)
+_UNITS = {"prismatic": "N", "revolute": "N m", "continuous": "N m"}
+_UNKNOWN_UNIT = "N or N m"
+#: y label of a controls axes by unit, in the order of the axes (torques on top, as the paper)
+_AXES_LABELS = {"N m": "joint torque [N m]", "N": "prismatic force [N]",
+                _UNKNOWN_UNIT: "joint torque or force [N or N m]"}
+_LIMIT_STYLES = (("tab:red", "--"), ("tab:purple", ":"), ("tab:brown", "-."), ("tab:olive", "--"),
+                 ("tab:cyan", ":"), ("tab:pink", "-."))
+_SERIES_STYLES = ("-", "-.", "--", ":")
+
+
+def control_units(model) -> tuple[str, ...]:
+    """The unit of each control of ``model.actuator_names``: N m for a revolute or continuous
+    joint, N for a prismatic one, from the robot's URDF (a URDF robot's own; the paper robot's
+    generated one); "N or N m" where the model does not tell."""
+    from ..core.model.paper_robot import PaperRobot
+    from ..core.model.robot_file import parse_urdf_joints
+    from ..core.model.robots import robot_urdf
+
+    joints = getattr(model, "urdf_joints", None)
+    if joints is None and isinstance(model, PaperRobot):
+        joints = parse_urdf_joints(robot_urdf(model))
+    joints = joints or {}
+    return tuple(_UNITS.get(getattr(joints.get(name), "kind", None), _UNKNOWN_UNIT) for name in model.actuator_names)
+
+
+def _u(k: int) -> str:
+    """The paper's symbol of control k (0-based): $u_1$ ... $u_9$, $u_{10}$ ..."""
+    return f"$u_{k + 1}$" if k < 9 else f"$u_{{{k + 1}}}$"
+
+
+def _control_label(run, k: int, name: str, multi: bool) -> str:
+    return _label(run, f"{_u(k)} ({name})", multi)
+
+
+def _controls_wheels_figure(runs, model):
     fig, (ax,) = _new_figure()
     colors = _colors()
     multi = len(runs) > 1
+    u_min, u_max, names, units = model.u_min, model.u_max, model.actuator_names, control_units(model)
     for r, run in enumerate(runs):
-        for k, (sym, name) in enumerate((("u_1", "wheel_right"), ("u_2", "wheel_left"))):
+        for k in (0, 1):
             color, ls = (colors[r % 10], ("-", "--")[k]) if multi else (colors[k], "-")
             ax.plot(run.t_u, run.u[:, k], color=color, ls=ls, lw=1.3,
-                    label=_label(run, f"${sym}$ ({name})", multi), gid=f"{run.name}/u/{k}")
+                    label=_control_label(run, k, names[k], multi), gid=f"{run.name}/u/{k}")
     if np.allclose([u_min[0], u_max[0]], [u_min[1], u_max[1]]):
         ax.axhspan(u_min[0], u_max[0], color="tab:green", alpha=0.06, lw=0)
-        _limit_lines(ax, u_min[0], u_max[0], "tab:red", "--", f"limits {u_min[0]:g} .. {u_max[0]:g} N m", "limit/0")
+        _limit_lines(ax, u_min[0], u_max[0], "tab:red", "--", f"limits {u_min[0]:g} .. {u_max[0]:g} {units[0]}",
+                     "limit/0")
     else:
         for k in (0, 1):
             _limit_lines(ax, u_min[k], u_max[k], ("tab:red", "tab:purple")[k], ("--", ":")[k],
-                         f"$u_{k + 1}$ limits {u_min[k]:g} .. {u_max[k]:g} N m", f"limit/{k}")
+                         f"{_u(k)} limits {u_min[k]:g} .. {u_max[k]:g} {units[k]}", f"limit/{k}")
+    unit = units[0] if units[0] == units[1] else _UNKNOWN_UNIT
+    ax.set_ylabel("wheel torque [N m]" if unit == "N m" else f"wheel control [{unit}]")
     ax.set_xlabel("time t [s]")
-    ax.set_ylabel("wheel torque [N m]")
     ax.set_title("Controls of the platform wheels (paper Figs. 4a, 5a)")
     ax.legend(fontsize=8, loc="best")
     return fig
 
 
-def _controls_arm_figure(runs, u_min, u_max):
-    fig, (ax_t, ax_f) = _new_figure(FIGSIZE_TALL, nrows=2)
+def _arm_groups(model) -> list[tuple[str, list[int]]]:
+    """The arm's controls (every actuator after the two wheels) grouped by unit, one axes each:
+    [(unit, [actuator index, ...]), ...], torques first."""
+    units = control_units(model)
+    arm = range(2, len(model.actuator_names))
+    return [(unit, [k for k in arm if units[k] == unit]) for unit in _AXES_LABELS if any(units[k] == unit for k in arm)]
+
+
+def _controls_arm_figure(runs, model):
+    """One axes per unit of the arm's controls (the paper robot: u3, u5 torques on top, u4 the
+    prismatic force below); each control with its own limits, equal limits drawn once."""
+    groups = _arm_groups(model)
+    fig, axes = _new_figure(FIGSIZE_TALL if len(groups) > 1 else FIGSIZE, nrows=max(len(groups), 1))
     colors = _colors()
     multi = len(runs) > 1
-    for r, run in enumerate(runs):
-        for k, sym, name, ax, ls_multi in ((2, "u_3", "arm_joint1", ax_t, "-"), (4, "u_5", "arm_joint3", ax_t, "-."),
-                                           (3, "u_4", "arm_joint2", ax_f, "-")):
-            color, ls = (colors[r % 10], ls_multi) if multi else (colors[k], "-")
-            ax.plot(run.t_u, run.u[:, k], color=color, ls=ls, lw=1.3,
-                    label=_label(run, f"${sym}$ ({name})", multi), gid=f"{run.name}/u/{k}")
-    _limit_lines(ax_t, u_min[2], u_max[2], "tab:red", "--", f"$u_3$ limits {u_min[2]:g} .. {u_max[2]:g} N m",
-                 "limit/2")
-    _limit_lines(ax_t, u_min[4], u_max[4], "tab:purple", ":", f"$u_5$ limits {u_min[4]:g} .. {u_max[4]:g} N m",
-                 "limit/4")
-    _limit_lines(ax_f, u_min[3], u_max[3], "tab:red", "--", f"$u_4$ limits {u_min[3]:g} .. {u_max[3]:g} N",
-                 "limit/3")
-    ax_t.set_ylabel("joint torque [N m]")
-    ax_f.set_ylabel("prismatic force [N]")
-    ax_f.set_xlabel("time t [s]")
-    ax_t.set_title("Controls of the manipulator joints (paper Figs. 4b, 5b)")
-    ax_t.legend(fontsize=8, loc="best")
-    ax_f.legend(fontsize=8, loc="best")
+    u_min, u_max, names = model.u_min, model.u_max, model.actuator_names
+    for ax, (unit, members) in zip(axes, groups):
+        for r, run in enumerate(runs):
+            for pos, k in enumerate(members):
+                color, ls = (colors[r % 10], _SERIES_STYLES[pos % 4]) if multi else (colors[k % 10], "-")
+                ax.plot(run.t_u, run.u[:, k], color=color, ls=ls, lw=1.3,
+                        label=_control_label(run, k, names[k], multi), gid=f"{run.name}/u/{k}")
+        limits: dict[tuple[float, float], list[int]] = {}
+        for k in members:
+            limits.setdefault((float(u_min[k]), float(u_max[k])), []).append(k)
+        for i, ((low, high), ks) in enumerate(limits.items()):
+            color, ls = _LIMIT_STYLES[i % len(_LIMIT_STYLES)]
+            symbols = ", ".join(_u(k) for k in ks)
+            _limit_lines(ax, low, high, color, ls, f"{symbols} limits {low:g} .. {high:g} {unit}",
+                         "limit/" + ",".join(str(k) for k in ks))
+        ax.set_ylabel(_AXES_LABELS[unit])
+        ax.legend(fontsize=8, loc="best")
+    if not groups:
+        axes[0].text(0.5, 0.5, "the robot has no arm actuators", transform=axes[0].transAxes, ha="center")
+        axes[0].set_ylabel("control [N or N m]")
+    axes[-1].set_xlabel("time t [s]")
+    axes[0].set_title("Controls of the manipulator joints (paper Figs. 4b, 5b)")
     return fig
 
 
-def _manipulability_figure(runs, derived, w_max):
+def _manipulability_figure(runs, derived, model):
+    from ..core.model.paper_robot import PaperRobot
+
     fig, (ax,) = _new_figure()
     colors = _colors()
     for r, (run, d) in enumerate(zip(runs, derived)):
         ax.plot(run.t, d.manipulability, color=colors[r % 10], lw=1.5, label=f"$w^r$ {run.name}" if len(runs) > 1
                 else "$w^r(q(t))$", gid=f"{run.name}/manipulability")
-    ax.axhline(w_max, color="0.3", ls="--", lw=1.2, label=f"$w^r_{{max}}$ = {w_max:.4f} m$^2$", gid="w_max")
+    w_max = float(model.manipulability_max())
+    if np.isfinite(w_max):  # NaN: the model does not know its maximum (a URDF robot)
+        ax.axhline(w_max, color="0.3", ls="--", lw=1.2, label=f"$w^r_{{max}}$ = {w_max:.4f} m$^2$", gid="w_max")
     ax.set_xlabel("time t [s]")
-    ax.set_ylabel("manipulability $w^r$ [m$^2$]")
+    if isinstance(model, PaperRobot):
+        ax.set_ylabel("manipulability $w^r$ [m$^2$]")
+    else:  # sqrt(det(J J^T)) of a position Jacobian with revolute (m/rad) and prismatic (1) columns
+        ax.set_ylabel(r"manipulability $\sqrt{\det(J J^T)}$ [SI]")
     ax.set_title("Holonomic manipulability measure (paper Figs. 6, 10)")
     ax.legend(fontsize=8, loc="best")
     return fig
@@ -150,13 +217,33 @@ def _outline_every(t_end: float, every_s: float | None) -> float:
     return float(nice[np.argmin(np.abs(nice - raw))])
 
 
-def _top_view_figure(runs, derived, params, outline_every_s):
+def arm_mount(model):
+    """A function q -> (x, y) of the arm's mount in the platform frame, or None when the model
+    does not tell: the paper robot's (x_r, y_r); for a URDF robot the origin of the link its
+    first planned revolute joint moves (TIAGo: the shoulder, arm_1_link)."""
+    params = getattr(model, "params", None)
+    if params is not None and hasattr(params, "x_r"):
+        return lambda q: np.array([params.x_r, params.y_r], dtype=float)
+    joints = getattr(model, "urdf_joints", None) or {}
+    for name in getattr(model, "planned_joints", ()):
+        joint = joints.get(name)
+        if joint is not None and joint.kind in ("revolute", "continuous"):
+            import casadi as ca
+
+            q = ca.SX.sym("q", model.n)
+            pose = ca.Function("arm_mount", [q], [model.link_pose_relative(joint.child, q)])
+            return lambda q_num: np.array(pose(q_num)).reshape(4, 4)[:2, 3]
+    return None
+
+
+def _top_view_figure(runs, derived, model, outline_every_s):
     from matplotlib.patches import Circle
 
     fig, (ax,) = _new_figure()
     colors = _colors()
     multi = len(runs) > 1
-    (x0, x1), (y0, y1) = params.body_x_m, params.body_y_m
+    (x0, x1), (y0, y1) = model.platform_box_m()
+    mount = arm_mount(model)
     body = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]])
     # obstacles and zones: the union of the runs' sets (usually the same scenario)
     drawn: list[tuple[ObstacleSpec, float | None]] = []
@@ -187,7 +274,10 @@ def _top_view_figure(runs, derived, params, outline_every_s):
             corners = body @ np.array([[c, s], [-s, c]]) + [x, y]
             ax.plot(corners[:, 0], corners[:, 1], color=c_path, lw=0.9, alpha=0.8, gid=f"{run.name}/outline",
                     label=_label(run, f"platform every {every:g} s", multi) if n_out == 0 else None)
-            base = np.array([x + c * params.x_r - s * params.y_r, y + s * params.x_r + c * params.y_r])
+            if mount is None:
+                continue
+            x_r, y_r = mount(run.q[i])
+            base = np.array([x + c * x_r - s * y_r, y + s * x_r + c * y_r])
             ee = d.end_effector[i, :2]
             ax.plot([base[0], ee[0]], [base[1], ee[1]], color=c_ee, lw=1.8, alpha=0.8, solid_capstyle="round",
                     gid=f"{run.name}/arm")
@@ -238,26 +328,25 @@ def make_figures(runs: Iterable[RunData | str | Path], out_dir: str | Path | Non
                  outline_every_s: float | None = None) -> dict[str, Any]:
     """The figures of :data:`FIGURE_NAMES` for one or more runs; saved as ``out_dir/<name>.png`` when given.
 
-    ``runs`` are :class:`RunData` (or paths, read with :func:`load_run`). Returns
-    ``{name: matplotlib.figure.Figure}``.
+    ``runs`` are :class:`RunData` (or paths, read with :func:`load_run`), all of one robot;
+    ``law`` defaults to that robot's (:func:`law_of_model`). Returns ``{name: matplotlib.figure.Figure}``.
     """
     runs = [run if isinstance(run, RunData) else load_run(run) for run in runs]
     if not runs:
         raise ValueError("make_figures needs at least one run")
     _unique_names(runs)
+    model = _common_model(runs, law)
     if law is None:
-        from ..core.assemble import paper_robot_law
-
-        law = paper_robot_law()
+        law = law_of_model(model)
     model = law.model
     derived = [derive(run, law) for run in runs]
     gaps = figure_gaps(runs)
     makers = {
         "distances": lambda: _distances_figure(runs, derived),
-        "controls_wheels": lambda: _controls_wheels_figure(runs, model.u_min, model.u_max),
-        "controls_arm": lambda: _controls_arm_figure(runs, model.u_min, model.u_max),
-        "manipulability": lambda: _manipulability_figure(runs, derived, model.manipulability_max()),
-        "top_view": lambda: _top_view_figure(runs, derived, model.params, outline_every_s),
+        "controls_wheels": lambda: _controls_wheels_figure(runs, model),
+        "controls_arm": lambda: _controls_arm_figure(runs, model),
+        "manipulability": lambda: _manipulability_figure(runs, derived, model),
+        "top_view": lambda: _top_view_figure(runs, derived, model, outline_every_s),
         "errors": lambda: _errors_figure(runs, derived),
     }
     figures = {name: make() for name, make in makers.items() if name not in gaps}
@@ -281,6 +370,17 @@ def figure_gaps(runs: Sequence[RunData]) -> dict[str, str]:
     if not any(run.obstacles for run in runs):
         gaps["distances"] = "no obstacles recorded on /obstacles"
     return gaps
+
+
+def _common_model(runs: Sequence[RunData], law: Any):
+    """The robot of the figures: the law's when one is given, else the one the runs recorded;
+    ValueError when a run recorded another robot."""
+    model = law.model if law is not None else (runs[0].model or law_of_model(None).model)
+    for run in runs:
+        if run.model is not None and tuple(run.model.joint_names) != tuple(model.joint_names):
+            raise ValueError(f"{run.path}: the run recorded robot {robot_label(run.model)}, the figures are drawn "
+                             f"for {robot_label(model)}; draw each robot's runs apart")
+    return model
 
 
 def _unique_names(runs: list[RunData]) -> None:
