@@ -133,11 +133,10 @@ def goal_row(name, xyz, frame="world", state="rejected", reason="", within_s=1.0
             got = [float(v[f"goal_{c}"]) for c in "xyz"]
             return all((s is None and not math.isfinite(g)) or (s is not None and math.isclose(g, s, rel_tol=1e-9))
                        for s, g in zip(shown, got))
-        v = p.values(n, where=same, state=state, timeout=within_s)
+        v = p.values(n, where=lambda v: same(v) and reason in v["reason"], state=state, timeout=within_s)
         if v is None:
-            return f"no `{state}` with the goal's coordinates within {within_s:g} s; last {p.last_values()}"
-        if reason and reason not in v["reason"]:
-            return f"reason {v['reason']!r} lacks {reason!r}"
+            return (f"no `{state}` with the goal's coordinates and {reason!r} in the reason within {within_s:g} s; "
+                    f"last {p.last_values()}")
         if state == "rejected" and not v["reason"]:
             return "rejected without a reason"
         return ""
@@ -197,10 +196,10 @@ def js(names=JOINT_NAMES, position=None, velocity=None):
 SPHERE = marker()
 ROWS = [
     goal_row("goal NaN", (math.nan, 1.0, 1.0), reason="finite"),
-    goal_row("goal +inf", (math.inf, 1.0, 1.0), reason="finite"),
+    goal_row("goal +inf", (math.inf, 1.5, 1.0), reason="finite"),
     goal_row("goal 1e300", (1e300, 1.0, 1.0)),
     goal_row("goal in frame map", (1.0, 1.0, 1.0), frame="map", reason="'map'"),
-    goal_row("goal in frame base_link", (1.0, 1.0, 1.0), frame="base_link", reason="'base_link'"),
+    goal_row("goal in frame base_link", (1.1, 1.0, 1.0), frame="base_link", reason="'base_link'"),
     goal_row("goal above the reach (z = 5 m)", (1.0, 1.0, 5.0)),
     goal_row("goal above the reach (z = 3 m)", (1.0, 1.0, 3.0)),
     goal_row("goal below the reach (z = 0.05 m)", (1.0, 1.0, 0.05)),
@@ -320,10 +319,13 @@ def test_spoofed_joint_states_hold_the_robot_within_its_limits(live, law, what, 
     drift = np.abs(q[:, :2] - np.array(before.position[:2])).max()
     # the fault hold has no feedback on the untrusted measurement: the platform coasts, never runs away
     assert drift < 0.5, f"the platform moved {drift:.3f} m during the spoof"
-    resumed = probe.values(n, state="moving", where=goal_is(goal), timeout=3.0)
+    faulted = next(i for i in range(n, len(probe.status)) if probe.status[i][1].message == "fault")
+    resumed = probe.values(faulted, state="moving", where=goal_is(goal), timeout=3.0)
     assert resumed, f"the goal did not resume after the spoof: {probe.last_values()}"
+    again = next(t for t, m in probe.status[faulted:] if m.message == "moving")
+    assert again > stopped, "`moving` again while the spoof went on"
     print(f"\nspoof ({what}): fault '{v['reason'][:70]}...'; platform drift {1e3 * drift:.1f} mm; "
-          f"resumed {next(t for t, m in probe.status[n:] if m.message == 'moving') - stopped:.2f} s after it ended")
+          f"resumed {again - stopped:.2f} s after it ended")
 
 
 # --- 20 SIGINT shutdowns of every node ----------------------------------------------------------------

@@ -1,18 +1,16 @@
 """``mobmanip-planner``: the planner of ``core/planning/planner.py`` as a ROS 2 node.
 
-A wall-clock timer at ``control_rate_hz`` calls ``Planner.step`` with the latest plausible
-measurement and publishes the controls (``effort_controller/commands``), the planned state
-(``planner/reference``), the status (``planner/status`` and, stamped, ``diagnostics``; ~10 Hz
-and on every change) and, from a timer of its own, the robot's markers (``planner/robot_markers``).
+At ``control_rate_hz`` ``Planner.step`` gets the latest plausible measurement; the node
+publishes the controls (``effort_controller/commands``), the planned state (``planner/reference``),
+the status (``planner/status`` and, stamped, ``diagnostics``) and the markers.
 
-Threads: the control loop runs in a thread of its own (:class:`ControlLoop`, a deadline-driven
-loop that sleeps until the next period and never bursts to catch up); the executor
+Threads: the control loop runs in a thread of its own (:class:`ControlLoop`, on deadlines,
+never bursting to catch up); the executor
 (``runtime.run_node``) takes measurements, goals and ``/obstacles`` in their callback groups
 and draws the markers; obstacle arrays are processed by a worker thread (``obstacle_intake.py``);
-the route search runs in the planner's own worker. So nothing the control step waits for is
-on another thread's path. (rclpy's MultiThreadedExecutor was measured to cost twice the CPU of
-the single-threaded one for the same callbacks, 0.8 vs 0.37 of a core for the plant, and its
-timer shares the executor's dispatch with every other callback; a plain thread does not.)
+route searches run in a worker process; nothing the control step waits for is on another
+thread's path (``control_loop.py``; rclpy's MultiThreadedExecutor was measured at twice the
+CPU of the single-threaded one for the same callbacks).
 
 Every topic name is relative (``-r __ns:=/robot1`` moves them all). Bad input never stops the
 node (``msg_docs/nodes.md``): every goal gets a status ``moving`` or ``rejected`` with its
@@ -27,9 +25,7 @@ import dataclasses
 import gc
 import math
 import os
-import signal
 import sys
-import threading
 import time
 from collections import deque
 from dataclasses import replace
@@ -51,18 +47,18 @@ from ..core.planning.route_worker import ProcessRouteWorker
 from ..visual.markers import apply_marker_array, obstacle_markers
 from ..visual.robot_markers import robot_markers
 from . import qos
+from .control_loop import EXECUTOR_PRIORITY, ControlLoop, LoopStats, realtime_thread, signals_ignored
 from .conversions import (ACTUATOR_NAMES, JOINT_NAMES, InputError, all_finite, float64_array_msg,
                           goal_from_point_stamped, joint_state_msg, marker_array_msg,
                           measurement_from_joint_state, status_msg)
 from .measurement import Measurement, Plausibility, base_from_odometry
 from .obstacle_intake import ObstacleIntake
-from .params import declare_bool, declare_int, declare_number, declare_string
+from .planner_params import StatusFields, declare_planner_parameters, warm_up
 from .runtime import guarded_setup, run_node
 
 STATUS_NAME = "mobmanip_planner"
 #: name of the planner's entry on /diagnostics
 DIAGNOSTIC_NAME = "mobmanip_planner: planner"
-BASE = slice(0, 3)
 #: how long the status shows why a measurement was ignored
 ERROR_SHOWN_S = 2.0
 
@@ -78,47 +74,8 @@ class PlannerNode(Node):
 
     # --- set-up ---------------------------------------------------------------------------
     def _declare_parameters(self) -> None:
-        self.scenario_path = declare_string(
-            self, "scenario", "", "scenario YAML file; empty: the paper's scenario shipped in config/")
-        self.case_name = declare_string(self, "case", "sim2", "case of the scenario (gains and switches)")
-        self.control_rate_hz = declare_number(
-            self, "control_rate_hz", 100.0, "rate of the control loop (planner step, command)", 1.0, 1000.0, "Hz")
-        self.world_frame = declare_string(
-            self, "world_frame", "world", "frame id that goals and obstacle markers must be expressed in")
-        self.state_timeout_s = declare_number(
-            self, "state_timeout_s", 0.25, "age of the latest valid measurement beyond which the planner faults "
-            "and holds (at least 5 periods of the measured stream)", 0.001, 10.0, "s")
-        self.resume_after_s = declare_number(
-            self, "resume_after_s", 0.3, "good measurements needed for this long after an implausible one "
-            "before the planner resumes", 0.0, 10.0, "s")
-        self.status_rate_hz = declare_number(
-            self, "status_rate_hz", 10.0, "rate of planner/status and diagnostics (also on every change)",
-            0.1, 100.0, "Hz")
-        self.markers_rate_hz = declare_number(
-            self, "markers_rate_hz", 10.0, "rate of planner/robot_markers; 0 disables them", 0.0, 100.0, "Hz")
-        self.use_scenario_obstacles = declare_bool(
-            self, "use_scenario_obstacles", True,
-            "start with the scenario's obstacles (then updated by obstacles); false: no obstacles until "
-            "obstacles arrives")
-        self.base_from_odom = declare_bool(
-            self, "base_from_odom", False, "take base_x, base_y, base_theta and their rates from nav_msgs/Odometry "
-            "on odom (joint_states then needs only the wheel and arm joints)")
-        self.limit_margin = declare_number(
-            self, "limit_margin", 0.1, "a measured position beyond a joint limit by more than this is implausible",
-            0.0, 10.0, "m or rad")
-        self.max_speed = declare_number(
-            self, "max_speed", 200.0, "a measured speed above this is implausible", 0.1, 1e4, "m/s or rad/s")
-        self.obstacle_range_m = declare_number(
-            self, "obstacle_range_m", 6.0, "obstacles farther than this from the way from the platform to the "
-            "goal are culled", 0.1, 1e4, "m")
-        self.obstacle_max_z_m = declare_number(
-            self, "obstacle_max_z_m", 3.0, "obstacles (with their zone) wholly above this height are culled",
-            0.0, 1e4, "m")
-        self.max_obstacles = declare_int(
-            self, "max_obstacles", 48, "obstacles kept after culling, nearest first", 0, 1000)
-        self.realtime_priority = declare_int(
-            self, "realtime_priority", 20, "SCHED_FIFO priority of the control thread where the system allows it "
-            "(root, or an rtprio limit as ros2_control's set-up gives); 0: ordinary scheduling", 0, 99)
+        for name, value in vars(declare_planner_parameters(self)).items():
+            setattr(self, name, value)
 
     def _setup(self) -> None:
         self._declare_parameters()
@@ -132,11 +89,11 @@ class PlannerNode(Node):
         self.model = self.law.model
         if tuple(self.model.joint_names) != JOINT_NAMES or tuple(self.model.actuator_names) != ACTUATOR_NAMES:
             raise ValueError(f"robot model joint order {self.model.joint_names} differs from the contract")
-        _warm_up(self.scenario, self.case, self.law)
+        warm_up(self.scenario, self.case, self.law)
         # route searches in a process of their own: they hold nothing the control thread needs.
         # It starts with SIGINT/SIGTERM ignored (a Ctrl-C to the process group while it imports
         # would print a traceback); mobmanip_planner.ros sets its quiet handler there.
-        with _signals_blocked():
+        with signals_ignored():
             self.planner = build_planner(self.scenario, self.case, self.law, route_worker=ProcessRouteWorker)
         self.names = JOINT_NAMES
         self.u_min = np.asarray(self.model.u_min, dtype=float)
@@ -171,8 +128,7 @@ class PlannerNode(Node):
         self._next_status = -math.inf
         self._last_status_key = None
         self._last_tick = None
-        self._stats = _LoopStats()
-        self._lock = threading.Lock()               # planner calls from the control and markers timers
+        self._stats = LoopStats()
 
         self._obstacles, self._zone, self._obstacle_update = (), self.scenario.safety_zone, None
         initial = None
@@ -192,8 +148,8 @@ class PlannerNode(Node):
         drawing = MutuallyExclusiveCallbackGroup()
         self._pub_cmd = self.create_publisher(Float64MultiArray, "effort_controller/commands", qos.RELIABLE)
         self._pub_ref = self.create_publisher(JointState, "planner/reference", qos.RELIABLE)
-        self._pub_status = self.create_publisher(DiagnosticStatus, "planner/status", qos.RELIABLE)
-        self._pub_diag = self.create_publisher(DiagnosticArray, "diagnostics", qos.RELIABLE)
+        self._pub_status = self.create_publisher(DiagnosticStatus, "planner/status", qos.STATUS)
+        self._pub_diag = self.create_publisher(DiagnosticArray, "diagnostics", qos.STATUS)
         self._pub_markers = self.create_publisher(MarkerArray, "planner/robot_markers", qos.RELIABLE)
         self._sub_goal = qos.subscribe(self, PointStamped, "goal", self._guard(self._on_goal), qos.COMMAND_INPUT,
                                        callback_group=inputs)
@@ -311,10 +267,9 @@ class PlannerNode(Node):
             self._stats.period(late)
         self._last_tick = start
         try:
-            with self._lock:
-                self._apply_obstacles()
-                self._take_goals()
-                command = self._control_step(late)
+            self._apply_obstacles()
+            self._take_goals()
+            command = self._control_step(late)
             self._publish(command, start)
         except Exception as exc:  # noqa: BLE001 - a failing step must not stop the loop
             if self.context.ok() and not self._loop._stop.is_set():
@@ -370,7 +325,7 @@ class PlannerNode(Node):
         base = self._last_command
         reason = self.planner.reason if state == State.REJECTED else ""
         if base is None:
-            return _Ack(state=state, reason=reason)
+            return StatusFields(state=state, reason=reason)
         if dataclasses.is_dataclass(base):
             return dataclasses.replace(base, state=state, reason=reason)
         ack = copy.copy(base)
@@ -513,161 +468,8 @@ class PlannerNode(Node):
         self._pub_cmd.publish(float64_array_msg(u))
         key = (State.FAULT, reason, "")
         if key != self._last_status_key or now >= self._next_status:
-            self._publish_status(_Ack(state=State.FAULT, reason=reason), now)
+            self._publish_status(StatusFields(state=State.FAULT, reason=reason), now)
             self._last_status_key = key
-
-
-class _signals_blocked:
-    """While processes are started: SIGINT and SIGTERM *ignored*, so that the started processes
-    begin with them ignored (an ignored disposition survives exec; a blocked mask does not, as
-    Python's process spawning clears it) until ``mobmanip_planner.ros`` sets its quiet handler in
-    them. They are also blocked here meanwhile, so a signal to this process is not lost: it is
-    delivered when the handlers are back."""
-
-    SIGNALS = (signal.SIGINT, signal.SIGTERM)
-
-    def __enter__(self):
-        self._mask = self._handlers = None
-        if threading.current_thread() is not threading.main_thread():
-            return self
-        try:
-            self._mask = signal.pthread_sigmask(signal.SIG_BLOCK, set(self.SIGNALS))
-            self._handlers = {s: signal.signal(s, signal.SIG_IGN) for s in self.SIGNALS}
-        except (AttributeError, ValueError, OSError):
-            pass
-        return self
-
-    def __exit__(self, *exc):
-        for sig, handler in (self._handlers or {}).items():
-            signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
-        if self._mask is not None:
-            signal.pthread_sigmask(signal.SIG_SETMASK, self._mask)
-        return False
-
-
-def _warm_up(scenario, case, law) -> None:
-    """A few moving steps of a throw-away planner (no route search), so that the first step
-    after the first goal does not pay for first calls (measured: 26 ms instead of 2 ms)."""
-    try:
-        planner = build_planner(scenario, case, law, route_worker=None)
-        q = np.asarray(scenario.start_q, dtype=float)
-        planner.reset(q)
-        planner.set_goal(law.kinematics(q)[0] + np.array([0.05, 0.0, 0.0]), 0.0)
-        for k in range(3):
-            planner.step(k * 0.01, q, np.zeros_like(q))
-        planner.close()
-    except Exception:  # noqa: BLE001 - only an optimisation
-        pass
-
-
-class ControlLoop:
-    """Calls ``tick()`` every ``period_s`` in a thread of its own, on a deadline schedule.
-
-    The thread sleeps until the next deadline (``Event.wait``, which leaves the interpreter to
-    the other threads); a tick that ends after the next deadline is followed at once by the
-    next one, and deadlines more than a period in the past are dropped (no burst of ticks)."""
-
-    #: the shortest sleep between two ticks, s
-    MIN_SLEEP_S = 5e-4
-
-    def __init__(self, period_s: float, tick, context, realtime_priority: int = 0, logger=None):
-        self.period_s = float(period_s)
-        self._tick = tick
-        self._context = context
-        self._priority = int(realtime_priority)
-        self._logger = logger
-        self.scheduling = "ordinary"
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="control-loop", daemon=True)
-
-    def start(self) -> None:
-        self._thread.start()
-
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread.is_alive() and threading.current_thread() is not self._thread:
-            self._thread.join(timeout=1.0)
-
-    def _raise_priority(self) -> None:
-        """SCHED_FIFO for this thread (as a real robot's control loop runs), where permitted:
-        then other processes on the machine cannot delay a period; otherwise nothing changes."""
-        self.scheduling = realtime_thread(self._priority)
-        if self._logger is not None and self._priority > 0:
-            self._logger.info(f"control loop: {self.scheduling}")
-
-    def _run(self) -> None:
-        self._raise_priority()
-        deadline = time.monotonic()
-        while not self._stop.is_set() and self._context.ok():
-            self._tick()
-            deadline += self.period_s
-            delay = deadline - time.monotonic()
-            if delay < -self.period_s:
-                deadline = time.monotonic()          # far behind: start afresh, no burst
-            # never less than MIN_SLEEP_S: a real-time thread that overruns still leaves the CPU
-            if self._stop.wait(max(delay, self.MIN_SLEEP_S)):
-                return
-
-
-@dataclasses.dataclass
-class _Ack:
-    """Status fields when no command has been computed yet (the contract's keys, unknown values)."""
-
-    state: str
-    reason: str = ""
-    error_norm: float = float("nan")
-    planned_error_norm: float = float("nan")
-    manipulability: float = float("nan")
-    min_clearance: float = float("nan")
-    constraint_residual: float = float("nan")
-    gains: tuple = (float("nan"), float("nan"))
-
-
-class _LoopStats:
-    """Control-loop timing between two status messages: timer period and step duration."""
-
-    def __init__(self):
-        self.reset()
-
-    def reset(self) -> None:
-        self._n = 0
-        self._sum = 0.0
-        self._max = 0.0
-        self._min = math.inf
-        self._step_max = 0.0
-        self.clipped = False
-
-    def period(self, dt: float) -> None:
-        self._n += 1
-        self._sum += dt
-        self._max = max(self._max, dt)
-        self._min = min(self._min, dt)
-
-    def step(self, dt: float) -> None:
-        self._step_max = max(self._step_max, dt)
-
-    def values(self) -> dict[str, str]:
-        if not self._n:
-            return {}
-        return {"period_ms_mean": f"{1e3 * self._sum / self._n:.3f}", "period_ms_min": f"{1e3 * self._min:.3f}",
-                "period_ms_max": f"{1e3 * self._max:.3f}", "step_ms_max": f"{1e3 * self._step_max:.3f}"}
-
-
-def realtime_thread(priority: int) -> str:
-    """SCHED_FIFO ``priority`` for the calling thread where permitted; what it got."""
-    if priority <= 0 or not hasattr(os, "sched_setscheduler"):
-        return "ordinary"
-    try:
-        # 0: the calling thread; SCHED_RESET_ON_FORK: processes it starts run ordinary again
-        os.sched_setscheduler(0, os.SCHED_FIFO | getattr(os, "SCHED_RESET_ON_FORK", 0), os.sched_param(priority))
-        return f"SCHED_FIFO {priority}"
-    except (PermissionError, OSError) as exc:
-        return f"ordinary ({exc.strerror or exc})"
-
-
-#: SCHED_FIFO priority of the executor's thread (and of the threads it starts: the route
-#: worker's result thread), below the control thread's default 20
-EXECUTOR_PRIORITY = 10
 
 
 def _make_node(**kwargs) -> PlannerNode:
@@ -689,7 +491,9 @@ def _make_node(**kwargs) -> PlannerNode:
 
 def main(args=None) -> int:
     sys.setswitchinterval(5e-4)         # the control thread gets the interpreter within 0.5 ms
-    return run_node(_make_node, "mobmanip_planner", args)
+    # the middleware's threads (discovery, reception) start in rclpy.init and inherit this
+    # thread's scheduling: a goal published once is taken promptly on a busy machine too
+    return run_node(_make_node, "mobmanip_planner", args, before_init=lambda: realtime_thread(EXECUTOR_PRIORITY))
 
 
 if __name__ == "__main__":

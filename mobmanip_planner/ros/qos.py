@@ -11,9 +11,9 @@ the weakest request that still delivers what the topic needs:
   subscriber side finished discovery (reliable delivery to every reader matched at write
   time; a best-effort request would drop it). A best-effort publisher does not match; the
   node logs a warning that says so.
-* ``/joint_states``, ``odom`` (:data:`MEASUREMENT_INPUT`, depth 10: every sample is checked
-  for plausibility) and ``/effort_controller/commands`` (:data:`STREAM_INPUT`, depth 1: only
-  the latest matters): best effort, volatile, so every publisher matches.
+* ``/joint_states``, ``odom``, ``/effort_controller/commands`` (:data:`STREAM_INPUT`): best
+  effort, volatile, so every publisher matches; depth 10, so that every sample of a second
+  publisher next to the real one is seen (and checked) in order: the latest valid one wins.
 * latched data (``/obstacles`` from the project's publishers, ``/robot_description``,
   :data:`LATCHED`): reliable, transient-local, depth 1. A volatile subscriber does not receive
   what was written before it joined, so the project's ``/obstacles`` publishers also publish
@@ -29,6 +29,10 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 #: ordinary outputs (what a default ``ros2 topic pub`` offers): reliable, volatile, keep last 10
 RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
+#: status outputs (``planner/status``, ``diagnostics``): reliable, volatile, keep last 100, so that
+#: a subscriber that is slow to acknowledge still gets every goal's answer
+STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.VOLATILE)
 #: latched outputs (``/obstacles``, ``/robot_description``): reliable, transient-local, keep last 1
 LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -37,13 +41,11 @@ PERMISSIVE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=R
                         durability=DurabilityPolicy.VOLATILE)
 #: inputs that must not be lost: ``/goal``, ``/obstacles`` (reliable, volatile)
 COMMAND_INPUT = RELIABLE
-#: fast streams where only the latest sample matters (measurements, commands)
-STREAM_INPUT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
+#: fast streams (measurements, commands): best effort, volatile, depth 10
+STREAM_INPUT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
                           durability=DurabilityPolicy.VOLATILE)
-#: measurements (``joint_states``, ``odom``): best effort, volatile, depth 10, so that a burst
-#: from a second publisher is seen message by message by the plausibility checks
-MEASUREMENT_INPUT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                               reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
+#: measurements (``joint_states``, ``odom``)
+MEASUREMENT_INPUT = STREAM_INPUT
 #: kept for older callers
 LATEST = STREAM_INPUT
 #: the recorder: reliable, volatile, deep queue (a burst is not lost)

@@ -160,7 +160,8 @@ def spin_until(executor, stop: threading.Event, until=None) -> None:
         executor.spin_once(timeout_sec=0.05)
 
 
-def run_node(node_factory, logger_name: str, args=None, run=None, errors=START_ERRORS, threads: int = 1) -> int:
+def run_node(node_factory, logger_name: str, args=None, run=None, errors=START_ERRORS, threads: int = 1,
+             before_init=None) -> int:
     """``rclpy.init(args)``, ``node_factory()``, spin; the exit status of ``main``.
 
     ``run``: ``None`` spins the executor until a signal; a callable ``run(node)``
@@ -168,10 +169,14 @@ def run_node(node_factory, logger_name: str, args=None, run=None, errors=START_E
     KeyboardInterrupt on the signal; a callable with attribute ``executor_aware = True`` is
     called as ``run(node, executor, stop_event)``. Returns 2 when ``node_factory`` raises one
     of ``errors``, else 0; after a signal the process exits with status 0 from here.
+    ``before_init()`` runs just before ``rclpy.init`` (the middleware's threads start there and
+    inherit the calling thread's scheduling).
     """
     custom = run is not None and run is not rclpy.spin and not getattr(run, "executor_aware", False)
     shutdown = ShutdownRequest(raise_interrupt=custom)
     shutdown.install()
+    if before_init is not None:
+        before_init()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     status = 0
     node = executor = None
