@@ -223,7 +223,9 @@ def test_without_start_q_the_run_starts_from_the_home_configuration(free_space, 
     with_plant(lambda planner: Recorder(planner, PlantFault("stop"), after=0))
     summary = run_case(replace(free_space, start_q=None), free_space.case("sim1"))
     assert summary.state == "fault"
-    np.testing.assert_array_equal(started[0], robot.home_configuration())
+    from mobmanip_planner.core.model.robots import home_configuration
+
+    np.testing.assert_array_equal(started[0], home_configuration(robot))
 
 
 def stats(joint_limit_violation=0.0):

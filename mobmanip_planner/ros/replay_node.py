@@ -6,7 +6,7 @@ serialized (``Publisher.publish(bytes)``: no deserialization), in log-time order
 ``i`` at ``(log_time_i - log_time_0) / rate`` after the start; headers keep their recorded
 stamps. Topics recorded as transient-local (``offered_qos_profiles`` metadata, ``/obstacles``)
 are published transient-local (depth 1) so late joiners get the latest one; all others
-reliable, volatile, depth 10.
+reliable, volatile, depth 200 (a replay at full rate outruns a depth of 10 under load).
 
 Usage::
 
@@ -90,7 +90,7 @@ class ReplayNode(Node):
             except ValueError as exc:
                 self.get_logger().warn(f"{channel.topic}: not replayed: {exc}")
                 continue
-            profile = qos.LATCHED if _latched(channel.metadata) else qos.RELIABLE
+            profile = qos.LATCHED if _latched(channel.metadata) else qos.RECORDING
             self.publishers_by_topic[channel.topic] = self.create_publisher(msg_type, channel.topic, profile)
         if wanted is not None:
             for topic in sorted(wanted - set(self.publishers_by_topic)):
