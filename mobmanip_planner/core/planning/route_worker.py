@@ -15,6 +15,15 @@ from concurrent.futures.process import BrokenProcessPool
 from .route_search import Route, RouteRequest, plan_route
 
 
+def _ignore_signals() -> None:
+    """In the worker process: Ctrl-C and SIGTERM are the parent's to handle (it closes the
+    worker); the worker never prints a KeyboardInterrupt traceback of its own."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+
 def _warm_up() -> bool:
     """Import OMPL in the worker before the first request (a second or so, once)."""
     from .route_search import _ompl
@@ -51,7 +60,8 @@ class ProcessRouteWorker:
     """Searches in one worker process; a new request replaces the one in flight."""
 
     def __init__(self):
-        self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+        self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
+                                         initializer=_ignore_signals)
         self._pool.submit(_warm_up)
         self._future: Future | None = None
 
@@ -85,5 +95,10 @@ class ProcessRouteWorker:
         self._future = None
 
     def close(self) -> None:
+        """Stop at once: a search in flight is abandoned, the worker process terminated."""
         self.cancel()
+        processes = list(getattr(self._pool, "_processes", {}).values())   # the pool has no public handle
         self._pool.shutdown(wait=False, cancel_futures=True)
+        for process in processes:
+            if process.is_alive():
+                process.terminate()
