@@ -97,7 +97,7 @@ class ProcessRouteWorker:
     def close(self) -> None:
         """Stop at once: a search in flight is abandoned, the worker process terminated."""
         self.cancel()
-        processes = list(getattr(self._pool, "_processes", {}).values())   # the pool has no public handle
+        processes = list((getattr(self._pool, "_processes", None) or {}).values())   # no public handle
         self._pool.shutdown(wait=False, cancel_futures=True)
         for process in processes:
             if process.is_alive():
