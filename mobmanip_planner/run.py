@@ -27,6 +27,7 @@ import numpy as np
 
 from .core.base.errors import InputError
 from .core.io.scenario import ScenarioError, default_scenario_path, load_scenario, obstacle_set, one_line
+from .core.model.robots import urdf_root_link
 from .core.planning.feasibility import check_goal, check_start
 
 STATUS_PERIOD_S = 0.1      # /planner/status and /planner/robot_markers are recorded at 10 Hz
@@ -57,23 +58,6 @@ def robot_description(scenario, model) -> str | None:
     except Exception:  # noqa: BLE001 - no description: the topic is left out, the run goes on
         text = None
     return text if isinstance(text, str) and text else None
-
-
-def urdf_root_link(urdf: str | None, default: str = "base_link") -> str:
-    """The root link of a URDF (the link no joint has as child): the frame ``/tf`` places in
-    ``world`` (``base_link`` for the paper robot, ``base_footprint`` for TIAGo)."""
-    if not urdf:
-        return default
-    import xml.etree.ElementTree as ET
-
-    try:
-        root = ET.fromstring(urdf)
-    except ET.ParseError:
-        return default
-    links = [link.get("name") for link in root.findall("link")]
-    children = {child.get("link") for child in root.findall("joint/child")}
-    roots = [name for name in links if name and name not in children]
-    return roots[0] if len(roots) == 1 else default
 
 
 def law_for(scenario):

@@ -439,6 +439,32 @@ def test_odometry_and_arm_only_joint_states_drive_a_live_run(robot1, law):
     assert np.linalg.norm(law.kinematics(q)[0] - goal) < 0.01, "the measured end-effector is not at the goal"
 
 
+def test_tiago_runs_through_the_nodes_with_the_robot_parameter(stack, ros_context):
+    """Issue "A second robot": plant and planner with robot:=tiago (namespace /tiago) stream
+    TIAGo's joint names and reach a goal near its home posture, judged from the measured state."""
+    from mobmanip_planner.core.assemble import robot_law
+    from mobmanip_planner.core.model.robots import home_configuration
+
+    tiago = robot_law("tiago")
+    probe = Probe(ros_context, namespace="/tiago")
+    try:
+        ns = ["-r", "__ns:=/tiago"]
+        params = {"scenario": str(ROOT / "config" / "tiago_scenario.yaml"), "robot": "tiago", "case": "sim2"}
+        stack.start("plant_tiago", "plant_node", "plant up", domain_id=DOMAIN_ID, ros_args=ns, params=params)
+        stack.start("planner_tiago", "planner_node", "planner up", domain_id=DOMAIN_ID, ros_args=ns, params=params)
+        assert probe.wait_status("idle", 60.0), f"TIAGo planner not idle: {probe.last_values()}"
+        f0 = np.asarray(tiago.kinematics(home_configuration(tiago.model))[0], dtype=float).ravel()
+        goal = f0 + [0.3, 0.2, 0.1]
+        n = probe.publish_goal(goal)
+        assert probe.wait_status("moving", 2.0, after=n, where=goal_is(goal)), probe.last_values()
+        assert probe.wait_status("reached", 60.0, after=n, where=goal_is(goal)), probe.last_values()
+        msg = probe.joint_states[-1][1]
+        assert tuple(msg.name) == tuple(tiago.model.joint_names)
+        assert np.linalg.norm(np.ravel(tiago.kinematics(np.array(msg.position))[0]) - goal) < 0.01
+    finally:
+        probe.close()
+
+
 # --- shutdown of everything started above ---------------------------------------------------------
 def test_sigint_and_sigterm_stop_every_node_cleanly(stack, robot, robot1):
     """Ctrl-C (the root robot) and SIGTERM (/robot1): exit status 0, no traceback, within 2 s."""

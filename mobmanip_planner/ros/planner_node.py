@@ -40,7 +40,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
-from ..core.assemble import build_planner, obstacle_set, paper_robot_law
+from ..core.assemble import build_planner, law_of, obstacle_set, robot_law
 from ..core.io.scenario import load_scenario
 from ..core.planning.planner import STATE_LEVEL, State, status_values
 from ..core.planning.route_worker import ProcessRouteWorker
@@ -48,7 +48,7 @@ from ..visual.markers import apply_marker_array, obstacle_markers
 from ..visual.robot_markers import robot_markers
 from . import qos
 from .control_loop import EXECUTOR_PRIORITY, ControlLoop, LoopStats, realtime_thread, signals_ignored
-from .conversions import (ACTUATOR_NAMES, JOINT_NAMES, InputError, all_finite, float64_array_msg,
+from .conversions import (InputError, all_finite, float64_array_msg,
                           goal_from_point_stamped, joint_state_msg, marker_array_msg,
                           measurement_from_joint_state, status_msg)
 from .measurement import Measurement, Plausibility, base_from_odometry
@@ -85,27 +85,25 @@ class PlannerNode(Node):
         # the node's rate replaces the case's; the plant step is the plant node's business
         self.case = replace(case, control_rate_hz=self.control_rate_hz,
                             plant_step_s=min(case.plant_step_s, period))
-        self.law = paper_robot_law()
+        self.law = robot_law(self.robot) if self.robot else law_of(self.scenario)
         self.model = self.law.model
-        if tuple(self.model.joint_names) != JOINT_NAMES or tuple(self.model.actuator_names) != ACTUATOR_NAMES:
-            raise ValueError(f"robot model joint order {self.model.joint_names} differs from the contract")
         warm_up(self.scenario, self.case, self.law)
         # route searches in a process of their own: they hold nothing the control thread needs.
         # It starts with SIGINT/SIGTERM ignored (a Ctrl-C to the process group while it imports
         # would print a traceback); mobmanip_planner.ros sets its quiet handler there.
         with signals_ignored():
             self.planner = build_planner(self.scenario, self.case, self.law, route_worker=ProcessRouteWorker)
-        self.names = JOINT_NAMES
+        self.names = tuple(self.model.joint_names)          # the contract's for the paper robot
         self.u_min = np.asarray(self.model.u_min, dtype=float)
         self.u_max = np.asarray(self.model.u_max, dtype=float)
-        self._n, self._nu = self.model.n, len(ACTUATOR_NAMES)
-        self._start_q = np.asarray(self.scenario.start_q, dtype=float)
+        self._n, self._nu = self.model.n, self.model.n - self.model.k
+        self._start_q = np.asarray(self.scenario.start_configuration(self.model), dtype=float)
         self._effort_pad = np.zeros(self._n - self._nu)
         self._period = period
 
         # measurements: written by the measurement callbacks, read by the control thread
-        self._joint_names = JOINT_NAMES[3:] if self.base_from_odom else JOINT_NAMES
-        self._plausible = Plausibility(JOINT_NAMES, self.model.q_min, self.model.q_max, self.limit_margin,
+        self._joint_names = self.names[3:] if self.base_from_odom else self.names
+        self._plausible = Plausibility(self.names, self.model.q_min, self.model.q_max, self.limit_margin,
                                        self.max_speed, fresh_s=max(self.state_timeout_s, 0.5))
         self._meas: Measurement | None = None      # latest plausible measurement
         self._joints = None                         # (q[3:] or q, q_dot ..., t) of the latest joint_states

@@ -17,6 +17,8 @@ def declare_planner_parameters(node) -> SimpleNamespace:
     p.scenario_path = declare_string(
         node, "scenario", "", "scenario YAML file; empty: the paper's scenario shipped in config/")
     p.case_name = declare_string(node, "case", "sim2", "case of the scenario (gains and switches)")
+    p.robot = declare_string(node, "robot", "", "robot: paper, tiago or a robot file; empty: the scenario's "
+                             "(top-level key robot, default paper)")
     p.control_rate_hz = declare_number(
         node, "control_rate_hz", 100.0, "rate of the control loop (planner step, command)", 1.0, 1000.0, "Hz")
     p.world_frame = declare_string(

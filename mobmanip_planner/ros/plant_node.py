@@ -34,10 +34,11 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
-from ..core.assemble import build_plant, paper_robot_law
+from ..core.assemble import build_plant, law_of, robot_law
+from ..core.model.robots import urdf_root_link
 from ..core.io.scenario import load_scenario
 from . import qos
-from .conversions import (ACTUATOR_NAMES, JOINT_NAMES, InputError, controls_from_float64_array, joint_state_msg,
+from .conversions import (InputError, controls_from_float64_array, joint_state_msg,
                           status_msg)
 from .params import declare_bool, declare_number, declare_string
 from .runtime import guarded_setup, run_node
@@ -55,17 +56,12 @@ def _tf_message_class():
     return TFMessage
 
 
-def robot_description() -> str:
-    """The paper robot's URDF ('' when the description package cannot build it)."""
+def robot_description(model) -> str:
+    """The robot's URDF ('' when it cannot be built: the plant still runs without it)."""
     try:
-        from ..core.model.paper_urdf import paper_robot_urdf
-    except ImportError:
-        try:
-            from ..description import paper_robot_urdf
-        except ImportError:
-            return ""
-    try:
-        return paper_robot_urdf()
+        from ..core.model.robots import robot_urdf
+
+        return robot_urdf(model)
     except Exception:  # noqa: BLE001 - the plant still runs without a description
         return ""
 
@@ -80,6 +76,7 @@ class PlantNode(Node):
     def _setup(self) -> None:
         scenario_path = declare_string(
             self, "scenario", "", "scenario YAML file (start_q); empty: the paper's scenario shipped in config/")
+        robot = declare_string(self, "robot", "", "robot: paper, tiago or a robot file; empty: the scenario's")
         case_name = declare_string(self, "case", "sim2", "case of the scenario (disturbance, noise, saturation)")
         self.rate_hz = declare_number(self, "rate_hz", 100.0, "rate of integration ticks and /joint_states",
                                       1.0, 1000.0, "Hz")
@@ -93,7 +90,8 @@ class PlantNode(Node):
         self.max_step_s = declare_number(
             self, "max_step_s", 0.1, "largest wall-time interval integrated in one tick", 0.001, 1.0, "s")
         self.world_frame = declare_string(self, "world_frame", "world", "parent frame of odom and /tf")
-        self.base_frame = declare_string(self, "base_frame", "base_link", "the platform frame (URDF root)")
+        base_frame = declare_string(self, "base_frame", "", "the platform frame; empty: the URDF's root link "
+                                    "(base_link for the paper robot, base_footprint for TIAGo)")
         publish_tf = declare_bool(self, "publish_tf", True, "publish /tf world -> base_link (needs tf2_msgs)")
 
         self.scenario = load_scenario(scenario_path or None)
@@ -101,13 +99,12 @@ class PlantNode(Node):
         if plant_step_s > 0.0:
             case = replace(case, plant_step_s=plant_step_s)
         self.case = case
-        self.law = paper_robot_law()
+        self.law = robot_law(robot) if robot else law_of(self.scenario)
         model = self.law.model
-        if tuple(model.joint_names) != JOINT_NAMES:
-            raise ValueError(f"robot model joint order {model.joint_names} differs from the contract")
+        self.names = tuple(model.joint_names)          # the contract's for the paper robot
         self.plant = build_plant(case, self.law)
-        self.plant.reset(np.asarray(self.scenario.start_q, dtype=float))
-        self._nu = len(ACTUATOR_NAMES)
+        self.plant.reset(np.asarray(self.scenario.start_configuration(model), dtype=float))
+        self._nu = model.n - model.k
         self._u_min = np.asarray(model.u_min, dtype=float)
         self._u_max = np.asarray(model.u_max, dtype=float)
         self._effort = np.zeros(model.n)
@@ -128,7 +125,8 @@ class PlantNode(Node):
         self._pub = self.create_publisher(JointState, "joint_states", qos.RELIABLE)
         self._pub_odom = self.create_publisher(Odometry, "odom", qos.RELIABLE)
         self._pub_diag = self.create_publisher(DiagnosticArray, "diagnostics", qos.RELIABLE)
-        self.urdf = robot_description()
+        self.urdf = robot_description(model)
+        self.base_frame = base_frame or urdf_root_link(self.urdf)
         self._pub_description = self.create_publisher(String, "robot_description", qos.LATCHED)
         if self.urdf:
             self._pub_description.publish(String(data=self.urdf))
@@ -194,7 +192,7 @@ class PlantNode(Node):
         stamp = self.get_clock().now().to_msg()
         if not self.context.ok():
             return
-        self._pub.publish(joint_state_msg(JOINT_NAMES, q, q_dot, self._effort, stamp))
+        self._pub.publish(joint_state_msg(self.names, q, q_dot, self._effort, stamp))
         self._publish_base(q, q_dot, stamp)
         if now >= self._next_diag:
             self._next_diag = now + 1.0

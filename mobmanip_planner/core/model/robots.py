@@ -118,3 +118,20 @@ def robot_for_joint_names(names) -> RobotModel | None:
         if tuple(model.joint_names) == names:
             return model
     return None
+
+
+def urdf_root_link(urdf: str | None, default: str = "base_link") -> str:
+    """The root link of a URDF (the link no joint has as child): the frame ``/tf`` places in
+    ``world`` (``base_link`` for the paper robot, ``base_footprint`` for TIAGo)."""
+    if not urdf:
+        return default
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.fromstring(urdf)
+    except ET.ParseError:
+        return default
+    links = [link.get("name") for link in root.findall("link")]
+    children = {child.get("link") for child in root.findall("joint/child")}
+    roots = [name for name in links if name and name not in children]
+    return roots[0] if len(roots) == 1 else default
