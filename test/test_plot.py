@@ -284,7 +284,7 @@ def test_the_reference_bag_cut_at_half_is_drawn_from_its_readable_part(tmp_path,
     for name in figures.FIGURE_NAMES:
         assert (out / f"{name}.png").stat().st_size > 10_000
     (u1,) = lines(figures.make_figures([run], law=law)["controls_wheels"], "half/u/0")
-    assert len(u1.get_xdata()) == len(run.t_u) > 1000
+    assert len(u1.get_xdata()) == len(run.t_u) > 0.25 * len(full.t_u)
 
 
 @pytest.mark.parametrize("content, message", [
