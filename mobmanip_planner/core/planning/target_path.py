@@ -22,8 +22,9 @@ import math
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-#: spacing of the spline's knots along the path (m): denser waypoints are thinned to this
-KNOT_SPACING_M = 0.25
+#: spacing of the spline's knots along the path (m): denser waypoints are thinned to this; 0.5 m
+#: smooths the route's corners (0.25 m: paper-scene online_scaling 16.5 s, T/T_TOPP 3.14; 0.5 m: 13.6 s, 2.97)
+KNOT_SPACING_M = 0.5
 
 
 def thin_waypoints(points: np.ndarray, spacing_m: float = KNOT_SPACING_M) -> np.ndarray:
