@@ -186,7 +186,8 @@ def sample_straight(start, end, spacing_m: float = SAMPLE_SPACING_M) -> np.ndarr
 
 
 def direct_is_free(request: RouteRequest) -> bool:
-    """The direct motion of law (26) stays outside every safety zone (see the module text)."""
+    """The direct motion of law (26) is free: the end-effector's segment outside every safety zone,
+    the platform's box clear of every obstacle it can meet (see the module text)."""
     for obstacle in request.arm:
         if segment_clearance(request.end_effector, request.goal, obstacle.center, obstacle.zone_radius_m) <= 0:
             return False
@@ -194,11 +195,14 @@ def direct_is_free(request: RouteRequest) -> bool:
     for disc, zone in zip(request.floor, zones):
         if segment_clearance((*request.end_effector[:2], 0.0), (*request.goal[:2], 0.0), (disc.x, disc.y, 0.0), zone) <= 0:
             return False
-    finals = final_poses(request, zones)
+    # the platform: its box clear of the obstacles by the required margin (inside a zone the
+    # push of (21) acts smoothly, which is the paper's method; only a route needs the zones kept)
+    required = np.array([d.radius_m for d in request.floor]) + request.settings.footprint_margin_m
+    finals = final_poses(request, required)
     if not finals:
         return False
     poses = sample_straight(request.platform_pose, finals[0])
-    return all(box_clearance(request.footprint, pose, request.floor, zones) > 0 for pose in poses)
+    return all(box_clearance(request.footprint, pose, request.floor, required) > 0 for pose in poses)
 
 
 # --- the search -------------------------------------------------------------------------------
