@@ -8,7 +8,8 @@ divergence), never inside the control step (``route_worker.py`` runs it beside i
   segment from where it is to the goal, and the platform ends ``reach`` short of the goal,
   facing it. The direct motion is taken as free when that segment stays outside every safety
   zone and the platform's box, swept along the straight line to its final pose (turning in
-  place first), stays clear of every safety zone of the obstacles it can meet.
+  place first), keeps ``footprint_margin_m`` from every obstacle it can meet (inside a safety
+  zone the push of (21) acts smoothly; only routes keep out of the zones where they can).
 * **Route.** Otherwise OMPL plans the platform's box in SE(2) with Dubins curves of a small
   turning radius (a differential drive turns in place; forward motion keeps the end-effector
   ahead), to one of the final poses from which the arm reaches the goal, preferring poses
