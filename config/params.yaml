@@ -6,6 +6,7 @@
   ros__parameters:
     scenario: ""                   # empty: config/paper_scenario.yaml
     case: sim2
+    robot: ""                      # empty: the scenario's robot (paper, tiago or a robot file)
     control_rate_hz: 100.0
     world_frame: world
     state_timeout_s: 0.25          # stale after this long without a measurement (at least 5 stream periods)
@@ -25,13 +26,14 @@
   ros__parameters:
     scenario: ""
     case: sim2
+    robot: ""                      # empty: the scenario's robot (paper, tiago or a robot file)
     rate_hz: 100.0
     plant_step_s: 0.0              # 0: the case's plant_step_s
     command_timeout_s: 0.5
     on_command_timeout: brake      # brake | zero
     max_step_s: 0.1
     world_frame: world
-    base_frame: base_link
+    base_frame: ""                 # empty: the URDF's root link (base_link for the paper robot)
     publish_tf: true               # where tf2_msgs is installed
 
 /**/mobmanip_scenario:
