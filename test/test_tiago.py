@@ -24,6 +24,7 @@ except InputError:
     pytest.skip("example-robot-data (TIAGo's URDF) is not installed", allow_module_level=True)
 
 from mobmanip_planner.core.model.robots import home_configuration, robot_model, robot_urdf  # noqa: E402
+from frames import planar  # noqa: E402
 
 TIAGO_JOINTS = ("base_x", "base_y", "base_theta", "wheel_right_joint", "wheel_left_joint", "torso_lift_joint",
                 "arm_1_joint", "arm_2_joint", "arm_3_joint", "arm_4_joint")
@@ -69,14 +70,6 @@ def published(tiago, tmp_path_factory):
 def test_published_urdf_moves_exactly_the_joints_of_q(tiago, published):
     assert tuple(published.actuated_joint_names) == TIAGO_JOINTS[3:]
     assert published.base_link == "base_footprint"
-
-
-def planar(q):
-    c, s = np.cos(q[2]), np.sin(q[2])
-    X = np.eye(4)
-    X[:2, :2] = [[c, -s], [s, c]]
-    X[:2, 3] = q[:2]
-    return X
 
 
 def random_q(rng, model):

@@ -8,6 +8,7 @@ yourdfpy = pytest.importorskip("yourdfpy")
 
 from mobmanip_planner.core.model.paper_robot import PaperRobot  # noqa: E402
 from mobmanip_planner.core.model.paper_urdf import paper_robot_urdf  # noqa: E402
+from frames import planar  # noqa: E402
 
 ARM_JOINTS = ("wheel_right", "wheel_left", "arm_joint1", "arm_joint2", "arm_joint3")
 
@@ -22,14 +23,6 @@ def urdf(tmp_path_factory):
     path = tmp_path_factory.mktemp("urdf") / "paper_robot.urdf"
     path.write_text(paper_robot_urdf())
     return yourdfpy.URDF.load(str(path), load_meshes=False, build_collision_scene_graph=False)
-
-
-def planar(q):
-    c, s = np.cos(q[2]), np.sin(q[2])
-    X = np.eye(4)
-    X[:2, :2] = [[c, -s], [s, c]]
-    X[:2, 3] = q[:2]
-    return X
 
 
 def test_urdf_root_names_and_end_effector_link(urdf):
