@@ -113,3 +113,14 @@ def test_request_for_sees_floor_obstacles_and_zones_that_reach_the_platform(law)
     assert len(req.floor) == 6 and len(req.arm) == 2
     assert [d.radius_m for d in req.floor] == [0.25] * 6
     assert req.floor_zone_m == (0.5,) * 6
+
+
+def test_a_request_gives_the_same_route_whatever_was_searched_before():
+    """OMPL is re-seeded per search: the route depends on the request, not on the process's history."""
+    blocked = request(floor=(Disc(1.5, 0.0, 0.3),), zones=(0.5,), goal=(3.5, 0.0, 1.0))
+    other = request(floor=(Disc(1.5, 0.4, 0.3),), zones=(0.5,), goal=(3.5, 0.5, 1.0))
+    first = plan_route(blocked)
+    plan_route(other)
+    again = plan_route(blocked)
+    assert first.kind == again.kind == "route"
+    np.testing.assert_array_equal(first.platform_path, again.platform_path)

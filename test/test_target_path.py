@@ -1,7 +1,7 @@
 """The route's moving target: C^2, at rest at both ends, time law within its bounds."""
 import numpy as np
 
-from mobmanip_planner.core.planning.target_path import PathTarget, thin_waypoints
+from mobmanip_planner.core.planning.target_path import PathTarget, quintic_to_rest, thin_waypoints
 
 WAYPOINTS = np.array([[0, 0, 0.4], [1, 0.5, 0.6], [2, 0.2, 0.8], [3, 1.0, 1.0]], dtype=float)
 
@@ -48,8 +48,10 @@ def test_target_is_c2_no_jump_in_its_acceleration():
     assert np.max(np.linalg.norm(np.diff(Pdd, axis=0), axis=1)) < 0.1
     # and P_dot is the derivative of P (finite differences, test only)
     np.testing.assert_allclose(np.diff(P[:-1], axis=0) / 0.01, 0.5 * (Pd[1:-1] + Pd[:-2]), atol=5e-3)
-    # the hand-over to the goal moves the target by less than END_LENGTH_M
-    assert np.linalg.norm(P[-1] - P[-2]) <= 1.5 * target.END_LENGTH_M     # s is the chord-length parameter, ~ arc length
+    # the hand-over to the goal: the last step moves the target no more than its speed allows,
+    # and the target arrives at rest (the final stop ends at (L, 0, 0), no snap)
+    assert np.linalg.norm(P[-1] - P[-2]) <= 1.5 * rows[-2, 1] * 0.01 + 1e-12
+    assert rows[-2, 1] < 1e-3 and abs(rows[-2, 2]) < 0.05
 
 
 def test_speed_cap_slows_the_target_down_and_zero_stops_it():
@@ -65,3 +67,26 @@ def test_thinning_keeps_the_ends():
     thin = thin_waypoints(dense, 0.25)
     np.testing.assert_allclose(thin[0], dense[0]) and np.testing.assert_allclose(thin[-1], dense[-1])
     assert np.all(np.linalg.norm(np.diff(thin, axis=0), axis=1) >= 0.25 - 1e-9)
+
+
+def test_quintic_to_rest_meets_its_six_boundary_conditions():
+    d, v0, a0, T = 0.3, 0.45, -0.2, 1.4
+    c = quintic_to_rest(d, v0, a0, T)
+    values = [np.polyval(np.polyder(c, k), t) for t in (0.0, T) for k in range(3)]
+    np.testing.assert_allclose(values, [0.0, v0, a0, d, 0.0, 0.0], atol=1e-12)
+
+
+def test_final_stop_reaches_the_goal_in_finite_time_at_rest():
+    """The stop at the end takes about 2 d / v (a min-jerk deceleration), not an exponential tail."""
+    target = PathTarget(WAYPOINTS, max_speed_m_s=0.5, max_accel_m_s2=0.4)
+    h, started = 0.01, None
+    for i in range(4000):
+        if started is None and target._stop is not None:
+            started, d, v = i, target.length_m - target.s, target.s_dot
+        target.advance(h, 0.5)
+        if target.finished:
+            break
+    assert target.finished and started is not None
+    assert (i - started + 1) * h <= 1.3 * 2 * d / v      # the shortest duration within the bounds
+    # the stop's peak deceleration stays within the bound it was planned for
+    assert d >= target.STOP_SHAPE * v**2 / target.max_accel - 0.01

@@ -207,20 +207,24 @@ def direct_is_free(request: RouteRequest) -> bool:
 
 
 # --- the search -------------------------------------------------------------------------------
-_SEEDED = False
-
-
-def _ompl(seed: int = 0):
-    """OMPL's modules, quiet, its random numbers seeded once per process (so that a process
-    running the same searches in the same order finds the same routes)."""
-    global _SEEDED
+def _ompl():
+    """OMPL's modules, quiet."""
     from ompl import base as ob, geometric as og, util as ou
 
-    if not _SEEDED:
-        ou.setLogLevel(ou.LOG_ERROR)
-        ou.RNG.setSeed(seed + 1)
-        _SEEDED = True
+    ou.setLogLevel(ou.LOG_ERROR)
     return ob, og
+
+
+def _seed_ompl(seed: int) -> None:
+    """Re-seed OMPL's seed generator, so that the random number generators of the next search
+    (its planner's and samplers', created after this call) draw the same numbers whatever the
+    process searched before: a request's route depends on the request alone. (OMPL logs an
+    error for a re-seed after the first numbers were drawn; here that is the intent.)"""
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LOG_NONE)
+    ou.RNG.setSeed(int(seed) % (2**31 - 1) + 1)                    # 0 is not a valid seed
+    ou.setLogLevel(ou.LOG_ERROR)
 
 
 def _search_area(request: RouteRequest) -> tuple[np.ndarray, np.ndarray]:
@@ -233,14 +237,15 @@ def _search_area(request: RouteRequest) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _dubins_route(request: RouteRequest, radii: np.ndarray, planner: str, checks: int,
-                  time_s: float) -> np.ndarray | None:
+                  time_s: float, seed: int) -> np.ndarray | None:
     """A Dubins route (K, 3) of the box, valid for the disc ``radii``, by OMPL's ``planner``
     within ``checks`` validity checks (so that a search does not depend on the machine's
-    load: OMPL's random numbers are seeded) and at most ``time_s``, or None."""
+    load) and at most ``time_s``, its random numbers seeded with ``seed``, or None."""
     finals = final_poses(request, radii)
     if not finals:
         return None
-    ob, og = _ompl(request.settings.seed)
+    ob, og = _ompl()
+    _seed_ompl(seed)
     space = ob.DubinsStateSpace(TURNING_RADIUS_M)
     lo, hi = _search_area(request)
     bounds = ob.RealVectorBounds(2)
@@ -341,8 +346,9 @@ def plan_route(request: RouteRequest) -> Route:
     radii_of = [required + level * np.maximum(zones - required, 0.0) for level in (1.0, 0.5, 0.0)]
     if 0.0 < start_clearance < settings.footprint_margin_m:
         radii_of.append(hard + 0.8 * start_clearance)
-    for radii in radii_of:
-        path = _dubins_route(request, radii, PLANNER, settings.planning_checks, settings.planning_time_s)
+    for level, radii in enumerate(radii_of):
+        path = _dubins_route(request, radii, PLANNER, settings.planning_checks, settings.planning_time_s,
+                             seed=settings.seed + level)
         if path is None:
             continue
         margin = float(np.min(radii - hard)) if len(hard) else math.inf

@@ -11,8 +11,10 @@ The time law s(t) is a jerk-limited filter: \dddot s is bounded, so \ddot s and 
 \ddot P are continuous (C^2 target, no jump in the accelerations of (26) and none in the
 controls (29)). Its speed follows ``speed_cap``, which the planner sets from the planned
 controls every step (``Planner``: the route slows down when the controls approach their limits
-and when the robot falls behind the target), and it stops at the end of the path at rest:
-the hand-over to the goal is the target P(L) = goal at rest. This is the online form of the
+and when the robot falls behind the target), and it stops at the end of the path at rest in
+finite time: the last stretch is a quintic in time from the filter's state to (L, 0, 0), so
+the hand-over to the goal is the target P(L) = goal at rest with no jump in P, its velocity or
+its acceleration. This is the online form of the
 trajectory scaling of Sec. 3.3, applied to the route's time scale instead of the gains.
 """
 from __future__ import annotations
@@ -61,6 +63,7 @@ class PathTarget:
         self.jerk = float(jerk_m_s3) if jerk_m_s3 is not None else 10.0 * self.max_accel
         self.s = self.s_dot = self.s_ddot = 0.0
         self.finished = self.length_m < 1e-6
+        self._stop = None                        # the final stop, once begun (``_final_stop``)
         self._grid, self._speed_limit = self._speed_profile()
 
     #: spacing of the speed profile's samples along the path (m)
@@ -101,36 +104,75 @@ class PathTarget:
 
     #: time constant with which the speed follows its wanted value
     SPEED_RESPONSE_S = 0.1
-    #: time constant of the last approach: within it the speed falls in proportion to the
-    #: remaining length, so speed and acceleration reach zero together (no jump at the end);
-    #: at least 4 x SPEED_RESPONSE_S, so that the approach does not overshoot (damping >= 1)
-    FINAL_APPROACH_S = 0.45
-    #: the path ends (the target is the goal at rest) within this length and below this speed
-    END_LENGTH_M = 0.002
-    END_SPEED_M_S = 0.02
+    #: the final stop's distance over v^2 / max_accel: a stop of the quintic below from speed v
+    #: (no acceleration) takes 2 d / v and peaks at 0.9375 v^2 / d deceleration
+    STOP_SHAPE = 0.9375
+    #: durations tried for the final stop, as multiples of 2 d / v (the first within the bounds wins)
+    STOP_STRETCH = tuple(0.7 * 1.05**k for k in range(60))
 
     def _stopping_speed(self, remaining_m: float) -> float:
-        """The speed from which a stop within ``remaining_m`` is possible with half the
-        acceleration bound (the other half absorbs the jerk limit's lag), and proportional to
-        the remaining length in the last approach."""
-        remaining_m = max(remaining_m, 0.0)
-        return min(math.sqrt(remaining_m * self.max_accel), remaining_m / self.FINAL_APPROACH_S)
+        """The speed from which the final stop (:meth:`_final_stop`) within ``remaining_m``
+        peaks at ``max_accel``."""
+        return math.sqrt(max(remaining_m, 0.0) * self.max_accel / self.STOP_SHAPE)
+
+    def _final_stop(self) -> None:
+        r"""Commit to the stop at the end of the path: s(\tau) the quintic from the current
+        (s, \dot s, \ddot s) to (L, 0, 0) in the shortest of the tried durations T for which
+        s stays monotone and within the acceleration and jerk bounds. It reaches the goal at
+        rest in finite time with \ddot s continuous at both ends: the hand-over to the goal
+        is C^2 (no jump in the target's acceleration, none in the controls)."""
+        d, v0, a0 = self.length_m - self.s, self.s_dot, self.s_ddot
+        base = 2.0 * d / max(v0, 1e-9)
+        for stretch in self.STOP_STRETCH:
+            coeffs = quintic_to_rest(d, v0, a0, stretch * base)
+            tau = np.linspace(0.0, stretch * base, 41)
+            v, a, j = (np.polyval(np.polyder(coeffs, k), tau) for k in (1, 2, 3))
+            if np.min(v) >= -1e-9 and np.max(np.abs(a)) <= self.max_accel and np.max(np.abs(j)) <= self.jerk:
+                break
+        self._stop = (self.s, coeffs, stretch * base, 0.0)
 
     def advance(self, period_s: float, speed_cap_m_s: float):
-        """Move along the path by one period with the speed at most ``speed_cap_m_s``; return
-        the target there (see :meth:`target`)."""
+        """Move along the path by one period with the speed at most ``speed_cap_m_s`` (the
+        final stop, once begun, ends at the goal whatever the cap); return the target there
+        (see :meth:`target`)."""
         if self.finished:
             return self.target()
         h = period_s
-        remaining = self.length_m - self.s
-        wanted = min(max(speed_cap_m_s, 0.0), self.speed_limit(self.s), self._stopping_speed(remaining))
+        if self._stop is None:
+            remaining = self.length_m - self.s
+            stop_speed = self._stopping_speed(remaining)
+            if remaining <= 1e-9 or (self.s_dot > 0.0 and self.s_dot >= stop_speed):
+                self._final_stop()
+        if self._stop is not None:
+            return self._advance_stop(h)
+        wanted = min(max(speed_cap_m_s, 0.0), self.speed_limit(self.s), stop_speed)
         accel_wanted = float(np.clip((wanted - self.s_dot) / self.SPEED_RESPONSE_S, -self.max_accel, self.max_accel))
         step = self.jerk * h
         self.s_ddot += float(np.clip(accel_wanted - self.s_ddot, -step, step))
         self.s_dot = max(self.s_dot + self.s_ddot * h, 0.0)
         if self.s_dot == 0.0 and self.s_ddot < 0.0:
             self.s_ddot = 0.0
-        self.s += self.s_dot * h
-        if self.s >= self.length_m or (self.length_m - self.s < self.END_LENGTH_M and self.s_dot < self.END_SPEED_M_S):
-            self.s, self.s_dot, self.s_ddot, self.finished = self.length_m, 0.0, 0.0, True
+        self.s = min(self.s + self.s_dot * h, self.length_m)
         return self.target()
+
+    def _advance_stop(self, h: float):
+        s0, coeffs, duration, tau = self._stop
+        tau = min(tau + h, duration)
+        self._stop = (s0, coeffs, duration, tau)
+        if tau >= duration:
+            self.s, self.s_dot, self.s_ddot, self.finished = self.length_m, 0.0, 0.0, True
+            return self.target()
+        self.s = min(s0 + float(np.polyval(coeffs, tau)), self.length_m)
+        self.s_dot = max(float(np.polyval(np.polyder(coeffs, 1), tau)), 0.0)
+        self.s_ddot = float(np.polyval(np.polyder(coeffs, 2), tau))
+        return self.target()
+
+
+def quintic_to_rest(distance: float, v0: float, a0: float, duration: float) -> np.ndarray:
+    """Coefficients (``np.polyval`` order) of the quintic x(t) with x(0) = 0, x'(0) = v0,
+    x''(0) = a0 and x(T) = distance, x'(T) = x''(T) = 0 for T = ``duration``."""
+    T, d = duration, distance
+    c3 = (20 * d - 12 * v0 * T - 3 * a0 * T**2) / (2 * T**3)
+    c4 = (-30 * d + 16 * v0 * T + 3 * a0 * T**2) / (2 * T**4)
+    c5 = (12 * d - 6 * v0 * T - a0 * T**2) / (2 * T**5)
+    return np.array([c5, c4, c3, 0.5 * a0, v0, 0.0])
