@@ -50,3 +50,68 @@ def test_a_new_request_replaces_the_one_in_flight():
     worker.submit(blocked_request())
     worker.cancel()
     assert worker.poll() is None
+
+
+def _alive(pid: int) -> bool:
+    import os
+
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    with open(f"/proc/{pid}/stat") as stat:                     # a zombie has ended too
+        return stat.read().split(")")[-1].split()[0] != "Z"
+
+
+def _wait_gone(pid: int, timeout_s: float = 10.0) -> bool:
+    deadline = time.perf_counter() + timeout_s
+    while time.perf_counter() < deadline:
+        if not _alive(pid):
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def _worker_pids(worker) -> list[int]:
+    deadline = time.perf_counter() + 30.0
+    while time.perf_counter() < deadline:
+        pids = [p.pid for p in (worker._pool._processes or {}).values() if p.pid is not None]
+        if pids:
+            return pids
+        time.sleep(0.05)
+    raise AssertionError("the worker process did not start")
+
+
+def test_close_ends_the_worker_process_even_during_a_search():
+    import os
+
+    worker = ProcessRouteWorker()
+    pids = _worker_pids(worker)
+    worker.submit(blocked_request())
+    time.sleep(0.2)
+    assert os.getpriority(os.PRIO_PROCESS, pids[0]) > os.getpriority(os.PRIO_PROCESS, 0)  # below the control loop
+    worker.close()
+    assert all(_wait_gone(pid) for pid in pids)
+
+
+def test_the_worker_process_exits_when_its_parent_is_killed():
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    code = ("import time\n"
+            "from mobmanip_planner.core.planning.route_worker import ProcessRouteWorker\n"
+            "if __name__ == '__main__':\n"
+            "    w = ProcessRouteWorker()\n"
+            "    w._pool.submit(time.sleep, 0).result()\n"
+            "    print(*[p.pid for p in w._pool._processes.values()], flush=True)\n"
+            "    time.sleep(60)\n")
+    parent = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        pids = [int(pid) for pid in parent.stdout.readline().split()]
+        assert pids and all(_alive(pid) for pid in pids)
+    finally:
+        os.kill(parent.pid, signal.SIGKILL)                     # no close(): the parent just dies
+        parent.wait()
+    assert all(_wait_gone(pid) for pid in pids)

@@ -15,13 +15,45 @@ from concurrent.futures.process import BrokenProcessPool
 from .route_search import Route, RouteRequest, plan_route
 
 
-def _ignore_signals() -> None:
+#: the worker process's niceness: a search is background work, and on a machine with few cores
+#: the control process must get the CPU first when both are ready to run
+WORKER_NICENESS = 10
+
+
+def _init_worker() -> None:
     """In the worker process: Ctrl-C and SIGTERM are the parent's to handle (it closes the
-    worker); the worker never prints a KeyboardInterrupt traceback of its own."""
+    worker), so the worker never prints a KeyboardInterrupt traceback of its own; and it runs
+    at a lower priority than the control process (``WORKER_NICENESS``)."""
+    import os
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    _exit_with_parent()
+    try:
+        os.nice(WORKER_NICENESS)
+    except (AttributeError, OSError):       # not on this platform, or not allowed: run as is
+        pass
+
+
+def _exit_with_parent() -> None:
+    """In the worker process: exit as soon as the parent process ends, however it ends (a
+    killed node never calls ``close()``; the worker ignores SIGTERM and would block on its
+    call queue for ever, whose writing end it holds itself)."""
+    import os
+    import threading
+    from multiprocessing import parent_process
+    from multiprocessing.connection import wait
+
+    parent = parent_process()
+    if parent is None:
+        return
+
+    def watch() -> None:
+        wait([parent.sentinel])
+        os._exit(0)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
 def _warm_up() -> bool:
@@ -61,7 +93,7 @@ class ProcessRouteWorker:
 
     def __init__(self):
         self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
-                                         initializer=_ignore_signals)
+                                         initializer=_init_worker)
         self._pool.submit(_warm_up)
         self._future: Future | None = None
 
@@ -101,4 +133,4 @@ class ProcessRouteWorker:
         self._pool.shutdown(wait=False, cancel_futures=True)
         for process in processes:
             if process.is_alive():
-                process.terminate()
+                process.kill()          # the worker ignores SIGTERM (see ``_init_worker``)
