@@ -86,9 +86,9 @@ def test_close_ends_the_worker_process_even_during_a_search():
     import os
 
     worker = ProcessRouteWorker()
+    worker._pool.submit(time.sleep, 0).result(timeout=60)      # the worker has started
     pids = _worker_pids(worker)
     worker.submit(blocked_request())
-    time.sleep(0.2)
     assert os.getpriority(os.PRIO_PROCESS, pids[0]) > os.getpriority(os.PRIO_PROCESS, 0)  # below the control loop
     worker.close()
     assert all(_wait_gone(pid) for pid in pids)
