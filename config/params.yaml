@@ -31,7 +31,7 @@
     plant_step_s: 0.0              # 0: the case's plant_step_s
     command_timeout_s: 0.5
     on_command_timeout: brake      # brake | zero
-    max_step_s: 0.1
+    max_step_s: 0.02               # a command is held for at most this much simulated time (stalls pause)
     world_frame: world
     base_frame: ""                 # empty: the URDF's root link (base_link for the paper robot)
     publish_tf: true               # where tf2_msgs is installed

@@ -79,9 +79,10 @@ class Hostile(Probe):
         return [{kv.key: kv.value for kv in s.values} for d in list(self.diagnostics) for s in d.status
                 if "plant" in s.name]
 
-    def plant_states(self, since: float):
-        """The plant's own /joint_states (the spoofs are told apart by their empty effort)."""
-        return [m for t, m in list(self.joint_states) if t >= since and len(m.effort) == len(m.name)]
+    def plant_states(self, since: float, until: float = math.inf):
+        """The plant's own /joint_states received in [since, until) (the spoofs are told apart by
+        their empty effort)."""
+        return [m for t, m in list(self.joint_states) if since <= t < until and len(m.effort) == len(m.name)]
 
 
 @pytest.fixture(scope="module")
@@ -326,6 +327,46 @@ def test_spoofed_joint_states_hold_the_robot_within_its_limits(live, law, what, 
     assert again > stopped, "`moving` again while the spoof went on"
     print(f"\nspoof ({what}): fault '{v['reason'][:70]}...'; platform drift {1e3 * drift:.1f} mm; "
           f"resumed {again - stopped:.2f} s after it ended")
+
+
+# --- a stalled controller: the plant pauses instead of holding an old command ----------------------
+@pytest.mark.parametrize("last_tick, now, command, expected", [
+    (0.00, 0.01, 0.005, 0.01),      # the normal tick: the elapsed time
+    (0.00, 0.10, 0.095, 0.02),      # this process stalled: at most max_step_s per tick
+    (0.03, 0.04, 0.000, 0.00),      # no command for 40 ms: paused (held 20 ms past its arrival)
+    (0.01, 0.02, 0.000, 0.01),      # ... up to 20 ms past it
+    (0.015, 0.025, 0.000, 0.005),   # ... and not one millisecond more
+])
+def test_a_command_is_held_for_at_most_max_step_s(last_tick, now, command, expected):
+    from mobmanip_planner.ros.plant_node import held_interval
+
+    assert held_interval(last_tick, now, command, 0.02) == pytest.approx(expected, abs=1e-12)
+
+
+def test_a_stalled_planner_pauses_the_plant(live):
+    """SIGSTOP the planner for 0.4 s while the robot moves: the plant holds its last command for
+    ``max_step_s`` (0.02 s) of simulated time and then pauses (its published state stops changing),
+    instead of integrating an old command for up to ``command_timeout_s`` (0.5 s), a hold under
+    which the feedback loop runs away; after SIGCONT the goal goes on."""
+    probe, stack = live
+    goal = (0.6, 1.2, 0.6)
+    n = probe.publish_goal(goal)
+    assert probe.wait_status("moving", 2.0, after=n, where=goal_is(goal)), probe.last_values()
+    time.sleep(0.3)
+    planner = stack.nodes["planner"].proc
+    os.kill(planner.pid, signal.SIGSTOP)
+    stopped = time.monotonic()
+    try:
+        time.sleep(0.4)
+    finally:
+        os.kill(planner.pid, signal.SIGCONT)
+    before = np.array([m.position for m in probe.plant_states(stopped - 0.3, stopped)])
+    assert np.ptp(before, axis=0).max() > 1e-4, "the robot was not moving before the stop"
+    paused = [np.array(m.position) for m in probe.plant_states(stopped + 0.1, stopped + 0.4)]
+    assert len(paused) > 10, f"only {len(paused)} joint_states while the planner was stopped"
+    change = max(float(np.abs(q - paused[0]).max()) for q in paused)
+    assert change == 0.0, f"the plant went on integrating an old command: moved {change:.3g} while paused"
+    assert probe.wait_status("reached", 20.0, after=n, where=goal_is(goal)), probe.last_values()
 
 
 # --- 20 SIGINT shutdowns of every node ----------------------------------------------------------------

@@ -1,9 +1,13 @@
 """``mobmanip-plant``: the simulated robot of ``core/sim/plant.py`` as a ROS 2 node, in wall time.
 
 The plant starts at rest in the scenario's ``start_q``. A wall-clock timer at ``rate_hz``
-integrates the dynamics (8) over the wall time elapsed since the previous tick (at most
-``max_step_s`` per tick, so a stalled process slows the simulation instead of making it jump),
-holding the latest valid command of ``/effort_controller/commands`` (zero-order hold), and
+integrates the dynamics (8) over the wall time elapsed since the previous tick, holding the
+latest valid command of ``/effort_controller/commands`` (zero-order hold), but never a command
+for more than ``max_step_s`` of simulated time beyond its arrival, nor more than ``max_step_s``
+in one tick: when this process or the controller stalls, simulated time pauses (the state keeps
+its velocity) instead of integrating a long hold of an old command. A closed loop with the
+planner's feedback (Kd = 40 1/s) is unstable under a hold of 50 ms or more: live on a loaded
+machine, plant ticks of 0.1 s made the robot run away (README). The plant
 publishes ``joint_states``: all 8 joints of the contract, position and velocity as measured
 (the case's measurement noise, e.g. sim3), effort = the applied controls (0 for the base).
 It also publishes the base as ``nav_msgs/Odometry`` on ``odom`` (``world`` -> ``base_link``),
@@ -56,6 +60,13 @@ def _tf_message_class():
     return TFMessage
 
 
+def held_interval(last_tick_s: float, now_s: float, command_time_s: float, max_step_s: float) -> float:
+    """Simulated time to integrate at a tick at ``now_s`` (previous tick at ``last_tick_s``) under
+    the command received at ``command_time_s``: the wall time elapsed, but at most ``max_step_s``,
+    and never beyond ``max_step_s`` after the command's arrival (all times time.monotonic())."""
+    return max(0.0, min(now_s - last_tick_s, max_step_s, command_time_s + max_step_s - last_tick_s))
+
+
 def robot_description(model) -> str:
     """The robot's URDF ('' when it cannot be built: the plant still runs without it)."""
     try:
@@ -88,7 +99,8 @@ class PlantNode(Node):
         self.on_command_timeout = declare_string(
             self, "on_command_timeout", BRAKE, "what the plant does without a valid command", choices=(BRAKE, ZERO))
         self.max_step_s = declare_number(
-            self, "max_step_s", 0.1, "largest wall-time interval integrated in one tick", 0.001, 1.0, "s")
+            self, "max_step_s", 0.02, "longest simulated time a command is held for: per tick, and beyond its "
+            "arrival (a stall pauses the simulation)", 0.001, 1.0, "s")
         self.world_frame = declare_string(self, "world_frame", "world", "parent frame of odom and /tf")
         base_frame = declare_string(self, "base_frame", "", "the platform frame; empty: the URDF's root link "
                                     "(base_link for the paper robot, base_footprint for TIAGo)")
@@ -114,7 +126,7 @@ class PlantNode(Node):
         self._mode = BRAKE                  # "command", BRAKE or ZERO
         self._braked = True                 # at rest in start_q
         self._last_tick = time.monotonic()
-        self.lag_s = 0.0                    # wall time not simulated because a tick exceeded max_step_s
+        self.lag_s = 0.0                    # wall time not simulated: paused holds (max_step_s)
 
         self._commands_received = 0
         self._commands_ignored = 0
@@ -161,16 +173,21 @@ class PlantNode(Node):
             return ZERO, np.zeros(self._nu)
         return BRAKE, None
 
+    def _held_interval(self, now: float) -> float:
+        elapsed = now - self._last_tick
+        dt = held_interval(self._last_tick, now, self._u_time, self.max_step_s)
+        if elapsed - dt > 0.5 / self.rate_hz:
+            self.lag_s += elapsed - dt
+            self.get_logger().warn(f"tick after {elapsed:.3f} s, command {now - self._u_time:.3f} s old: simulating "
+                                   f"{dt:.3f} s of it (simulation {self.lag_s:.2f} s behind the wall clock)",
+                                   throttle_duration_sec=5.0)
+        return dt
+
     def _on_timer(self) -> None:
         now = time.monotonic()
-        dt = now - self._last_tick
-        self._last_tick = now
         mode, u = self._command(now)
-        if dt > self.max_step_s and mode != BRAKE:
-            self.lag_s += dt - self.max_step_s
-            self.get_logger().warn(f"tick of {dt:.3f} s: integrating {self.max_step_s:g} s only "
-                                   f"(simulation {self.lag_s:.2f} s behind the wall clock)", throttle_duration_sec=5.0)
-            dt = self.max_step_s
+        dt = self._held_interval(now) if mode == "command" else now - self._last_tick
+        self._last_tick = now
         if mode != self._mode:
             self._log_mode(mode)
             self._mode = mode
