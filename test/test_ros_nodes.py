@@ -441,10 +441,10 @@ def test_odometry_and_arm_only_joint_states_drive_a_live_run(robot1, law):
 
 
 def test_tiago_runs_through_the_nodes_with_the_robot_parameter(stack, ros_context):
-    """Issue "A second robot": plant and planner with robot:=tiago (namespace /tiago) take a goal
-    and stream TIAGo's joint names and its 7 controls within its limits. Motion to the goal is
-    tested offline (test_tiago.py): live on a loaded 2-core machine the TIAGo loop was seen to run
-    away once (README, "Not done / known limits")."""
+    """Issue "A second robot": plant and planner with robot:=tiago (namespace /tiago) take a goal,
+    stream TIAGo's joint names and its 7 controls within its limits, and bring the measured
+    end-effector to the goal. (With plant ticks of up to 0.1 s, the old max_step_s, the live TIAGo
+    loop was seen to run away on a loaded machine.)"""
     from mobmanip_planner.core.assemble import robot_law
     from mobmanip_planner.core.model.robots import home_configuration
 
@@ -461,10 +461,16 @@ def test_tiago_runs_through_the_nodes_with_the_robot_parameter(stack, ros_contex
         goal = f0 + [0.3, 0.2, 0.1]
         n = probe.publish_goal(goal)
         assert probe.wait_status("moving", 2.0, after=n, where=goal_is(goal)), probe.last_values()
-        time.sleep(1.0)
+        reached = probe.wait_status("reached", 40.0, after=n, where=goal_is(goal))
         assert tuple(probe.joint_states[-1][1].name) == tuple(model.joint_names)
-        u = probe.commands[-1][2]
-        assert u.shape == (model.n - model.k,) and np.all(u >= model.u_min) and np.all(u <= model.u_max)
+        u = np.array([c for _, _, c in probe.commands])
+        assert u.shape[1] == model.n - model.k and np.all(u >= model.u_min) and np.all(u <= model.u_max)
+        q = np.array(probe.joint_states[-1][1].position)
+        error = float(np.linalg.norm(np.asarray(tiago.kinematics(q)[0]).ravel() - goal))
+        base = np.array([m.position[:2] for _, m in probe.joint_states])
+        print(f"\nTIAGo live: {'reached' if reached else probe.last_values().get('state')}, measured error "
+              f"{1e3 * error:.1f} mm, platform within {np.abs(base).max():.2f} m of the origin")
+        assert reached and error < 0.01, f"TIAGo did not reach {goal}: error {error:.3f} m, {probe.last_values()}"
     finally:
         probe.close()
 
