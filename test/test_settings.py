@@ -12,7 +12,7 @@ DOCUMENTED = {
     TrackingGains: dict(kp=400.0, kd=40.0, replan_end_effector_m=0.05, replan_base_m=0.05, replan_heading_rad=0.1),
     RouteSettings: dict(enabled=True, footprint_margin_m=0.10, arm_clearance_m=0.10, planning_checks=5000,
                         planning_time_s=2.0, max_routes=3, stall_window_s=2.0, stall_progress_m=0.02,
-                        kick_accel=0.5, kick_duration_s=0.5, max_path_speed_m_s=0.8, path_accel_m_s2=0.6,
+                        kick_accel=0.5, kick_duration_s=0.5, max_path_speed_m_s=1.1, path_accel_m_s2=0.8,
                         control_headroom=0.85, seed=0),
 }
 

@@ -1,7 +1,7 @@
 """The route's moving target: C^2, at rest at both ends, time law within its bounds."""
 import numpy as np
 
-from mobmanip_planner.core.planning.target_path import PathTarget, quintic_to_rest, thin_waypoints
+from mobmanip_planner.core.planning.target_path import PathTarget, quintic_to_rest, smooth_below, thin_waypoints
 
 WAYPOINTS = np.array([[0, 0, 0.4], [1, 0.5, 0.6], [2, 0.2, 0.8], [3, 1.0, 1.0]], dtype=float)
 
@@ -90,3 +90,14 @@ def test_final_stop_reaches_the_goal_in_finite_time_at_rest():
     assert (i - started + 1) * h <= 1.3 * 2 * d / v      # the shortest duration within the bounds
     # the stop's peak deceleration stays within the bound it was planned for
     assert d >= target.STOP_SHAPE * v**2 / target.max_accel - 0.01
+
+
+def test_smoothed_speed_profile_stays_below_the_limit_and_changes_gradually():
+    rng = np.random.default_rng(0)
+    limit = 0.3 + np.repeat(rng.uniform(0.0, 1.0, 40), 10)           # steps: the worst case
+    smooth = smooth_below(limit, 20)
+    assert np.all(smooth <= limit + 1e-12)
+    assert np.max(np.abs(np.diff(smooth))) < 0.5 * np.max(np.abs(np.diff(limit)))
+    target = PathTarget(WAYPOINTS, max_speed_m_s=0.5, max_accel_m_s2=0.4)
+    curvature = np.linalg.norm(target._d2(target._grid), axis=1)
+    assert np.all(curvature * target._speed_limit**2 <= 0.4 + 1e-9)   # |P''| s_dot^2 within the bound

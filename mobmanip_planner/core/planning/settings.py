@@ -49,7 +49,7 @@ class RouteSettings:
     stall_progress_m: float = 0.02
     kick_accel: float = 0.5                # random acceleration kick (SI units), first remedy
     kick_duration_s: float = 0.5
-    max_path_speed_m_s: float = 0.8        # ceiling of the route's speed (time law from the limits below it)
-    path_accel_m_s2: float = 0.6           # ceiling of its acceleration
+    max_path_speed_m_s: float = 1.1        # ceiling of the route's speed (time law from the limits below it)
+    path_accel_m_s2: float = 0.8           # ceiling of its acceleration
     control_headroom: float = 0.85         # the route slows down when planned controls pass this share of a limit
     seed: int = 0

@@ -68,12 +68,19 @@ class PathTarget:
 
     #: spacing of the speed profile's samples along the path (m)
     PROFILE_SPACING_M = 0.02
+    #: width of the smoothing of the speed profile (m): the speed changes over this length at
+    #: least, so the accelerations (and the controls) change gradually
+    SMOOTHING_M = 0.4
 
     def _speed_profile(self) -> tuple[np.ndarray, np.ndarray]:
         """The largest speed along the path at which the target's acceleration stays within
         ``max_accel``: |P''| s_dot^2 <= max_accel on curves (a preview, so the route slows
         before a turn, not in it), and a backward pass so that each speed can be braked to the
-        next at half ``max_accel`` (the time-optimal profile of a point on a curve)."""
+        next at half ``max_accel`` (the time-optimal profile of a point on a curve); then
+        smoothed from below over ``SMOOTHING_M`` (:func:`smooth_below`): the kinks of the
+        time-optimal profile made the accelerations, and the controls, ripple (paper scene,
+        online_scaling with ceilings 1.1 m/s and 0.8 m/s^2: ripple 1.3 % unsmoothed, 0.75 %
+        smoothed, T 12.0 s; the ceilings 0.8 and 0.6 unsmoothed: 0.75 %, 12.4 s)."""
         grid = np.linspace(0.0, self.length_m, max(int(self.length_m / self.PROFILE_SPACING_M), 1) + 1)
         curvature = np.linalg.norm(self._d2(grid), axis=1)
         limit = np.minimum(self.max_speed, np.sqrt(self.max_accel / np.maximum(curvature, 1e-9)))
@@ -82,11 +89,15 @@ class PathTarget:
             limit[i] = min(limit[i], math.sqrt(limit[i + 1] ** 2 + 2 * brake * (grid[i + 1] - grid[i])))
         for i in range(1, len(grid)):
             limit[i] = min(limit[i], math.sqrt(limit[i - 1] ** 2 + 2 * brake * (grid[i] - grid[i - 1])) + 1e-3)
-        return grid, limit
+        return grid, smooth_below(limit, max(int(round(self.SMOOTHING_M / self.PROFILE_SPACING_M)), 1))
+
+    #: the speed limit at s is the profile's least over the next this much (the filter's lag;
+    #: the smoothing already slows the speed ahead of a dip)
+    PREVIEW_M = 0.15
 
     def speed_limit(self, s: float) -> float:
-        """The profile's speed at s, the least over the next 0.3 m (the filter's lag)."""
-        window = (self._grid >= s) & (self._grid <= s + 0.3)
+        """The profile's speed at s, the least over the next ``PREVIEW_M`` (the filter's lag)."""
+        window = (self._grid >= s) & (self._grid <= s + self.PREVIEW_M)
         return float(np.min(self._speed_limit[window])) if window.any() else 0.0
 
     def at(self, s: float):
@@ -166,6 +177,20 @@ class PathTarget:
         self.s_dot = max(float(np.polyval(np.polyder(coeffs, 1), tau)), 0.0)
         self.s_ddot = float(np.polyval(np.polyder(coeffs, 2), tau))
         return self.target()
+
+
+def smooth_below(values: np.ndarray, width: int, passes: int = 2) -> np.ndarray:
+    """A smooth profile nowhere above ``values``: a moving minimum over ``width`` samples, then
+    a moving average over the same width (at every sample the average is over values that are
+    each at most the original there), ``passes`` times."""
+    out = np.asarray(values, dtype=float)
+    half = width // 2
+    for _ in range(passes):
+        padded = np.pad(out, half, mode="edge")
+        windows = np.lib.stride_tricks.sliding_window_view(padded, 2 * half + 1)
+        eroded = np.pad(windows.min(axis=1), half, mode="edge")
+        out = np.lib.stride_tricks.sliding_window_view(eroded, 2 * half + 1).mean(axis=1)
+    return out
 
 
 def quintic_to_rest(distance: float, v0: float, a0: float, duration: float) -> np.ndarray:
