@@ -15,21 +15,42 @@ import signal
 import threading
 import time
 
-#: SCHED_FIFO priority of the executor's thread (and of the threads it starts: the route
-#: worker's result thread), below the control thread's default 20
+#: SCHED_FIFO priority of the executor's thread and of the middleware's threads (discovery,
+#: reception), below the control thread's default 20
 EXECUTOR_PRIORITY = 10
 
 
-def realtime_thread(priority: int) -> str:
-    """SCHED_FIFO ``priority`` for the calling thread where permitted; what it got."""
+def realtime_thread(priority: int, inherited: bool = False) -> str:
+    """SCHED_FIFO ``priority`` for the calling thread where permitted; what it got.
+
+    By default the threads and processes it starts run ordinary (SCHED_RESET_ON_FORK, which
+    Linux applies to new threads too); ``inherited=True`` lets the threads it starts inherit
+    the priority (the middleware's threads, started in ``rclpy.init``: at ordinary priority a
+    loaded machine delayed their discovery of a new publisher past its lifetime, and a goal
+    published once was lost)."""
     if priority <= 0 or not hasattr(os, "sched_setscheduler"):
         return "ordinary"
+    policy = os.SCHED_FIFO | (0 if inherited else getattr(os, "SCHED_RESET_ON_FORK", 0))
     try:
-        # 0: the calling thread; SCHED_RESET_ON_FORK: processes it starts run ordinary again
-        os.sched_setscheduler(0, os.SCHED_FIFO | getattr(os, "SCHED_RESET_ON_FORK", 0), os.sched_param(priority))
+        os.sched_setscheduler(0, policy, os.sched_param(priority))          # 0: the calling thread
         return f"SCHED_FIFO {priority}"
     except (PermissionError, OSError) as exc:
         return f"ordinary ({exc.strerror or exc})"
+
+
+def ordinary_process() -> None:
+    """Every thread of this process back to SCHED_OTHER (Linux: a thread id is a scheduling target)."""
+    if not hasattr(os, "sched_setscheduler"):
+        return
+    try:
+        tids = [int(t) for t in os.listdir("/proc/self/task")]
+    except OSError:
+        tids = [0]
+    for tid in tids:
+        try:
+            os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
+        except OSError:
+            pass
 
 
 class ControlLoop:

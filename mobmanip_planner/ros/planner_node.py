@@ -24,7 +24,6 @@ import copy
 import dataclasses
 import gc
 import math
-import os
 import sys
 import time
 from collections import deque
@@ -47,7 +46,8 @@ from ..core.planning.route_worker import ProcessRouteWorker
 from ..visual.markers import apply_marker_array, obstacle_markers
 from ..visual.robot_markers import robot_markers
 from . import qos
-from .control_loop import EXECUTOR_PRIORITY, ControlLoop, LoopStats, realtime_thread, signals_ignored
+from .control_loop import (EXECUTOR_PRIORITY, ControlLoop, LoopStats, ordinary_process, realtime_thread,
+                           signals_ignored)
 from .conversions import (InputError, all_finite, float64_array_msg,
                           goal_from_point_stamped, joint_state_msg, marker_array_msg,
                           measurement_from_joint_state, status_msg)
@@ -68,6 +68,9 @@ class PlannerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("mobmanip_planner", **kwargs)
+        # the first node made the middleware's participant, whose threads inherited this thread's
+        # scheduling (``_make_node``); threads and processes started from here on run ordinary
+        realtime_thread(EXECUTOR_PRIORITY)
         self._intake = None
         self.planner = None
         guarded_setup(self, self._setup)
@@ -471,16 +474,13 @@ class PlannerNode(Node):
 
 
 def _make_node(**kwargs) -> PlannerNode:
-    # the executor's thread takes the measurements and the route worker's results thread (made
-    # while the node is built) unpickles routes: both hold the interpreter now and then, so they
-    # run just below the control thread, lest another process stall them while they hold it
-    realtime_thread(EXECUTOR_PRIORITY)
+    # the executor's thread takes the measurements: it holds the interpreter now and then, so it
+    # runs just below the control thread, lest another process stall it while it holds it; so do
+    # the middleware's threads (discovery, reception), which the first node starts
+    realtime_thread(EXECUTOR_PRIORITY, inherited=True)
     node = PlannerNode(**kwargs)
-    if node.realtime_priority == 0 and hasattr(os, "sched_setscheduler"):
-        try:
-            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-        except OSError:
-            pass
+    if node.realtime_priority == 0:
+        ordinary_process()
     # what start-up built (compiled law, model, caches) is kept for good: collections of the
     # cyclic garbage collector then never walk it (a full one held the interpreter tens of ms)
     gc.freeze()
@@ -489,9 +489,7 @@ def _make_node(**kwargs) -> PlannerNode:
 
 def main(args=None) -> int:
     sys.setswitchinterval(5e-4)         # the control thread gets the interpreter within 0.5 ms
-    # the middleware's threads (discovery, reception) start in rclpy.init and inherit this
-    # thread's scheduling: a goal published once is taken promptly on a busy machine too
-    return run_node(_make_node, "mobmanip_planner", args, before_init=lambda: realtime_thread(EXECUTOR_PRIORITY))
+    return run_node(_make_node, "mobmanip_planner", args)
 
 
 if __name__ == "__main__":
