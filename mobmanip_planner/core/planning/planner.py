@@ -108,6 +108,17 @@ class Planner:
         self._state, self._reason, self._goal = State.IDLE, "", None
         self._q_ref = self._q_dot_ref = None
         self._clear_motion(0.0)
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """Pay the one-time costs now, not in the first control step of a motion: the
+        dynamics' generated code is compiled on first use (~30 ms) and the first spline of a
+        route target loads scipy's code (~15 ms); live, either would overrun a period."""
+        zeros = np.zeros(self.model.n)
+        if self.dynamics is not None:
+            self.dynamics.control_map(zeros, zeros)
+        if self.route_worker is not None:
+            PathTarget(np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 1.0, 0.0]]), 1.0, 1.0).advance(0.01, 1.0)
 
     # --- public state ---------------------------------------------------------------------
     @property
@@ -142,6 +153,8 @@ class Planner:
         (the push of (21)); None or empty: no avoidance. An active goal is planned again."""
         self._obstacles = tuple(obstacles)
         self._avoidance = Avoidance(self.law, obstacle_set) if obstacle_set is not None and len(obstacle_set) else None
+        if self._avoidance is not None:          # its compiled kernel's first call (~10 ms), not in a step
+            self._avoidance(np.zeros(self.model.n), np.zeros(self.model.n))
         if safety_zone_m is not None:
             self._safety_zone_m = float(safety_zone_m)
         if self._state == State.MOVING:
