@@ -3,8 +3,9 @@
 * ``route_search``: one route decision on the paper's scene (``route_search.plan_route``),
   inline, its time and route length.
 * ``control_step_during_search``: ``Planner.step`` at 100 Hz in wall time while route searches
-  run in the worker process, as in the live node: p50, p99 and max of the step, and the
-  searches' own time. The step never waits for a search.
+  run in the worker process, as in the live node: p50, p99 and max of the step (wall time, and
+  the control thread's own CPU time: the difference is time it waited for a CPU), the periods
+  overrun, and the searches' own time. The step never waits for a search.
 * ``clutter_sweep``: random cluttered scenes (``core/io/random_scenes.py``, fixed seed) run with
   control limits, online scaling, the disturbance and the noise of simulation 3; a scene counts
   as reached only when the run says so *and* the true final error is <= 1 cm, no collision
@@ -68,7 +69,7 @@ def bench_control_step_during_search(quick: bool, emit) -> None:
         planner.reset(np.array(scene.start_q))
         planner.set_goal(np.array(scene.goal), 0.0)
         period = planner.period_s
-        steps, searches, search_started, late = [], [], None, 0
+        steps, cpu, searches, search_started, late = [], [], [], None, 0
         start = next_tick = time.perf_counter()
         while time.perf_counter() - start < (3.0 if quick else 10.0):
             if not load.busy:                                   # a search runs all the time
@@ -77,9 +78,10 @@ def bench_control_step_during_search(quick: bool, emit) -> None:
                 search_started = time.perf_counter()
                 load.submit(request)
             q_ref, q_dot_ref = (np.array(x) for x in planner.reference)    # perfect tracking
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             planner.step(t0 - start, q_ref, q_dot_ref)
             steps.append(time.perf_counter() - t0)
+            cpu.append(time.thread_time() - c0)          # the step's own work, without preemption
             next_tick += period
             pause = next_tick - time.perf_counter()
             if pause > 0:
@@ -93,6 +95,9 @@ def bench_control_step_during_search(quick: bool, emit) -> None:
         emit("control_step_during_search_p99_us", float(np.percentile(steps, 99)), "us")
         emit("control_step_during_search_max_us", float(np.max(steps)), "us")
         emit("control_step_periods_overrun", float(late), "count")
+        cpu = np.array(cpu) * 1e6                         # wall minus this: time the thread waited for a CPU
+        emit("control_step_during_search_cpu_p99_us", float(np.percentile(cpu, 99)), "us")
+        emit("control_step_during_search_cpu_max_us", float(np.max(cpu)), "us")
         emit("route_search_in_worker_ms", 1e3 * float(np.median(searches)), "ms", searches=len(searches))
     finally:
         planner.close()

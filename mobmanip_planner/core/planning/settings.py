@@ -50,6 +50,6 @@ class RouteSettings:
     kick_accel: float = 0.5                # random acceleration kick (SI units), first remedy
     kick_duration_s: float = 0.5
     max_path_speed_m_s: float = 1.1        # ceiling of the route's speed (time law from the limits below it)
-    path_accel_m_s2: float = 0.8           # ceiling of its acceleration
+    path_accel_m_s2: float = 0.8           # ceiling of its acceleration (above it the control ripple nears 1 %)
     control_headroom: float = 0.85         # the route slows down when planned controls pass this share of a limit
-    seed: int = 0
+    seed: int = 0                          # OMPL, re-seeded for every search (a route depends on the request alone); kicks
