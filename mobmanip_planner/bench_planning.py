@@ -26,6 +26,11 @@ from .core.planning.route_search import Footprint, path_length_m, plan_route, re
 from .core.planning.route_worker import ProcessRouteWorker
 from .core.planning.settings import RouteSettings
 from .core.runner import run_case
+from .ros.control_loop import realtime_thread
+
+#: the control thread's SCHED_FIFO priority, as the planner node runs it (its default
+#: ``realtime_priority``) where the system permits; the figures say which policy it got
+CONTROL_PRIORITY = 20
 
 #: the sweep's scenes and seed (the issue asks for at least 20, fixed)
 CLUTTER_SCENES = 20
@@ -59,7 +64,10 @@ def bench_route_search(quick: bool, emit) -> None:
 
 def bench_control_step_during_search(quick: bool, emit) -> None:
     """The planner (its own route worker process, as in the node) steps at 100 Hz in wall time
-    along the paper scene's route while a second worker process searches routes without pause."""
+    along the paper scene's route while a second worker process searches routes without pause;
+    the stepping thread is scheduled as the node's control thread (``CONTROL_PRIORITY``)."""
+    import os
+
     law = assemble.paper_robot_law()
     scene = load_scenario()
     planner = assemble.build_planner(scene, scene.case("sim2"), law, route_worker=ProcessRouteWorker)
@@ -69,6 +77,7 @@ def bench_control_step_during_search(quick: bool, emit) -> None:
         planner.reset(np.array(scene.start_q))
         planner.set_goal(np.array(scene.goal), 0.0)
         period = planner.period_s
+        policy = realtime_thread(CONTROL_PRIORITY)     # processes started from here on run ordinary
         steps, cpu, searches, search_started, late = [], [], [], None, 0
         start = next_tick = time.perf_counter()
         while time.perf_counter() - start < (3.0 if quick else 10.0):
@@ -91,7 +100,8 @@ def bench_control_step_during_search(quick: bool, emit) -> None:
         if not searches:
             raise RuntimeError("no route search finished in the worker during the measurement")
         steps = np.array(steps) * 1e6
-        emit("control_step_during_search_p50_us", float(np.percentile(steps, 50)), "us", reps=int(steps.size))
+        emit("control_step_during_search_p50_us", float(np.percentile(steps, 50)), "us", reps=int(steps.size),
+             policy=policy)
         emit("control_step_during_search_p99_us", float(np.percentile(steps, 99)), "us")
         emit("control_step_during_search_max_us", float(np.max(steps)), "us")
         emit("control_step_periods_overrun", float(late), "count")
@@ -100,6 +110,11 @@ def bench_control_step_during_search(quick: bool, emit) -> None:
         emit("control_step_during_search_cpu_max_us", float(np.max(cpu)), "us")
         emit("route_search_in_worker_ms", 1e3 * float(np.median(searches)), "ms", searches=len(searches))
     finally:
+        if hasattr(os, "sched_setscheduler"):
+            try:
+                os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+            except OSError:
+                pass
         planner.close()
         load.close()
 
