@@ -38,6 +38,27 @@ def realtime_thread(priority: int, inherited: bool = False) -> str:
         return f"ordinary ({exc.strerror or exc})"
 
 
+def realtime_python_threads(priority: int) -> int:
+    """SCHED_FIFO ``priority`` for every ordinary Python thread of this process (the route
+    worker's result and queue threads, ...); how many were raised. Each of them holds the
+    interpreter now and then: preempted by another process while it holds it, it would stall
+    the control thread (a priority inversion: periods of 45-85 ms were seen under load)."""
+    if priority <= 0 or not hasattr(os, "sched_setscheduler"):
+        return 0
+    raised = 0
+    for thread in threading.enumerate():
+        tid = thread.native_id
+        try:
+            if tid is None or os.sched_getscheduler(tid) != os.SCHED_OTHER:
+                continue
+            os.sched_setscheduler(tid, os.SCHED_FIFO | getattr(os, "SCHED_RESET_ON_FORK", 0),
+                                  os.sched_param(priority))
+            raised += 1
+        except OSError:
+            pass
+    return raised
+
+
 def ordinary_process() -> None:
     """Every thread of this process back to SCHED_OTHER (Linux: a thread id is a scheduling target)."""
     if not hasattr(os, "sched_setscheduler"):

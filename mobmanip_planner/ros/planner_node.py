@@ -46,8 +46,8 @@ from ..core.planning.route_worker import ProcessRouteWorker
 from ..visual.markers import apply_marker_array, obstacle_markers
 from ..visual.robot_markers import robot_markers
 from . import qos
-from .control_loop import (EXECUTOR_PRIORITY, ControlLoop, LoopStats, ordinary_process, realtime_thread,
-                           signals_ignored)
+from .control_loop import (EXECUTOR_PRIORITY, ControlLoop, LoopStats, ordinary_process, realtime_python_threads,
+                           realtime_thread, signals_ignored)
 from .conversions import (InputError, all_finite, float64_array_msg,
                           goal_from_point_stamped, joint_state_msg, marker_array_msg,
                           measurement_from_joint_state, status_msg)
@@ -474,13 +474,17 @@ class PlannerNode(Node):
 
 
 def _make_node(**kwargs) -> PlannerNode:
-    # the executor's thread takes the measurements: it holds the interpreter now and then, so it
-    # runs just below the control thread, lest another process stall it while it holds it; so do
-    # the middleware's threads (discovery, reception), which the first node starts
+    # Every thread that holds the interpreter now and then (the executor's, which takes the
+    # measurements; the route worker's result and queue threads) runs just below the control
+    # thread, lest another process preempt it while it holds the interpreter and so stall the
+    # control thread; so do the middleware's threads (discovery, reception), which the first
+    # node starts. The route worker's process runs ordinary (SCHED_RESET_ON_FORK), and niced.
     realtime_thread(EXECUTOR_PRIORITY, inherited=True)
     node = PlannerNode(**kwargs)
     if node.realtime_priority == 0:
         ordinary_process()
+    else:
+        realtime_python_threads(EXECUTOR_PRIORITY)
     # what start-up built (compiled law, model, caches) is kept for good: collections of the
     # cyclic garbage collector then never walk it (a full one held the interpreter tens of ms)
     gc.freeze()
