@@ -32,14 +32,15 @@ KNOT_SPACING_M = 0.5
 def thin_waypoints(points: np.ndarray, spacing_m: float = KNOT_SPACING_M) -> np.ndarray:
     """Keep the first and last point and points at least ``spacing_m`` apart (arc length)."""
     points = np.asarray(points, dtype=float)
-    kept = [points[0]]
-    for point in points[1:-1]:
-        if np.linalg.norm(point - kept[-1]) >= spacing_m:
-            kept.append(point)
-    if np.linalg.norm(points[-1] - kept[-1]) < 0.5 * spacing_m and len(kept) > 1:
+    rows = points.tolist()                      # plain floats: this runs in the control step
+    kept = [0]
+    for i in range(1, len(rows) - 1):
+        if math.dist(rows[i], rows[kept[-1]]) >= spacing_m:
+            kept.append(i)
+    if len(kept) > 1 and math.dist(rows[-1], rows[kept[-1]]) < 0.5 * spacing_m:
         kept.pop()
-    kept.append(points[-1])
-    return np.array(kept)
+    kept.append(len(rows) - 1)
+    return points[kept]
 
 
 class PathTarget:
@@ -85,11 +86,12 @@ class PathTarget:
         curvature = np.linalg.norm(self._d2(grid), axis=1)
         limit = np.minimum(self.max_speed, np.sqrt(self.max_accel / np.maximum(curvature, 1e-9)))
         brake = 0.5 * self.max_accel
-        for i in range(len(grid) - 2, -1, -1):
-            limit[i] = min(limit[i], math.sqrt(limit[i + 1] ** 2 + 2 * brake * (grid[i + 1] - grid[i])))
-        for i in range(1, len(grid)):
-            limit[i] = min(limit[i], math.sqrt(limit[i - 1] ** 2 + 2 * brake * (grid[i] - grid[i - 1])) + 1e-3)
-        return grid, smooth_below(limit, max(int(round(self.SMOOTHING_M / self.PROFILE_SPACING_M)), 1))
+        v, s = limit.tolist(), grid.tolist()    # plain floats: this runs in the control step
+        for i in range(len(s) - 2, -1, -1):
+            v[i] = min(v[i], math.sqrt(v[i + 1] ** 2 + 2 * brake * (s[i + 1] - s[i])))
+        for i in range(1, len(s)):
+            v[i] = min(v[i], math.sqrt(v[i - 1] ** 2 + 2 * brake * (s[i] - s[i - 1])) + 1e-3)
+        return grid, smooth_below(np.array(v), max(int(round(self.SMOOTHING_M / self.PROFILE_SPACING_M)), 1))
 
     #: the speed limit at s is the profile's least over the next this much (the filter's lag;
     #: the smoothing already slows the speed ahead of a dip)
