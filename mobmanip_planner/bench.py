@@ -168,7 +168,7 @@ def bench_plant(quick: bool, out) -> None:
 
 def bench_control_step(quick: bool, out) -> None:
     runner, load_scenario = _core()
-    from .core.planning.planner import State
+    from .core.planning.command import State
 
     law = assemble.paper_robot_law()
     scenario = load_scenario()

@@ -113,7 +113,7 @@ class BagObserver:
         self.planner, self.law = planner, planner.law
 
     def step(self, command, q, q_dot) -> None:
-        from .core.planning.planner import status_values
+        from .core.planning.command import status_values
         from .visual.robot_markers import robot_markers
 
         rec, t = self.recorder, command.t_s

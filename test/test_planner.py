@@ -6,7 +6,8 @@ import pytest
 from mobmanip_planner.core.assemble import dynamics_of, obstacle_set
 from mobmanip_planner.core.io.scenario import ObstacleSpec, load_scenario
 from mobmanip_planner.core.law.planning_law import Gains
-from mobmanip_planner.core.planning.planner import FINAL_STATES, Planner, State
+from mobmanip_planner.core.planning.command import FINAL_STATES, State
+from mobmanip_planner.core.planning.planner import Planner
 from mobmanip_planner.core.planning.settings import RouteSettings, StopCriterion
 
 Q0 = np.array([0.0, 0.0, np.pi / 2, 0.0, 0.0, 0.0, 0.5, 0.3])
@@ -113,6 +114,45 @@ def test_divergence_restarts_the_plan_from_the_measured_state(law):
     assert "measured state left the plan" in planner.events[-1][1]
     # the plan now starts where the robot is (one period on)
     assert abs(planner.reference[0][6] - pushed[6]) < 0.01
+
+
+def test_a_robot_that_keeps_leaving_its_plan_is_held_in_fault_not_chased(law):
+    """A robot that runs away (here: the measured platform drifts off at 1 m/s whatever the plan
+    does): each divergence re-plans from the measured state, and the 4th within 2 s is a `fault`
+    whose reason quotes the measured errors; the hold that follows has no feedback on it."""
+    planner = planner_of(law)
+    planner.reset(Q0)
+    planner.set_goal((1.5, 1.0, 0.8), 0.0)
+    follow(planner, Q0, 5)
+    q_dot = np.zeros(8)
+    q_dot[0] = 1.0
+    command = None
+    for i in range(200):
+        t = 0.05 + i * planner.period_s
+        q = planner.reference[0].copy()
+        q[0] += 0.06                          # always 6 cm off the (re-started) plan
+        command = planner.step(t, q, q_dot)
+        if command.state is not State.MOVING:
+            break
+    assert command.state is State.FAULT, command.state
+    assert planner.divergences == 4 and "does not follow its plan" in command.reason
+    assert "base 0.060 m" in command.reason
+    held = planner.step(t + 0.01, q + 1.0, q_dot)
+    assert held.state is State.FAULT and np.allclose(held.q_dot_ref, 0) and np.all(np.isfinite(held.u))
+
+
+def test_replans_spread_out_in_time_go_on_moving(law):
+    """One divergence now and then (a push, a restarted plant) is re-planned each time."""
+    planner = planner_of(law)
+    planner.reset(Q0)
+    planner.set_goal((1.5, 1.0, 0.8), 0.0)
+    for k in range(5):
+        t = 3.0 * k
+        q = planner.reference[0].copy()
+        q[0] += 0.06
+        command = planner.step(t, q, np.zeros(8))
+        assert command.state is State.MOVING, command.reason
+    assert planner.divergences == 5
 
 
 def test_time_limit_ends_stuck_quoting_the_measured_error(law):

@@ -10,7 +10,7 @@ from test_paper_robot import paper_f
 
 from mobmanip_planner.core import runner
 from mobmanip_planner.core.io.scenario import ObstacleSpec, load_scenario
-from mobmanip_planner.core.planning.planner import State
+from mobmanip_planner.core.planning.command import State
 from mobmanip_planner.core.runner import (JOINT_LIMIT_TOLERANCE, REACHED_TOLERANCE_M, KinematicPlant, RunObserver,
                                           _judge_reached, run_case)
 from mobmanip_planner.core.sim.plant import PlantDiverged, PlantFault, PlantInputFault

@@ -17,7 +17,8 @@ from .io.summary import RunStatistics, RunSummary, control_ratio, control_smooth
 from .law.planning_law import PlanningLaw
 from .obstacles.avoidance import Avoidance
 from .planning.feasibility import check_task
-from .planning.planner import FINAL_STATES, Command, Planner, State
+from .planning.command import FINAL_STATES, Command, State
+from .planning.planner import Planner
 from .sim.plant import PlantFault
 
 

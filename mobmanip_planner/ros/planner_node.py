@@ -41,7 +41,7 @@ from visualization_msgs.msg import MarkerArray
 
 from ..core.assemble import build_planner, law_of, obstacle_set, robot_law
 from ..core.io.scenario import load_scenario
-from ..core.planning.planner import STATE_LEVEL, State, status_values
+from ..core.planning.command import STATE_LEVEL, State, status_values
 from ..core.planning.route_worker import ProcessRouteWorker
 from ..visual.markers import apply_marker_array, obstacle_markers
 from ..visual.robot_markers import robot_markers

@@ -53,7 +53,7 @@ SECTION_RANGES: dict[str, tuple[float, float]] = {
     "position_tolerance_m": (1e-6, 1.0), "speed_tolerance": (1e-6, 10.0), "tracking_tolerance_m": (1e-6, 1.0),
     "dwell_s": (0.0, 60.0), "kp": (0.0, 1e5), "kd": (0.0, 1e4), "planning_time_s": (1e-3, 60.0),
     "max_routes": (0, 100), "planning_checks": (1, 10_000_000), "control_headroom": (0.05, 1.0), "max_path_speed_m_s": (1e-3, 10.0),
-    "path_accel_m_s2": (1e-3, 10.0), "seed": (0, 2**32 - 1),
+    "path_accel_m_s2": (1e-3, 10.0), "seed": (0, 2**32 - 1), "max_replans": (0, 100), "replan_window_s": (1e-3, 60.0),
 }
 
 

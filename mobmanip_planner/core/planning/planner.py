@@ -23,59 +23,18 @@ From outside in:
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from enum import StrEnum
-
 import numpy as np
 
 from ..law.planning_law import Gains, PlanningLaw
 from ..obstacles.avoidance import Avoidance
+from .command import Command, State
 from .feasibility import check_goal
 from .law_controller import LawController
 from .route_search import Footprint, request_for
 from .route_worker import InlineRouteWorker
 from .settings import RouteSettings, StopCriterion, TrackingGains
 from .target_path import PathTarget
-
-
-class State(StrEnum):
-    """Planner states (contract: ``/planner/status`` message)."""
-
-    IDLE = "idle"
-    MOVING = "moving"
-    REACHED = "reached"
-    STUCK = "stuck"
-    REJECTED = "rejected"
-    FAULT = "fault"
-
-
-FINAL_STATES = (State.REACHED, State.STUCK, State.REJECTED, State.FAULT)
-
-#: DiagnosticStatus level for each planner state (0 OK, 1 WARN, 2 ERROR)
-STATE_LEVEL = {State.IDLE: 0, State.MOVING: 0, State.REACHED: 0, State.STUCK: 1, State.REJECTED: 1, State.FAULT: 2}
-
-
-@dataclass
-class Command:
-    """What the planner asks for during the next control period."""
-
-    t_s: float
-    u: np.ndarray                   # controls (n - k), paper sign convention
-    u_planned: np.ndarray           # (29) of the planned motion alone, before feedback and clipping
-    u_requested: np.ndarray         # planned + feedback, before clipping (u differs only if clipped)
-    q_ref: np.ndarray               # planned state at t_s
-    q_dot_ref: np.ndarray
-    q_ddot_ref: np.ndarray
-    state: State
-    reason: str = ""
-    error_norm: float = float("nan")          # |f(q_measured) - P_f|
-    planned_error_norm: float = float("nan")  # |f(q_ref) - P_f|
-    manipulability: float = float("nan")      # w(q_measured)
-    min_clearance: float = float("inf")       # of the planned configuration
-    constraint_residual: float = 0.0          # |A(q_ref) q_dot_ref|
-    gains: tuple[float, float] = (float("nan"), float("nan"))
-    acceleration_scale: float = 1.0
-    following_route: bool = False
+from .tracking import TrackingMonitor, brake_controls
 
 
 class Planner:
@@ -104,7 +63,8 @@ class Planner:
         rows = np.flatnonzero(np.any(self.model.input_matrix() != 0, axis=1))
         self._actuated_rows = rows
         self.events: list[tuple[float, str]] = []     # what the planner decided, for reports
-        self.divergences = 0                          # plans restarted from the measured state
+        self.monitor = TrackingMonitor(law, tracking)  # measured against planned state
+        self._braking = False                         # fault hold brakes on trusted measurements
         self._state, self._reason, self._goal = State.IDLE, "", None
         self._q_ref = self._q_dot_ref = None
         self._clear_motion(0.0)
@@ -183,13 +143,21 @@ class Planner:
         self._state, self._reason, self._goal = State.REJECTED, reason, None
         self._cancel_route()
 
-    def fault(self, reason: str) -> None:
-        """Hold safely (no feedback on measurements that cannot be trusted); the goal is kept
-        so that :meth:`resume` can go on with it."""
+    def fault(self, reason: str, brake: bool = False) -> None:
+        """Hold safely: without feedback on measurements that cannot be trusted (stale,
+        implausible: the default), or, with ``brake``, decelerating the measured motion
+        (``tracking.brake_controls``); the goal is kept so that :meth:`resume` can go on with it."""
         if self._state != State.FAULT:
             self._resume_goal = self._goal if self._state == State.MOVING else None
+            self._braking = brake
+        self._braking = self._braking and brake
         self._state, self._reason = State.FAULT, reason
         self._cancel_route()
+
+    @property
+    def divergences(self) -> int:
+        """Plans restarted from the measured state (honest tracking), over all motions."""
+        return self.monitor.divergences
 
     def resume(self, t_s: float, q, q_dot) -> State:
         """After a fault: plan the active goal again from the measured state, or go idle."""
@@ -218,6 +186,7 @@ class Planner:
         self._stall_best, self._stall_t, self._stall_on_route = np.inf, t_s, False
         self._inside_since = None
         self._measured_error = None
+        self.monitor.clear()
 
     def _planned_end_effector(self) -> np.ndarray:
         return self.law.kinematics(self._q_ref)[0]
@@ -282,6 +251,8 @@ class Planner:
         if self._state != State.MOVING:
             return self._hold_command(t_s, q_meas, q_dot_meas)
         self._check_divergence(t_s, q_meas, q_dot_meas)
+        if self._state != State.MOVING:
+            return self._hold_command(t_s, q_meas, q_dot_meas)
 
         h = self.period_s
         q_ref, q_dot_ref = self._q_ref, self._q_dot_ref
@@ -333,19 +304,16 @@ class Planner:
     def _check_divergence(self, t_s: float, q_meas, q_dot_meas) -> None:
         """Honest tracking: when the robot does not follow the plan, the plan restarts from
         where the robot is (the route, if any, is kept: its target waits for the robot, see
-        :meth:`_lag_factor`). Progress is judged by the stall detector, never by the plan alone."""
-        track = self.tracking
-        ee_error = float(np.linalg.norm(self.law.kinematics(q_meas)[0] - self._planned_end_effector()))
-        base_error = float(np.hypot(*(q_meas[:2] - self._q_ref[:2])))
-        heading_error = abs(float(np.remainder(q_meas[2] - self._q_ref[2] + np.pi, 2 * np.pi) - np.pi))
-        if ee_error <= track.replan_end_effector_m and base_error <= track.replan_base_m \
-                and heading_error <= track.replan_heading_rad:
+        :meth:`_lag_factor`); when it keeps leaving it, ``fault`` and brake. Progress is judged
+        by the stall detector, never by the plan alone."""
+        verdict = self.monitor.check(t_s, q_meas, self._q_ref, self._planned_end_effector())
+        if verdict.action == "follow":
             return
-        self.divergences += 1
-        if self.divergences <= self.DIVERGENCE_EVENTS:
-            self.events.append((t_s, f"measured state left the plan (end-effector {ee_error:.3f} m, base "
-                                     f"{base_error:.3f} m, heading {heading_error:.3f} rad): planning from the "
-                                     "measured state"))
+        if self.divergences <= self.monitor.REPORTED or verdict.action == "fault":
+            self.events.append((t_s, verdict.text))
+        if verdict.action == "fault":
+            self.fault(verdict.text, brake=True)
+            return
         self.reset(q_meas, q_dot_meas)
         if self._path is None and not self._route_pending:
             self._follow_direct()
@@ -383,7 +351,7 @@ class Planner:
         self._inside_since = (self._inside_since if self._inside_since is not None else t_s) if inside else None
         if not (np.all(np.isfinite(self._q_ref)) and np.all(np.isfinite(self._q_dot_ref))):
             self._q_ref, self._q_dot_ref = command.q_ref, np.zeros(self.model.n)
-            self.fault("planned state became non-finite")
+            self.fault("planned state became non-finite", brake=True)
         elif inside and t_s - self._inside_since >= stop.dwell_s:
             self._state, self._reason = State.REACHED, ""
         elif t_s - self._start_t >= self.time_limit_s:
@@ -392,8 +360,6 @@ class Planner:
         elif self.route_worker is not None and not self._route_pending and self._stalled(t_s, command):
             self._escape(t_s, command)
 
-    #: divergences reported as events (all are counted in ``divergences``)
-    DIVERGENCE_EVENTS = 5
     #: |q_dot| of the plan (mixed units) above which it is in motion, not stalled
     STALL_SPEED = 0.05
     #: planned end-effector error below which the last approach is left to the law (m)
@@ -455,7 +421,8 @@ class Planner:
             following_route=self._path is not None and not self._path.finished)
 
     def _hold_command(self, t_s: float, q_meas, q_dot_meas) -> Command:
-        """Hold the last planned configuration at rest (idle, final and fault states)."""
+        """Hold the last planned configuration at rest (idle, final and fault states), or, in a
+        ``fault`` on trusted measurements, brake the measured motion where the robot is."""
         n, nu = self.model.n, self.model.n - self.model.k
         if self._q_ref is None:
             if q_meas is None:      # nothing to hold yet: no torque, and no made-up reference
@@ -465,24 +432,15 @@ class Planner:
                                planned_error_norm=0.0, manipulability=0.0)
             self.reset(q_meas)
         self._q_dot_ref = np.zeros(n)
-        clearance = self._avoidance(self._q_ref, self._q_dot_ref)[2] if self._avoidance is not None else np.inf
+        braking = self._state == State.FAULT and self._braking and q_meas is not None and self.dynamics is not None
+        if braking:                                   # stop where the robot is, not where the plan was
+            self._q_ref = np.array(q_meas, dtype=float)
+            u_planned = u_requested = brake_controls(self.law, self.dynamics, self._actuated_rows, q_meas, q_dot_meas)
+            u = np.clip(u_requested, self.model.u_min, self.model.u_max)   # a guard: within them by scaling
+        elif self._state == State.FAULT or q_meas is None:
+            q_meas, q_dot_meas = self._q_ref, np.zeros(n)      # no feedback on a state we cannot trust
         q_ref = self._q_ref
-        if self._state == State.FAULT or q_meas is None:
-            q_meas, q_dot_meas = q_ref, np.zeros(n)        # no feedback on a state we cannot trust
-        u, u_planned, u_requested = self._controls(q_ref, self._q_dot_ref, np.zeros(n), q_meas, q_dot_meas, None)
+        if not braking:
+            u, u_planned, u_requested = self._controls(q_ref, self._q_dot_ref, np.zeros(n), q_meas, q_dot_meas, None)
+        clearance = self._avoidance(q_ref, self._q_dot_ref)[2] if self._avoidance is not None else np.inf
         return self._command(t_s, u, u_planned, u_requested, q_ref, self._q_dot_ref, np.zeros(n), q_meas, q_dot_meas, clearance)
-
-
-def status_values(command: Command, goal) -> dict[str, str]:
-    """The key/values of ``/planner/status`` (contract), as strings."""
-    goal = [float("nan")] * 3 if goal is None else list(goal)
-    return {
-        "state": str(command.state),
-        "goal_x": f"{goal[0]:.6f}", "goal_y": f"{goal[1]:.6f}", "goal_z": f"{goal[2]:.6f}",
-        "error_norm": f"{command.error_norm:.6f}",
-        "min_clearance": f"{command.min_clearance:.6f}",
-        "manipulability": f"{command.manipulability:.6f}",
-        "constraint_residual": f"{command.constraint_residual:.3e}",
-        "lambda_v": f"{command.gains[0]:.4f}", "lambda_l": f"{command.gains[1]:.4f}",
-        "reason": command.reason,
-    }

@@ -22,15 +22,18 @@ class StopCriterion:
 
 @dataclass(frozen=True)
 class TrackingGains:
-    """PD feedback on the actuated coordinates, as accelerations: Kp (1/s^2), Kd (1/s), and the
+    """PD feedback on the actuated coordinates, as accelerations: Kp (1/s^2), Kd (1/s), the
     divergence between measured and planned state beyond which the plan restarts from the
-    measured state (honest tracking)."""
+    measured state (honest tracking), and how often it may restart before the planner holds in
+    ``fault`` (a robot that keeps leaving its plan is not controlled: it must not be chased)."""
 
     kp: float = 400.0
     kd: float = 40.0
     replan_end_effector_m: float = 0.05    # |f(q_measured) - f(q_planned)|
     replan_base_m: float = 0.05            # platform position error
     replan_heading_rad: float = 0.1        # platform heading error
+    max_replans: int = 3                   # re-plans from the measured state within ``replan_window_s`` ...
+    replan_window_s: float = 2.0           # ... beyond which the robot does not follow: ``fault``
 
 
 @dataclass(frozen=True)
