@@ -56,7 +56,8 @@ def declare_planner_parameters(node) -> SimpleNamespace:
         node, "max_obstacles", 48, "obstacles kept after culling, nearest first", 0, 1000)
     p.realtime_priority = declare_int(
         node, "realtime_priority", 20, "SCHED_FIFO priority of the control thread where the system allows it "
-        "(root, or an rtprio limit as ros2_control's set-up gives); 0: ordinary scheduling", 0, 99)
+        "(root, or an rtprio limit as ros2_control's set-up gives; the node's other threads run at 10); "
+        "0: ordinary scheduling", 0, 99)
     return p
 
 
