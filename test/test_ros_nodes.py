@@ -326,8 +326,7 @@ def test_live_run_to_the_paper_goal_streams_commands_without_gaps(robot):
     own = [(round(t - start, 2), {k: v for k, v in ((kv.key, kv.value) for kv in m.values)
                                    if k in ("period_ms_max", "step_ms_max")}) for t, m in robot.status[n:]]
     slow = [o for o in own if float(o[1].get("period_ms_max", 0)) > 2e3 * PERIOD_S]
-    # 2 periods, plus 1 ms for the jitter of the publisher's clock reads (20.3 ms seen on a loaded machine)
-    assert gaps.max() <= 2 * PERIOD_S + 1e-3, (f"a gap of {1e3 * gaps.max():.1f} ms between commands (> 2 periods); "
+    assert gaps.max() <= 2 * PERIOD_S, (f"a gap of {1e3 * gaps.max():.1f} ms between commands (> 2 periods); "
                                         f"the node's own timing around it: {slow[:5]}")
     q = np.array(robot.joint_states[-1][1].position)
     assert np.hypot(q[0], q[1]) > 0.05 or robot.wait_status("reached", 0.1, after=n), "the robot did not move"
