@@ -124,3 +124,21 @@ def test_a_request_gives_the_same_route_whatever_was_searched_before():
     again = plan_route(blocked)
     assert first.kind == again.kind == "route"
     np.testing.assert_array_equal(first.platform_path, again.platform_path)
+
+
+def test_a_superseded_search_stops_at_once():
+    """plan_route stops as soon as its request is superseded (the worker's shared request number)."""
+    import time
+
+    from mobmanip_planner.core.planning.route_search import Disc, Footprint, RouteRequest, plan_route
+    from mobmanip_planner.core.planning.settings import RouteSettings
+
+    box = Footprint((-0.18, 0.38), (-0.2, 0.2), 0.3, 0.585, (0.3, 2.2))
+    ring = tuple(Disc(1.3 * math.cos(a), 1.3 * math.sin(a), 0.35) for a in np.linspace(0, 2 * np.pi, 16, endpoint=False))
+    request = RouteRequest(platform_pose=(0.0, 0.0, 0.0), end_effector=(0.585, 0.0, 0.6), goal=(3.0, 0.0, 1.0),
+                           floor=ring, floor_zone_m=(0.5,) * len(ring), arm=(), footprint=box,
+                           settings=RouteSettings(planning_checks=10_000_000, planning_time_s=5.0))
+    started = time.perf_counter()
+    route = plan_route(request, superseded=lambda: time.perf_counter() - started > 0.05)
+    assert route.kind == "none" and "superseded" in route.reason
+    assert time.perf_counter() - started < 1.0

@@ -45,6 +45,36 @@ def test_process_worker_never_blocks_and_hands_over_a_route():
         worker.close()
 
 
+def hopeless_request():
+    """No route exists (the start is walled in): each of the search's margins runs to its 5 s cap."""
+    ring = tuple(Disc(1.3 * np.cos(a), 1.3 * np.sin(a), 0.35) for a in np.linspace(0, 2 * np.pi, 16, endpoint=False))
+    return RouteRequest(platform_pose=(0.0, 0.0, 0.0), end_effector=(0.585, 0.0, 0.6), goal=(3.0, 0.0, 1.0),
+                        floor=ring, floor_zone_m=(0.5,) * len(ring), arm=(), footprint=BOX,
+                        settings=RouteSettings(planning_checks=10_000_000, planning_time_s=5.0))
+
+
+def test_a_running_search_stops_when_a_new_request_arrives():
+    """A search that would run 15 s or more is abandoned when the next request is submitted:
+    the new request's route arrives as fast as alone (before: queued behind the old search)."""
+    worker = ProcessRouteWorker()
+    try:
+        worker._pool.submit(time.sleep, 0).result(timeout=60)      # the worker has started
+        worker.submit(hopeless_request())
+        time.sleep(1.0)                                             # it is searching now
+        assert worker.busy
+        started = time.perf_counter()
+        worker.submit(blocked_request())
+        route = None
+        while route is None and time.perf_counter() - started < 30.0:
+            route = worker.poll()
+            time.sleep(0.01)
+        took = time.perf_counter() - started
+        assert route is not None and route.kind == "route", route
+        assert took < 5.0, f"the new request waited {took:.1f} s behind the abandoned search"
+    finally:
+        worker.close()
+
+
 def test_a_new_request_replaces_the_one_in_flight():
     worker = InlineRouteWorker()
     worker.submit(blocked_request())

@@ -236,11 +236,16 @@ def _search_area(request: RouteRequest) -> tuple[np.ndarray, np.ndarray]:
     return centre - half, centre + half
 
 
+def _never() -> bool:
+    return False
+
+
 def _dubins_route(request: RouteRequest, radii: np.ndarray, planner: str, checks: int,
-                  time_s: float, seed: int) -> np.ndarray | None:
+                  time_s: float, seed: int, superseded=_never) -> np.ndarray | None:
     """A Dubins route (K, 3) of the box, valid for the disc ``radii``, by OMPL's ``planner``
     within ``checks`` validity checks (so that a search does not depend on the machine's
-    load) and at most ``time_s``, its random numbers seeded with ``seed``, or None."""
+    load) and at most ``time_s``, its random numbers seeded with ``seed``, or None; it stops
+    as soon as ``superseded()`` is true."""
     finals = final_poses(request, radii)
     if not finals:
         return None
@@ -282,7 +287,8 @@ def _dubins_route(request: RouteRequest, radii: np.ndarray, planner: str, checks
     setup.setGoal(goals)
     setup.setPlanner(getattr(og, planner)(info))
     deadline = time.perf_counter() + time_s
-    done = ob.PlannerTerminationCondition(lambda: calls[0] >= checks or time.perf_counter() > deadline)
+    done = ob.PlannerTerminationCondition(
+        lambda: calls[0] >= checks or time.perf_counter() > deadline or superseded())
     if not setup.solve(done) or not setup.haveExactSolutionPath():
         return None
     setup.simplifySolution()
@@ -332,8 +338,9 @@ def end_effector_path(request: RouteRequest, platform_path: np.ndarray) -> np.nd
     return points
 
 
-def plan_route(request: RouteRequest) -> Route:
-    """The decision for a goal: direct, a route, or none (with the reason)."""
+def plan_route(request: RouteRequest, superseded=_never) -> Route:
+    """The decision for a goal: direct, a route, or none (with the reason). A search whose
+    request ``superseded()`` says was replaced stops at once (its answer is then never used)."""
     started = time.perf_counter()
     if request.allow_direct and direct_is_free(request):
         return Route("direct", search_s=time.perf_counter() - started)
@@ -347,8 +354,10 @@ def plan_route(request: RouteRequest) -> Route:
     if 0.0 < start_clearance < settings.footprint_margin_m:
         radii_of.append(hard + 0.8 * start_clearance)
     for level, radii in enumerate(radii_of):
+        if superseded():
+            return Route("none", reason="superseded by a newer request", search_s=time.perf_counter() - started)
         path = _dubins_route(request, radii, PLANNER, settings.planning_checks, settings.planning_time_s,
-                             seed=settings.seed + level)
+                             seed=settings.seed + level, superseded=superseded)
         if path is None:
             continue
         margin = float(np.min(radii - hard)) if len(hard) else math.inf

@@ -20,12 +20,19 @@ from .route_search import Route, RouteRequest, plan_route
 WORKER_NICENESS = 10
 
 
-def _init_worker() -> None:
+#: in the worker process: the number of the latest request (shared memory, written by the parent)
+_latest_request = None
+
+
+def _init_worker(latest_request) -> None:
     """In the worker process: Ctrl-C and SIGTERM are the parent's to handle (it closes the
     worker), so the worker never prints a KeyboardInterrupt traceback of its own; and it runs
     at a lower priority than the control process (``WORKER_NICENESS``)."""
     import os
     import signal
+
+    global _latest_request
+    _latest_request = latest_request
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
@@ -54,6 +61,12 @@ def _exit_with_parent() -> None:
         os._exit(0)
 
     threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+
+
+def _search(request: RouteRequest, number: int) -> Route:
+    """In the worker process: request ``number``, abandoned as soon as a newer one is submitted
+    (a search runs for seconds on a loaded machine; the robot waits at rest for its answer)."""
+    return plan_route(request, superseded=lambda: _latest_request.value != number)
 
 
 def _warm_up() -> bool:
@@ -89,19 +102,21 @@ class InlineRouteWorker:
 
 
 class ProcessRouteWorker:
-    """Searches in one worker process; a new request replaces the one in flight."""
+    """Searches in one worker process; a new request replaces the one in flight: a queued one is
+    dropped and a running one stops at its next termination check (shared request number)."""
 
     def __init__(self):
-        self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
-                                         initializer=_init_worker)
+        context = multiprocessing.get_context("spawn")
+        self._latest = context.RawValue("q", 0)
+        self._pool = ProcessPoolExecutor(max_workers=1, mp_context=context, initializer=_init_worker,
+                                         initargs=(self._latest,))
         self._pool.submit(_warm_up)
         self._future: Future | None = None
 
     def submit(self, request: RouteRequest) -> None:
-        if self._future is not None:
-            self._future.cancel()
+        self.cancel()
         try:
-            self._future = self._pool.submit(plan_route, request)
+            self._future = self._pool.submit(_search, request, self._latest.value)
         except (BrokenProcessPool, RuntimeError) as exc:
             self._future = Future()
             self._future.set_result(Route("none", reason=f"the route worker is not available ({exc})"))
@@ -122,9 +137,11 @@ class ProcessRouteWorker:
         return self._future is not None and not self._future.done()
 
     def cancel(self) -> None:
+        """Drop the request in flight: a queued one never runs, a running one stops."""
         if self._future is not None:
             self._future.cancel()
         self._future = None
+        self._latest.value += 1
 
     def close(self) -> None:
         """Stop at once: a search in flight is abandoned, the worker process terminated."""
