@@ -118,8 +118,8 @@ def test_divergence_restarts_the_plan_from_the_measured_state(law):
 
 def test_a_robot_that_keeps_leaving_its_plan_is_held_in_fault_not_chased(law):
     """A robot that runs away (here: the measured platform drifts off at 1 m/s whatever the plan
-    does): each divergence re-plans from the measured state, and the 4th within 2 s is a `fault`
-    whose reason quotes the measured errors; the hold that follows has no feedback on it."""
+    does): each divergence re-plans from the measured state, and the 11th within 2 s is a `fault`
+    whose reason quotes the measured errors; the hold that follows brakes where the robot is."""
     planner = planner_of(law)
     planner.reset(Q0)
     planner.set_goal((1.5, 1.0, 0.8), 0.0)
@@ -135,10 +135,12 @@ def test_a_robot_that_keeps_leaving_its_plan_is_held_in_fault_not_chased(law):
         if command.state is not State.MOVING:
             break
     assert command.state is State.FAULT, command.state
-    assert planner.divergences == 4 and "does not follow its plan" in command.reason
+    assert planner.divergences == 11 and "left it 11 times in 2 s" in command.reason
     assert "base 0.060 m" in command.reason
-    held = planner.step(t + 0.01, q + 1.0, q_dot)
+    held = planner.step(t + 0.01, q, q_dot)
     assert held.state is State.FAULT and np.allclose(held.q_dot_ref, 0) and np.all(np.isfinite(held.u))
+    np.testing.assert_allclose(held.q_ref, q)                  # it stops where the robot is
+    assert np.all(held.u >= law.model.u_min) and np.all(held.u <= law.model.u_max)
 
 
 def test_replans_spread_out_in_time_go_on_moving(law):

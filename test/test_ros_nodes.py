@@ -361,7 +361,8 @@ def test_killing_the_plant_faults_and_restarting_it_resumes_the_goal(robot, stac
     print(f"\nfault {1e3 * latency:.0f} ms after SIGKILL of the plant; resumed with the new plant: end-effector "
           f"error {error0:.3f} m -> {error1:.3f} m in {time.monotonic() - resumed:.1f} s"
           f"{' (reached)' if reached else ''}; last status {robot.last_values().get('state')}")
-    assert error1 < 0.5 * error0, "the resumed goal does not bring the robot to it"
+    planner_log = "".join(line for line in stack.nodes["planner"].lines if "obstacles:" not in line)[-3000:]
+    assert error1 < 0.5 * error0, f"the resumed goal does not bring the robot to it; planner log:\n{planner_log}"
 
 
 def test_planner_and_plant_show_up_on_diagnostics(robot):

@@ -10,7 +10,7 @@ from mobmanip_planner.core.planning.settings import RouteSettings, StopCriterion
 DOCUMENTED = {
     StopCriterion: dict(position_tolerance_m=1e-3, speed_tolerance=1e-2, tracking_tolerance_m=5e-3, dwell_s=0.3),
     TrackingGains: dict(kp=400.0, kd=40.0, replan_end_effector_m=0.05, replan_base_m=0.05, replan_heading_rad=0.1,
-                        max_replans=3, replan_window_s=2.0),
+                        max_replans=10, replan_window_s=2.0),
     RouteSettings: dict(enabled=True, footprint_margin_m=0.10, arm_clearance_m=0.10, planning_checks=5000,
                         planning_time_s=2.0, max_routes=3, stall_window_s=2.0, stall_progress_m=0.02,
                         kick_accel=0.5, kick_duration_s=0.5, max_path_speed_m_s=1.1, path_accel_m_s2=0.8,

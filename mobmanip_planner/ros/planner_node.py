@@ -130,6 +130,7 @@ class PlannerNode(Node):
         self._last_status_key = None
         self._last_tick = None
         self._stats = LoopStats()
+        self._events_logged = 0                     # planner events already in the log
 
         self._obstacles, self._zone, self._obstacle_update = (), self.scenario.safety_zone, None
         initial = None
@@ -272,10 +273,19 @@ class PlannerNode(Node):
             self._take_goals()
             command = self._control_step(late)
             self._publish(command, start)
+            self._log_events()
         except Exception as exc:  # noqa: BLE001 - a failing step must not stop the loop
             if self.context.ok() and not self._loop._stop.is_set():
                 self._fallback(f"control step failed: {exc!r}", start)
         self._stats.step(time.monotonic() - start)
+
+    def _log_events(self) -> None:
+        """The planner's decisions (direct motion, route, re-plan, kick) as they happen, in the log."""
+        events = self.planner.events
+        while self._events_logged < len(events):
+            t, text = events[self._events_logged]
+            self._events_logged += 1
+            self.get_logger().info(f"planner at {t:.2f} s: {text}")
 
     def _apply_obstacles(self) -> None:
         update = self._intake.latest if self._intake is not None else None
@@ -428,6 +438,7 @@ class PlannerNode(Node):
             "measurement_age_s": f"{age:.3f}" if math.isfinite(age) else "inf",
             "measurement_error": self._meas_error if time.monotonic() - self._meas_error_time < ERROR_SHOWN_S else "",
             "measurements_ignored": str(self._meas_ignored),
+            "replans": str(self.planner.divergences),
             "measurement_timeout_s": f"{self._timeout():.3f}",
             "controls_clipped": "true" if self._stats.clipped else "false",
             **self._stats.values(),

@@ -32,7 +32,7 @@ class TrackingGains:
     replan_end_effector_m: float = 0.05    # |f(q_measured) - f(q_planned)|
     replan_base_m: float = 0.05            # platform position error
     replan_heading_rad: float = 0.1        # platform heading error
-    max_replans: int = 3                   # re-plans from the measured state within ``replan_window_s`` ...
+    max_replans: int = 10                  # re-plans from the measured state within ``replan_window_s`` ...
     replan_window_s: float = 2.0           # ... beyond which the robot does not follow: ``fault``
 
 
