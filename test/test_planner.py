@@ -67,17 +67,49 @@ def test_fault_holds_and_resume_goes_on_with_the_goal_from_the_measured_state(la
     planner.fault("measurements are stale")
     command = planner.step(0.5, q, q_dot)
     assert command.state is State.FAULT and np.allclose(command.q_dot_ref, 0)
-    assert planner.resume(0.6, q, np.zeros(8)) is State.MOVING
+    assert planner.resume(0.6, q) is State.MOVING
     np.testing.assert_allclose(planner.reference[0], q)
     command, q, _ = follow(planner, q, 2000, t0=0.6)
     assert command.state is State.REACHED
+
+
+def test_a_goal_resumed_on_a_moving_robot_is_planned_from_rest_and_reached(law):
+    """Live, a new plant was kicked by the fault hold before measurements resumed: the plan
+    resumed from the measured velocity (the arm's last joint at 0.57 rad/s) spun the arm and
+    diverged (the platform ran 1.9 m past a goal 0.3 m away). The plan starts at rest whatever the
+    measured velocity; the feedback brakes the robot onto it, and the goal is reached."""
+    from mobmanip_planner.core.assemble import build_plant, build_planner
+
+    scene = load_scenario()
+    case = scene.case("sim2")
+    planner, plant = build_planner(scene, case, law), build_plant(case, law)
+    planner.set_obstacles(scene.obstacles, obstacle_set(scene.obstacles, 0.5, 0.005, 3000.0), 0.5)
+    q0 = np.array(scene.start_q)
+    q_dot0 = np.array([0.0, 0.002, 0.0, 0.033, 0.033, 0.0, 0.027, 0.567])      # measured live at the resume
+    plant.reset(q0, plant.dynamics.eta_from_q_dot(q0, q_dot0))
+    goal = law.kinematics(q0)[0] + [0.0, 0.3, 0.05]
+    planner.reset(q0)
+    planner.set_goal(goal, 0.0)
+    planner.fault("/joint_states stale")
+    q, q_dot = plant.measure()
+    assert planner.resume(0.0, q) is State.MOVING
+    errors = []
+    for i in range(3000):
+        command = planner.step(i * planner.period_s, q, q_dot)
+        plant.step(command.u, planner.period_s)
+        q, q_dot = plant.measure()
+        errors.append(float(np.linalg.norm(law.kinematics(q)[0] - goal)))
+        if command.state is not State.MOVING:
+            break
+    assert command.state is State.REACHED, command.reason
+    assert max(errors) < 0.35 and errors[-1] < 0.005, f"worst error {max(errors):.3f} m, final {errors[-1]:.4f} m"
 
 
 def test_resume_without_an_active_goal_is_idle(law):
     planner = planner_of(law)
     planner.reset(Q0)
     planner.fault("no measurement")
-    assert planner.resume(0.0, Q0, np.zeros(8)) is State.IDLE
+    assert planner.resume(0.0, Q0) is State.IDLE
 
 
 def test_a_blocked_straight_way_is_planned_around_before_moving(law):

@@ -319,7 +319,7 @@ class PlannerNode(Node):
         else:
             m = self._meas
             if m is not None and not self._hold_reason:
-                planner.reset(m.q, m.q_dot)            # plan from where the robot is
+                planner.reset(m.q)                     # plan from where the robot is
             state = planner.set_goal(goal, self._now_s())
             if state == State.MOVING and self._hold_reason:
                 planner.fault(self._hold_reason + "; the goal resumes with good measurements")
@@ -387,7 +387,7 @@ class PlannerNode(Node):
         if self._hold_reason:
             self.get_logger().info(f"measurements good again after: {self._hold_reason}; resuming")
             self._hold_reason = ""
-            planner.resume(t, m.q, m.q_dot)
+            planner.resume(t, m.q)
             self._last_status_key = None
         return planner.step(t, m.q, m.q_dot)
 

@@ -102,10 +102,13 @@ class Planner:
         return self._obstacles
 
     # --- inputs ---------------------------------------------------------------------------
-    def reset(self, q, q_dot=None) -> None:
-        """Plan from (q, q_dot) (e.g. the first or the latest measurement)."""
+    def reset(self, q) -> None:
+        """Plan from configuration ``q`` (e.g. the latest measurement), at rest: the law's
+        initial conditions (17) have E_dot = 0, and from a measured velocity its solution can
+        leave the index's maximum (seen live: a plan resumed at 0.57 rad/s of the last joint spun
+        the arm and diverged). A robot still moving is braked by the feedback onto the plan."""
         self._q_ref = np.array(q, dtype=float)
-        self._q_dot_ref = np.zeros(self.model.n) if q_dot is None else np.array(q_dot, dtype=float)
+        self._q_dot_ref = np.zeros(self.model.n)
         self.controller.reset()
 
     def set_obstacles(self, obstacles, obstacle_set=None, safety_zone_m: float | None = None) -> None:
@@ -159,9 +162,9 @@ class Planner:
         """Plans restarted from the measured state (honest tracking), over all motions."""
         return self.monitor.divergences
 
-    def resume(self, t_s: float, q, q_dot) -> State:
-        """After a fault: plan the active goal again from the measured state, or go idle."""
-        self.reset(q, q_dot)
+    def resume(self, t_s: float, q) -> State:
+        """After a fault: plan the active goal again from the measured configuration, or go idle."""
+        self.reset(q)
         goal, self._resume_goal = getattr(self, "_resume_goal", None), None
         if goal is None:
             self._state, self._reason, self._goal = State.IDLE, "", None
@@ -244,7 +247,7 @@ class Planner:
             self.fault("measured state is not a finite vector of the model's size")
             return self._hold_command(t_s, None, None)
         if self._q_ref is None:
-            self.reset(q_meas, q_dot_meas)
+            self.reset(q_meas)
         if self._state != State.MOVING:
             return self._hold_command(t_s, q_meas, q_dot_meas)
         self._take_route(t_s)
@@ -314,7 +317,7 @@ class Planner:
         if verdict.action == "fault":
             self.fault(verdict.text, brake=True)
             return
-        self.reset(q_meas, q_dot_meas)
+        self.reset(q_meas)
         if self._path is None and not self._route_pending:
             self._follow_direct()
 
