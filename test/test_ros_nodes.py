@@ -349,12 +349,13 @@ def test_killing_the_plant_faults_and_restarting_it_resumes_the_goal(robot, stac
     values = robot.wait_status("fault", 2.0, after=n)
     assert values and "stale" in values["reason"] and goal_is(goal)(values), f"no stale fault: {robot.last_values()}"
     latency = next(t for t, m in robot.status[n:] if m.message == "fault") - killed
-    n = len(robot.status)
+    n, k = len(robot.status), len(robot.joint_states)       # from here on: the new plant's messages only
     stack.start("plant", "plant_node", "plant up", domain_id=DOMAIN_ID, params={"scenario": PAPER})
     values = robot.wait_status("moving", 20.0, after=n, where=goal_is(goal))
     assert values, f"the goal did not resume: {robot.last_values()}"
     resumed = time.monotonic()
-    error0 = np.linalg.norm(law.kinematics(np.array(robot.joint_states[-1][1].position))[0] - goal)
+    assert robot.wait(lambda: len(robot.joint_states) > k, 5.0), "no joint_states from the new plant"
+    error0 = np.linalg.norm(law.kinematics(np.array(robot.joint_states[k][1].position))[0] - goal)
     reached = robot.wait_status("reached", 20.0, after=n, where=goal_is(goal))
     q = np.array(robot.joint_states[-1][1].position)
     error1 = np.linalg.norm(law.kinematics(q)[0] - goal)
