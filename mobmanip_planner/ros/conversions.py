@@ -239,3 +239,13 @@ def type_name(msg_class) -> str:
     module = msg_class.__module__.split(".")
     return f"{module[0]}/{module[1]}/{msg_class.__name__}"
 
+
+
+def finite_controls(u, last_u, size: int) -> tuple[np.ndarray, bool]:
+    """``u`` with every non-finite value (or all of it, if it has the wrong size) replaced by the
+    last published controls (zero before any); and whether anything was replaced."""
+    u = np.asarray(u, dtype=float).reshape(-1)
+    if u.shape == (size,) and np.all(np.isfinite(u)):
+        return u, False
+    fallback = np.asarray(last_u, dtype=float) if last_u is not None else np.zeros(size)
+    return (np.where(np.isfinite(u), u, fallback) if u.shape == (size,) else fallback.copy()), True

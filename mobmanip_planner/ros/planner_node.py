@@ -20,8 +20,6 @@ Every published control is finite and inside [u_min, u_max].
 """
 from __future__ import annotations
 
-import copy
-import dataclasses
 import gc
 import math
 import sys
@@ -48,12 +46,12 @@ from ..visual.robot_markers import robot_markers
 from . import qos
 from .control_loop import (EXECUTOR_PRIORITY, ControlLoop, LoopStats, ordinary_process, realtime_python_threads,
                            realtime_thread, signals_ignored)
-from .conversions import (InputError, all_finite, float64_array_msg,
+from .conversions import (InputError, all_finite, finite_controls, float64_array_msg,
                           goal_from_point_stamped, joint_state_msg, marker_array_msg,
                           measurement_from_joint_state, status_msg)
 from .measurement import Measurement, Plausibility, base_from_odometry
 from .obstacle_intake import ObstacleIntake
-from .planner_params import StatusFields, declare_planner_parameters, warm_up
+from .planner_params import StatusFields, declare_planner_parameters, goal_ack, warm_up
 from .runtime import guarded_setup, run_node
 
 STATUS_NAME = "mobmanip_planner"
@@ -318,8 +316,11 @@ class PlannerNode(Node):
             state = State.MOVING                       # a repeating publisher: the plan goes on
         else:
             m = self._meas
-            if m is not None and not self._hold_reason:
-                planner.reset(m.q)                     # plan from where the robot is
+            if m is not None and not self._hold_reason and planner.state != State.MOVING:
+                planner.reset(m.q)                     # plan from where the robot is, at rest
+            # while moving, the plan goes on from its own state (within the tracking tolerances of
+            # the measured one): a restart at rest would brake the robot on the feedback (control
+            # jumps of 50-97 % of the ranges were measured offline for a pre-emption at 0.6 m/s)
             state = planner.set_goal(goal, self._now_s())
             if state == State.MOVING and self._hold_reason:
                 planner.fault(self._hold_reason + "; the goal resumes with good measurements")
@@ -329,19 +330,8 @@ class PlannerNode(Node):
             self.get_logger().warn(f"goal {np.round(goal, 4).tolist()} rejected: {planner.reason}")
         else:
             self.get_logger().info(f"goal {np.round(goal, 4).tolist()} in '{self.world_frame}': moving")
-        self._publish_status(self._goal_ack(state), time.monotonic())
-
-    def _goal_ack(self, state):
-        """The status of a goal as it is taken: the last command with the goal's state and reason."""
-        base = self._last_command
         reason = self.planner.reason if state == State.REJECTED else ""
-        if base is None:
-            return StatusFields(state=state, reason=reason)
-        if dataclasses.is_dataclass(base):
-            return dataclasses.replace(base, state=state, reason=reason)
-        ack = copy.copy(base)
-        ack.state, ack.reason = state, reason
-        return ack
+        self._publish_status(goal_ack(self._last_command, state, reason), time.monotonic())
 
     def _measurement_problem(self, now: float, late: float) -> str:
         """Why the latest measurement cannot be used now ('' when it can)."""
@@ -394,10 +384,8 @@ class PlannerNode(Node):
     # --- outputs (control thread) ------------------------------------------------------------
     def _safe_controls(self, u) -> tuple[np.ndarray, bool]:
         """u as published: finite (else the last published u, else zero) and clipped to the limits."""
-        u = np.asarray(u, dtype=float).reshape(-1)
-        if u.shape != (self._nu,) or not np.all(np.isfinite(u)):
-            fallback = self._last_u if self._last_u is not None else np.zeros(self._nu)
-            u = np.where(np.isfinite(u), u, fallback) if u.shape == (self._nu,) else fallback.copy()
+        u, repaired = finite_controls(u, self._last_u, self._nu)
+        if repaired:
             reason = "the planner produced non-finite controls; the last finite command is held"
             self.planner.fault(reason)
             self.get_logger().error(reason, throttle_duration_sec=1.0)

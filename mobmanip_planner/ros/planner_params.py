@@ -2,6 +2,7 @@
 status fields before a first command, and the warm-up of the compiled law's first calls."""
 from __future__ import annotations
 
+import copy
 import dataclasses
 from types import SimpleNamespace
 
@@ -73,6 +74,18 @@ class StatusFields:
     min_clearance: float = float("nan")
     constraint_residual: float = float("nan")
     gains: tuple = (float("nan"), float("nan"))
+
+
+def goal_ack(last_command, state, reason: str):
+    """The status of a goal as it is taken: the last command (or, before one, ``StatusFields``)
+    with the goal's state and reason."""
+    if last_command is None:
+        return StatusFields(state=state, reason=reason)
+    if dataclasses.is_dataclass(last_command):
+        return dataclasses.replace(last_command, state=state, reason=reason)
+    ack = copy.copy(last_command)
+    ack.state, ack.reason = state, reason
+    return ack
 
 
 def warm_up(scenario, case, law) -> None:

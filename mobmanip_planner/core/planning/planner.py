@@ -102,13 +102,13 @@ class Planner:
         return self._obstacles
 
     # --- inputs ---------------------------------------------------------------------------
-    def reset(self, q) -> None:
-        """Plan from configuration ``q`` (e.g. the latest measurement), at rest: the law's
-        initial conditions (17) have E_dot = 0, and from a measured velocity its solution can
-        leave the index's maximum (seen live: a plan resumed at 0.57 rad/s of the last joint spun
-        the arm and diverged). A robot still moving is braked by the feedback onto the plan."""
+    def reset(self, q, q_dot=None) -> None:
+        """Plan from (q, q_dot) (e.g. the latest measurement), at rest unless ``q_dot`` is given:
+        the law's initial conditions (17) have E_dot = 0, and from an arbitrary measured velocity
+        its solution can leave the index's maximum (seen live: a plan resumed at 0.57 rad/s of
+        the last joint spun the arm and diverged)."""
         self._q_ref = np.array(q, dtype=float)
-        self._q_dot_ref = np.zeros(self.model.n)
+        self._q_dot_ref = np.zeros(self.model.n) if q_dot is None else np.array(q_dot, dtype=float)
         self.controller.reset()
 
     def set_obstacles(self, obstacles, obstacle_set=None, safety_zone_m: float | None = None) -> None:
@@ -163,7 +163,8 @@ class Planner:
         return self.monitor.divergences
 
     def resume(self, t_s: float, q) -> State:
-        """After a fault: plan the active goal again from the measured configuration, or go idle."""
+        """After a fault: plan the active goal again from the measured configuration at rest (the
+        robot may have been kicked meanwhile; the feedback brakes it onto the plan), or go idle."""
         self.reset(q)
         goal, self._resume_goal = getattr(self, "_resume_goal", None), None
         if goal is None:
@@ -317,7 +318,7 @@ class Planner:
         if verdict.action == "fault":
             self.fault(verdict.text, brake=True)
             return
-        self.reset(q_meas)
+        self.reset(q_meas, q_dot_meas)            # the robot was following: its velocity is the plan's
         if self._path is None and not self._route_pending:
             self._follow_direct()
 
