@@ -189,6 +189,33 @@ def test_replans_spread_out_in_time_go_on_moving(law):
     assert planner.divergences == 5
 
 
+def test_a_robot_settled_off_the_goal_is_planned_from_where_it_is_and_reached(law):
+    """The plan reaches the goal but the measured platform sits 1.5 cm aside (a drift the wheel
+    feedback cannot remove): after the dwell the plan restarts from the measured state and the
+    goal is reached as measured (before: `moving` until the time limit)."""
+    planner = planner_of(law, time_limit_s=60.0)
+    planner.reset(Q0)
+    planner.set_goal((1.5, 1.0, 0.8), 0.0)
+    command, q, q_dot = follow(planner, Q0, 6000)
+    assert command.state is State.REACHED               # perfect tracking first
+    planner.reset(Q0)
+    planner.set_goal((1.5, 1.0, 0.8), 0.0)
+    offset, drifted = np.zeros(8), False
+    for i in range(6000):
+        t = i * planner.period_s
+        q, q_dot = planner.reference
+        events = len(planner.events)
+        command = planner.step(t, q + offset, q_dot)     # the robot: the plan, and the drift
+        if len(planner.events) > events and "measured end-effector" in planner.events[-1][1]:
+            offset[:] = 0.0                              # the plan now starts where the robot is
+        if command.planned_error_norm < 1e-3 and not drifted:
+            offset[0], drifted = 0.015, True             # the platform drifted aside once at the goal
+        if command.state is not State.MOVING:
+            break
+    assert command.state is State.REACHED, (command.state, command.reason, command.error_norm)
+    assert any("measured end-effector" in e and "planning from the measured state" in e for _, e in planner.events)
+
+
 def test_time_limit_ends_stuck_quoting_the_measured_error(law):
     planner = planner_of(law, time_limit_s=0.2, stop=StopCriterion())
     planner.reset(Q0)

@@ -188,7 +188,7 @@ class Planner:
         self._kicked = False
         self._kick, self._kick_until = np.zeros(self.model.n), -np.inf
         self._stall_best, self._stall_t, self._stall_on_route = np.inf, t_s, False
-        self._inside_since = None
+        self._inside_since = self._off_since = None
         self._measured_error = None
         self.monitor.clear()
 
@@ -277,7 +277,7 @@ class Planner:
         self._q_ref, self._q_dot_ref = motion.q_next, motion.q_dot_next
         if self._path is not None:
             self._update_speed_cap(u_planned, control_map)
-        self._update_state(t_s, command)
+        self._update_state(t_s, command, q_meas)
         command.state, command.reason = self._state, self._reason
         return command
 
@@ -342,7 +342,7 @@ class Planner:
         self._state, self._reason = State.STUCK, reason
         self._cancel_route()
 
-    def _update_state(self, t_s: float, command: Command) -> None:
+    def _update_state(self, t_s: float, command: Command, q_meas) -> None:
         stop = self.stop
         # the measured error through a first-order filter of time constant dwell/3: noise of a
         # few millimetres must not restart the dwell at every sample
@@ -353,11 +353,23 @@ class Planner:
                   and np.linalg.norm(command.q_dot_ref) <= stop.speed_tolerance
                   and self._measured_error <= stop.tracking_tolerance_m)
         self._inside_since = (self._inside_since if self._inside_since is not None else t_s) if inside else None
+        # the plan is there, the robot is not: a small offset the feedback cannot remove (the
+        # platform's pose is not fed back, only its wheels) is planned away from where it is
+        settled_off = (command.planned_error_norm <= stop.position_tolerance_m
+                       and np.linalg.norm(command.q_dot_ref) <= stop.speed_tolerance
+                       and self._measured_error > stop.tracking_tolerance_m)
+        self._off_since = (self._off_since if self._off_since is not None else t_s) if settled_off else None
         if not (np.all(np.isfinite(self._q_ref)) and np.all(np.isfinite(self._q_dot_ref))):
             self._q_ref, self._q_dot_ref = command.q_ref, np.zeros(self.model.n)
             self.fault("planned state became non-finite", brake=True)
         elif inside and t_s - self._inside_since >= stop.dwell_s:
             self._state, self._reason = State.REACHED, ""
+        elif settled_off and t_s - self._off_since >= stop.dwell_s:
+            self.events.append((t_s, f"the plan is at the goal, the measured end-effector {1e3 * command.error_norm:.1f} "
+                                     "mm from it: planning from the measured state"))
+            self.reset(q_meas)
+            self._path, self._off_since = None, None
+            self._follow_direct()
         elif t_s - self._start_t >= self.time_limit_s:
             self._stuck(f"time limit of {self.time_limit_s:g} s reached, measured end-effector error "
                         f"{command.error_norm:.3f} m")
