@@ -191,7 +191,7 @@ def test_replans_spread_out_in_time_go_on_moving(law):
 
 def test_a_robot_settled_off_the_goal_is_planned_from_where_it_is_and_reached(law):
     """The plan reaches the goal but the measured platform sits 1.5 cm aside (a drift the wheel
-    feedback cannot remove): after the dwell the plan restarts from the measured state and the
+    feedback cannot remove): after a stall window the plan restarts from the measured state and the
     goal is reached as measured (before: `moving` until the time limit)."""
     planner = planner_of(law, time_limit_s=60.0)
     planner.reset(Q0)

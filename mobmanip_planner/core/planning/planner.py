@@ -353,8 +353,8 @@ class Planner:
                   and np.linalg.norm(command.q_dot_ref) <= stop.speed_tolerance
                   and self._measured_error <= stop.tracking_tolerance_m)
         self._inside_since = (self._inside_since if self._inside_since is not None else t_s) if inside else None
-        # the plan is there, the robot is not: a small offset the feedback cannot remove (the
-        # platform's pose is not fed back, only its wheels) is planned away from where it is
+        # the plan is there, the robot is not, for a stall window: an offset the feedback cannot
+        # remove (the platform's pose is not fed back, only its wheels) is planned away from there
         settled_off = (command.planned_error_norm <= stop.position_tolerance_m
                        and np.linalg.norm(command.q_dot_ref) <= stop.speed_tolerance
                        and self._measured_error > stop.tracking_tolerance_m)
@@ -364,7 +364,7 @@ class Planner:
             self.fault("planned state became non-finite", brake=True)
         elif inside and t_s - self._inside_since >= stop.dwell_s:
             self._state, self._reason = State.REACHED, ""
-        elif settled_off and t_s - self._off_since >= stop.dwell_s:
+        elif settled_off and t_s - self._off_since >= self.route_settings.stall_window_s:
             self.events.append((t_s, f"the plan is at the goal, the measured end-effector {1e3 * command.error_norm:.1f} "
                                      "mm from it: planning from the measured state"))
             self.reset(q_meas)
