@@ -17,6 +17,7 @@ reason) and resumes after ``resume_after_s`` of plausible measurements.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -103,3 +104,29 @@ class Plausibility:
 
 def _wheel_mask(names) -> np.ndarray:
     return np.array(["wheel" in n for n in names])
+
+
+class OdometryHistory:
+    """The latest odometry, to pair each ``joint_states`` with the base pose measured at the same
+    instant, by header stamp (as message_filters' ApproximateTime does): a base pose from one
+    instant and joints from another make a state no robot was in (live, joints relayed late
+    next to prompt odometry made the planner re-plan 18 times and never settle)."""
+
+    def __init__(self, depth: int = 50, max_gap_s: float = 0.05):
+        self._items: deque = deque(maxlen=depth)
+        self.max_gap_s = float(max_gap_s)
+
+    def add(self, stamp: float | None, pose: np.ndarray, rates: np.ndarray) -> None:
+        self._items.append((stamp, pose, rates))
+
+    def at(self, stamp: float | None):
+        """(pose, rates) measured nearest to ``stamp`` (within ``max_gap_s``), else the latest;
+        None before any odometry."""
+        if not self._items:
+            return None
+        if stamp is not None:
+            gap, pose, rates = min(((abs(s - stamp), p, r) for s, p, r in self._items if s is not None),
+                                   default=(math.inf, None, None), key=lambda item: item[0])
+            if gap <= self.max_gap_s:
+                return pose, rates
+        return self._items[-1][1], self._items[-1][2]

@@ -49,7 +49,7 @@ from .control_loop import (EXECUTOR_PRIORITY, ControlLoop, LoopStats, ordinary_p
 from .conversions import (InputError, all_finite, finite_controls, float64_array_msg,
                           goal_from_point_stamped, joint_state_msg, marker_array_msg,
                           measurement_from_joint_state, status_msg)
-from .measurement import Measurement, Plausibility, base_from_odometry
+from .measurement import Measurement, OdometryHistory, Plausibility, base_from_odometry
 from .obstacle_intake import ObstacleIntake
 from .planner_params import StatusFields, declare_planner_parameters, goal_ack, warm_up
 from .runtime import guarded_setup, run_node
@@ -109,6 +109,7 @@ class PlannerNode(Node):
         self._meas: Measurement | None = None      # latest plausible measurement
         self._joints = None                         # (q[3:] or q, q_dot ..., t) of the latest joint_states
         self._odom = None                           # (pose, rates, t) of the latest odom
+        self._odom_history = OdometryHistory()      # odom by stamp, paired with joint_states
         self._meas_error = ""                       # why the latest message was ignored
         self._meas_error_time = -math.inf           # when (the status shows it for ERROR_SHOWN_S)
         self._meas_ignored = 0                      # measurements ignored (malformed or implausible)
@@ -221,9 +222,8 @@ class PlannerNode(Node):
         stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec or None
         if not self.base_from_odom:
             self._accept(q, q_dot, now, stamp)
-        elif self._odom is not None:
-            pose, rates, _ = self._odom
-            self._accept(np.concatenate([pose, q]), np.concatenate([rates, q_dot]), now, stamp)
+        elif (base := self._odom_history.at(stamp)) is not None:
+            self._accept(np.concatenate([base[0], q]), np.concatenate([base[1], q_dot]), now, stamp)
 
     def _on_odom(self, msg: Odometry) -> None:
         try:
@@ -236,6 +236,7 @@ class PlannerNode(Node):
             previous = self._odom[0][2]
             pose[2] = previous + math.remainder(pose[2] - previous, math.tau)
         self._odom = (pose, rates, time.monotonic())
+        self._odom_history.add(msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec or None, pose, rates)
 
     def _accept(self, q: np.ndarray, q_dot: np.ndarray, now: float, stamp: float | None) -> None:
         m = Measurement(q, q_dot, now, stamp)
