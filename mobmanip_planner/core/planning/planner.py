@@ -152,8 +152,7 @@ class Planner:
         (``tracking.brake_controls``); the goal is kept so that :meth:`resume` can go on with it."""
         if self._state != State.FAULT:
             self._resume_goal = self._goal if self._state == State.MOVING else None
-            self._braking = brake
-        self._braking = self._braking and brake
+        self._braking = brake and (self._braking or self._state != State.FAULT)   # untrusted once: no brake
         self._state, self._reason = State.FAULT, reason
         self._cancel_route()
 
@@ -368,7 +367,7 @@ class Planner:
             self.events.append((t_s, f"the plan is at the goal, the measured end-effector {1e3 * command.error_norm:.1f} "
                                      "mm from it: planning from the measured state"))
             self.reset(q_meas)
-            self._path, self._off_since = None, None
+            self._off_since = None
             self._follow_direct()
         elif t_s - self._start_t >= self.time_limit_s:
             self._stuck(f"time limit of {self.time_limit_s:g} s reached, measured end-effector error "
