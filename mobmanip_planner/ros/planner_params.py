@@ -12,6 +12,24 @@ from ..core.assemble import build_planner
 from .params import declare_bool, declare_int, declare_number, declare_string
 
 
+#: the planner's number parameters: (name, default, low, high, unit, description)
+NUMBER_PARAMETERS = (
+    ("control_rate_hz", 100.0, 1.0, 1000.0, "Hz", "rate of the control loop (planner step, command)"),
+    ("state_timeout_s", 0.25, 0.001, 10.0, "s", "age of the latest valid measurement beyond which the planner "
+     "faults and holds (at least 5 periods of the measured stream)"),
+    ("resume_after_s", 0.3, 0.0, 10.0, "s", "good measurements needed for this long after an implausible one "
+     "before the planner resumes"),
+    ("status_rate_hz", 10.0, 0.1, 100.0, "Hz", "rate of planner/status and diagnostics (also on every change)"),
+    ("markers_rate_hz", 10.0, 0.0, 100.0, "Hz", "rate of planner/robot_markers; 0 disables them"),
+    ("limit_margin", 0.1, 0.0, 10.0, "m or rad", "a measured position beyond a joint limit by more than this is "
+     "implausible"),
+    ("max_speed", 200.0, 0.1, 1e4, "m/s or rad/s", "a measured speed above this is implausible"),
+    ("obstacle_range_m", 6.0, 0.1, 1e4, "m", "obstacles farther than this from the way from the platform to the "
+     "goal are culled"),
+    ("obstacle_max_z_m", 3.0, 0.0, 1e4, "m", "obstacles (with their zone) wholly above this height are culled"),
+)
+
+
 def declare_planner_parameters(node) -> SimpleNamespace:
     """Declare every parameter of ``mobmanip-planner`` on ``node``; their values by name."""
     p = SimpleNamespace()
@@ -20,21 +38,10 @@ def declare_planner_parameters(node) -> SimpleNamespace:
     p.case_name = declare_string(node, "case", "sim2", "case of the scenario (gains and switches)")
     p.robot = declare_string(node, "robot", "", "robot: paper, tiago or a robot file; empty: the scenario's "
                              "(top-level key robot, default paper)")
-    p.control_rate_hz = declare_number(
-        node, "control_rate_hz", 100.0, "rate of the control loop (planner step, command)", 1.0, 1000.0, "Hz")
     p.world_frame = declare_string(
         node, "world_frame", "world", "frame id that goals and obstacle markers must be expressed in")
-    p.state_timeout_s = declare_number(
-        node, "state_timeout_s", 0.25, "age of the latest valid measurement beyond which the planner faults "
-        "and holds (at least 5 periods of the measured stream)", 0.001, 10.0, "s")
-    p.resume_after_s = declare_number(
-        node, "resume_after_s", 0.3, "good measurements needed for this long after an implausible one "
-        "before the planner resumes", 0.0, 10.0, "s")
-    p.status_rate_hz = declare_number(
-        node, "status_rate_hz", 10.0, "rate of planner/status and diagnostics (also on every change)",
-        0.1, 100.0, "Hz")
-    p.markers_rate_hz = declare_number(
-        node, "markers_rate_hz", 10.0, "rate of planner/robot_markers; 0 disables them", 0.0, 100.0, "Hz")
+    for name, default, low, high, unit, description in NUMBER_PARAMETERS:
+        setattr(p, name, declare_number(node, name, default, description, low, high, unit))
     p.use_scenario_obstacles = declare_bool(
         node, "use_scenario_obstacles", True,
         "start with the scenario's obstacles (then updated by obstacles); false: no obstacles until "
@@ -42,17 +49,6 @@ def declare_planner_parameters(node) -> SimpleNamespace:
     p.base_from_odom = declare_bool(
         node, "base_from_odom", False, "take base_x, base_y, base_theta and their rates from nav_msgs/Odometry "
         "on odom (joint_states then needs only the wheel and arm joints)")
-    p.limit_margin = declare_number(
-        node, "limit_margin", 0.1, "a measured position beyond a joint limit by more than this is implausible",
-        0.0, 10.0, "m or rad")
-    p.max_speed = declare_number(
-        node, "max_speed", 200.0, "a measured speed above this is implausible", 0.1, 1e4, "m/s or rad/s")
-    p.obstacle_range_m = declare_number(
-        node, "obstacle_range_m", 6.0, "obstacles farther than this from the way from the platform to the "
-        "goal are culled", 0.1, 1e4, "m")
-    p.obstacle_max_z_m = declare_number(
-        node, "obstacle_max_z_m", 3.0, "obstacles (with their zone) wholly above this height are culled",
-        0.0, 1e4, "m")
     p.max_obstacles = declare_int(
         node, "max_obstacles", 48, "obstacles kept after culling, nearest first", 0, 1000)
     p.realtime_priority = declare_int(
