@@ -4,12 +4,12 @@ VENV   := .venv
 VPY    := $(VENV)/bin/python
 STAMP  := $(VENV)/.mobmanip-installed
 
-.PHONY: venv demo test bench clean
+.PHONY: venv demo test lint bench clean
 
 venv: $(STAMP)
 
 # The stamp is newer than everything it was built from, so a second `make venv` does nothing.
-$(STAMP): requirements.txt requirements-nodeps.txt setup.py setup.cfg package.xml
+$(STAMP): requirements.txt requirements-nodeps.txt setup.py setup.cfg package.xml ruff.toml
 	test -x $(VPY) || $(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install -r requirements.txt
 	$(VPY) -m pip install --no-deps -r requirements-nodeps.txt
@@ -22,8 +22,12 @@ demo: venv
 	$(VENV)/bin/mobmanip-plot out/demo/sim2.mcap --out out/demo
 	@echo "demo output (recording, summary, figures): out/demo/"
 
-test: venv
+test: venv lint
 	$(VPY) -m pytest -q test
+
+lint: venv
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
 
 bench: venv
 	$(VPY) -m mobmanip_planner.bench

@@ -11,9 +11,7 @@ here = os.path.dirname(os.path.abspath(__file__))
 
 def files(pattern):
     """Files (not folders) matching ``pattern``, relative to this folder, sorted."""
-    return sorted(
-        os.path.relpath(p, here) for p in glob(os.path.join(here, pattern)) if os.path.isfile(p)
-    )
+    return sorted(os.path.relpath(p, here) for p in glob(os.path.join(here, pattern)) if os.path.isfile(p))
 
 
 setup(

@@ -10,6 +10,7 @@ imports this file. ``goal:=true`` makes the scenario node publish the scenario's
 ``record:=PATH.mcap`` starts ``mobmanip-record --output PATH.mcap``. All nodes share the
 namespace, so ``namespace:=robot1`` puts a second robot beside the first.
 """
+
 import os
 
 from ament_index_python.packages import get_package_share_directory
@@ -31,26 +32,64 @@ def generate_launch_description():
     params_file = LaunchConfiguration("params_file")
     record = LaunchConfiguration("record")
     overrides = {"scenario": scenario, "case": case}
-    nodes = GroupAction([
-        PushRosNamespace(namespace),
-        Node(package=PACKAGE, executable="mobmanip-plant", name="mobmanip_plant", output="screen",
-             parameters=[params_file, overrides]),
-        Node(package=PACKAGE, executable="mobmanip-planner", name="mobmanip_planner", output="screen",
-             parameters=[params_file, overrides]),
-        Node(package=PACKAGE, executable="mobmanip-scenario", name="mobmanip_scenario", output="screen",
-             parameters=[{"scenario": scenario}], arguments=["--goal"],
-             condition=IfCondition(LaunchConfiguration("goal"))),
-        Node(package=PACKAGE, executable="mobmanip-scenario", name="mobmanip_scenario", output="screen",
-             parameters=[{"scenario": scenario}], condition=UnlessCondition(LaunchConfiguration("goal"))),
-        Node(package=PACKAGE, executable="mobmanip-record", name="mobmanip_record", output="screen",
-             arguments=["--output", record], condition=IfCondition(PythonExpression(["'", record, "' != ''"]))),
-    ])
-    return LaunchDescription([
-        DeclareLaunchArgument("namespace", default_value="", description="namespace of every node and topic"),
-        DeclareLaunchArgument("scenario", default_value="", description="scenario YAML; empty: the paper's"),
-        DeclareLaunchArgument("case", default_value="sim2", description="case of the scenario"),
-        DeclareLaunchArgument("goal", default_value="false", description="publish the scenario's goal once"),
-        DeclareLaunchArgument("record", default_value="", description="record to this .mcap file"),
-        DeclareLaunchArgument("params_file", default_value=params_default, description="params YAML"),
-        nodes,
-    ])
+    nodes = GroupAction(
+        [
+            PushRosNamespace(namespace),
+            Node(
+                package=PACKAGE,
+                executable="mobmanip-plant",
+                name="mobmanip_plant",
+                output="screen",
+                parameters=[params_file, overrides],
+            ),
+            Node(
+                package=PACKAGE,
+                executable="mobmanip-planner",
+                name="mobmanip_planner",
+                output="screen",
+                parameters=[params_file, overrides],
+            ),
+            Node(
+                package=PACKAGE,
+                executable="mobmanip-scenario",
+                name="mobmanip_scenario",
+                output="screen",
+                parameters=[{"scenario": scenario}],
+                arguments=["--goal"],
+                condition=IfCondition(LaunchConfiguration("goal")),
+            ),
+            Node(
+                package=PACKAGE,
+                executable="mobmanip-scenario",
+                name="mobmanip_scenario",
+                output="screen",
+                parameters=[{"scenario": scenario}],
+                condition=UnlessCondition(LaunchConfiguration("goal")),
+            ),
+            Node(
+                package=PACKAGE,
+                executable="mobmanip-record",
+                name="mobmanip_record",
+                output="screen",
+                arguments=["--output", record],
+                condition=IfCondition(PythonExpression(["'", record, "' != ''"])),
+            ),
+        ]
+    )
+    return LaunchDescription(
+        [
+            DeclareLaunchArgument(
+                "namespace", default_value="", description="namespace of every node and topic"
+            ),
+            DeclareLaunchArgument(
+                "scenario", default_value="", description="scenario YAML; empty: the paper's"
+            ),
+            DeclareLaunchArgument("case", default_value="sim2", description="case of the scenario"),
+            DeclareLaunchArgument(
+                "goal", default_value="false", description="publish the scenario's goal once"
+            ),
+            DeclareLaunchArgument("record", default_value="", description="record to this .mcap file"),
+            DeclareLaunchArgument("params_file", default_value=params_default, description="params YAML"),
+            nodes,
+        ]
+    )

@@ -26,6 +26,7 @@ time-optimally under the same control limits u_min <= u <= u_max with u from (29
 (``Dynamics.controls``); ``*_T_over_topp`` is the run's task time over that optimum.
 ``--quick`` runs only the micro-benchmarks with fewer repetitions (used by the tests).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -33,7 +34,6 @@ import json
 import sys
 import time
 import traceback
-from pathlib import Path
 
 from . import bench_planning as planning
 from .core import assemble
@@ -99,7 +99,7 @@ def _law_inputs(law, q):
     n, m, k = model.n, model.m, model.k
     q = np.asarray(q, dtype=float)
     q_dot = np.zeros(n)
-    q_dot[3:5] = (1.0, 0.8)   # moving wheels (a nonholonomic-consistent q_dot is not needed here)
+    q_dot[3:5] = (1.0, 0.8)  # moving wheels (a nonholonomic-consistent q_dot is not needed here)
     goal = np.array([3.5, 2.0, 1.0])
     zeros_m = np.zeros(m)
     return (q, q_dot, goal, zeros_m, zeros_m, np.full(n - k, 2.2), np.full(n - k, 1.1), np.full(k, 1.0))
@@ -123,7 +123,9 @@ def bench_law_obstacles(quick: bool, out) -> None:
     law = assemble.paper_robot_law()
     scenario = load_scenario()
     case = scenario.case("sim2")
-    avoidance = Avoidance(law, obstacle_set(scenario.obstacles, scenario.safety_zone, scenario.delta, case.rho))
+    avoidance = Avoidance(
+        law, obstacle_set(scenario.obstacles, scenario.safety_zone, scenario.delta, case.rho)
+    )
     args = _law_inputs(law, OBSTACLE_STATE)
     q, q_dot = args[0], args[1]
     points, jac = law.points_and_jacobians(q)
@@ -137,16 +139,18 @@ def bench_law_obstacles(quick: bool, out) -> None:
     emit_stats("law_obstacles_us", samples, "us", out)
     emit("law_obstacles_n_obstacles", len(scenario.obstacles), "count", out)
     emit("law_obstacles_n_collision_points", law.n_collision_points, "count", out)
-    try:   # pairs (collision point, obstacle) inside a safety zone: proves the state is a loaded one
+    try:  # pairs (collision point, obstacle) inside a safety zone: proves the state is a loaded one
         emit("law_obstacles_active_pairs", int(result.n_active), "count", out)
     except Exception as exc:  # noqa: BLE001 - the attribute belongs to code under development
         emit_error("law_obstacles_active_pairs", "count", exc, out)
     emit("law_obstacles_kappa_sum", float(result.kappa_sum), "1", out)
     # breakdown of the Avoidance call (which also returns the min clearance of the points)
     reps = 500 if quick else 5000
-    for name, fn in (("law_obstacles_points_jacobians_us", lambda: law.points_and_jacobians(q)),
-                     ("law_obstacles_perturbation_21_us", lambda: avoidance.obstacles.perturbation(points, jac, q_dot)),
-                     ("law_obstacles_avoidance_call_us", lambda: avoidance(q, q_dot))):
+    for name, fn in (
+        ("law_obstacles_points_jacobians_us", lambda: law.points_and_jacobians(q)),
+        ("law_obstacles_perturbation_21_us", lambda: avoidance.obstacles.perturbation(points, jac, q_dot)),
+        ("law_obstacles_avoidance_call_us", lambda: avoidance(q, q_dot)),
+    ):
         emit_stats(name, time_calls(fn, reps=reps, warmup=50), "us", out)
 
 
@@ -159,7 +163,7 @@ def bench_plant(quick: bool, out) -> None:
     plant = assemble.build_plant(case, law)
     q0 = np.array(scenario.start_q)
     u = np.asarray(dynamics.controls(q0, np.zeros(law.model.n), np.zeros(law.model.n)), dtype=float)
-    u = u + np.array([1.0, 0.5, 0.0, 0.0, 0.0])   # hold the arm, roll the platform gently
+    u = u + np.array([1.0, 0.5, 0.0, 0.0, 0.0])  # hold the arm, roll the platform gently
     for duration, name in ((0.002, "plant_step_us"), (0.01, "plant_control_period_us")):
         plant.reset(q0)
         samples = time_calls(lambda: plant.step(u, duration), reps=1000 if quick else 5000, warmup=50)
@@ -183,7 +187,7 @@ def bench_control_step(quick: bool, out) -> None:
     t = 0.0
     clock = time.perf_counter
     for i in range(reps + warmup):
-        q, q_dot = (np.array(x) for x in planner.reference)   # perfect tracking
+        q, q_dot = (np.array(x) for x in planner.reference)  # perfect tracking
         t0 = clock()
         command = planner.step(t, q, q_dot)
         dt = clock() - t0
@@ -240,7 +244,9 @@ def clean_path(path: np.ndarray) -> np.ndarray:
     path = np.asarray(path, dtype=float)
     bad = ~np.all(np.isfinite(path), axis=1)
     if len(path) > 1:
-        bad[1:] |= np.max(np.abs(np.diff(np.where(np.isfinite(path), path, 0.0), axis=0)), axis=1) > MAX_STEP_JUMP
+        bad[1:] |= (
+            np.max(np.abs(np.diff(np.where(np.isfinite(path), path, 0.0), axis=0)), axis=1) > MAX_STEP_JUMP
+        )
     first_bad = np.flatnonzero(bad)
     return path[: first_bad[0]] if first_bad.size else path
 
@@ -259,7 +265,7 @@ def _path_waypoints(path: np.ndarray, count: int = 150) -> tuple[np.ndarray, np.
     arc = np.concatenate([[0.0], np.cumsum(steps)])
     if arc[-1] <= 0:
         raise ValueError("recorded path does not move")
-    keep = np.concatenate([[True], np.diff(arc) > 1e-12])   # strictly increasing arc length
+    keep = np.concatenate([[True], np.diff(arc) > 1e-12])  # strictly increasing arc length
     arc, path = arc[keep], path[keep]
     targets = np.linspace(0.0, arc[-1], count)
     waypoints = np.column_stack([np.interp(targets, arc, path[:, j]) for j in range(path.shape[1])])
@@ -272,7 +278,9 @@ TOPP_GRIDPOINTS = 2000
 TOPP_WAYPOINTS = 150
 
 
-def time_optimal(path: np.ndarray, gridpoints: int = TOPP_GRIDPOINTS, waypoints: int = TOPP_WAYPOINTS) -> dict:
+def time_optimal(
+    path: np.ndarray, gridpoints: int = TOPP_GRIDPOINTS, waypoints: int = TOPP_WAYPOINTS
+) -> dict:
     """TOPP-RA retiming of a recorded path under the control limits; returns figures."""
     import logging
 
@@ -298,13 +306,14 @@ def time_optimal(path: np.ndarray, gridpoints: int = TOPP_GRIDPOINTS, waypoints:
     F = np.vstack([np.eye(nu), -np.eye(nu)])
     g = np.concatenate([u_max, -u_min])
 
-    def inv_dyn(q, qd, qdd):   # (29): Coriolis quadratic in qd, gravity in inv_dyn(q, 0, 0)
+    def inv_dyn(q, qd, qdd):  # (29): Coriolis quadratic in qd, gravity in inv_dyn(q, 0, 0)
         return np.asarray(dynamics.controls(q, qd, qdd), dtype=float)
 
     constraint = toppra.constraint.SecondOrderConstraint(inv_dyn, lambda q: F, lambda q: g, dof=model.n)
     grid = np.linspace(0.0, 1.0, gridpoints + 1)
-    algorithm = toppra.algorithm.TOPPRA([constraint], spline, gridpoints=grid,
-                                        parametrizer="ParametrizeConstAccel")
+    algorithm = toppra.algorithm.TOPPRA(
+        [constraint], spline, gridpoints=grid, parametrizer="ParametrizeConstAccel"
+    )
     trajectory = algorithm.compute_trajectory(0.0, 0.0)
     compute_s = time.perf_counter() - t0
     if trajectory is None:
@@ -314,13 +323,22 @@ def time_optimal(path: np.ndarray, gridpoints: int = TOPP_GRIDPOINTS, waypoints:
     # checks: controls along the retimed trajectory, nonholonomic residual of the spline
     times = np.linspace(0.0, duration, 2001)
     q, qd, qdd = trajectory(times), trajectory(times, 1), trajectory(times, 2)
-    ratio = max(float(np.max(control_ratio(inv_dyn(qi, qdi, qddi), u_min, u_max)))
-                for qi, qdi, qddi in zip(q, qd, qdd))
+    ratio = max(
+        float(np.max(control_ratio(inv_dyn(qi, qdi, qddi), u_min, u_max)))
+        for qi, qdi, qddi in zip(q, qd, qdd)
+    )
     grid_q, grid_qs = spline(grid), spline(grid, 1)
-    residual = max(float(np.linalg.norm(law.kinematics(qi)[2] @ qs) / max(np.linalg.norm(qs), 1e-12))
-                   for qi, qs in zip(grid_q, grid_qs))
-    return {"duration": duration, "compute_s": compute_s, "max_control_ratio": ratio,
-            "constraint_residual": residual, "points_dropped": recorded - len(path)}
+    residual = max(
+        float(np.linalg.norm(law.kinematics(qi)[2] @ qs) / max(np.linalg.norm(qs), 1e-12))
+        for qi, qs in zip(grid_q, grid_qs)
+    )
+    return {
+        "duration": duration,
+        "compute_s": compute_s,
+        "max_control_ratio": ratio,
+        "constraint_residual": residual,
+        "points_dropped": recorded - len(path),
+    }
 
 
 def _topp_figures(prefix: str, summary, path: np.ndarray, out) -> None:
@@ -329,16 +347,35 @@ def _topp_figures(prefix: str, summary, path: np.ndarray, out) -> None:
     except Exception as exc:  # noqa: BLE001 - report, do not stop the bench
         emit_error(f"{prefix}_T_over_topp", "ratio", exc, out)
         return
-    note = {} if summary.reached else {
-        "note": f"run ended '{summary.state}' without reaching the goal: T is its end time, the path a partial one"}
-    emit(f"{prefix}_topp_time_s", result["duration"], "s", out, gridpoints=TOPP_GRIDPOINTS,
-         waypoints=TOPP_WAYPOINTS, **note)
-    emit(f"{prefix}_T_over_topp", summary.final_time / result["duration"], "ratio", out,
-         reached=bool(summary.reached), **note)
+    note = (
+        {}
+        if summary.reached
+        else {
+            "note": f"run ended '{summary.state}' without reaching the goal: T is its end time, the path "
+            "a partial one"
+        }
+    )
+    emit(
+        f"{prefix}_topp_time_s",
+        result["duration"],
+        "s",
+        out,
+        gridpoints=TOPP_GRIDPOINTS,
+        waypoints=TOPP_WAYPOINTS,
+        **note,
+    )
+    emit(
+        f"{prefix}_T_over_topp",
+        summary.final_time / result["duration"],
+        "ratio",
+        out,
+        reached=bool(summary.reached),
+        **note,
+    )
     emit(f"{prefix}_topp_max_control_ratio", result["max_control_ratio"], "ratio", out)
     emit(f"{prefix}_topp_path_constraint_residual", result["constraint_residual"], "ratio", out)
     emit(f"{prefix}_topp_compute_ms", result["compute_s"] * 1e3, "ms", out)
-    if result["points_dropped"]:   # the end of a failed run (non-finite or blown-up plan)
+    if result["points_dropped"]:  # the end of a failed run (non-finite or blown-up plan)
         emit(f"{prefix}_topp_path_points_dropped", result["points_dropped"], "count", out)
 
 
@@ -372,29 +409,53 @@ def bench_online_scaling(quick: bool, out) -> None:
 GROUPS = (
     ("law_free", bench_law_free, "law_free_us", "us", True),
     ("law_obstacles", bench_law_obstacles, "law_obstacles_us", "us", True),
-    ("route_search", lambda quick, out: planning.bench_route_search(quick, _emitter(out)), "route_search_ms", "ms", True),
-    ("control_step_during_search", lambda quick, out: planning.bench_control_step_during_search(quick, _emitter(out)),
-     "control_step_during_search_p99_us", "us", False),
+    (
+        "route_search",
+        lambda quick, out: planning.bench_route_search(quick, _emitter(out)),
+        "route_search_ms",
+        "ms",
+        True,
+    ),
+    (
+        "control_step_during_search",
+        lambda quick, out: planning.bench_control_step_during_search(quick, _emitter(out)),
+        "control_step_during_search_p99_us",
+        "us",
+        False,
+    ),
     ("plant", bench_plant, "plant_step_us", "us", True),
     ("control_step", bench_control_step, "control_step_us", "us", True),
     ("free_run", bench_free_run, "free_run_realtime_factor", "x", False),
     ("sim2", bench_sim2, "sim2_realtime_factor", "x", False),
     ("online_scaling", bench_online_scaling, "online_scaling_realtime_factor", "x", False),
-    ("clutter_sweep", lambda quick, out: planning.bench_clutter_sweep(quick, _emitter(out)),
-     "clutter_sweep_reached_share", "ratio", False),
+    (
+        "clutter_sweep",
+        lambda quick, out: planning.bench_clutter_sweep(quick, _emitter(out)),
+        "clutter_sweep_reached_share",
+        "ratio",
+        False,
+    ),
     ("robots", bench_robots, "mujoco_dynamics_max_rel_error", "", False),
 )
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m mobmanip_planner.bench", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m mobmanip_planner.bench", description=__doc__.split("\n")[0]
+    )
     parser.add_argument("--quick", action="store_true", help="micro-benchmarks only, fewer repetitions")
-    parser.add_argument("--only", metavar="NAME", help="run only the groups whose name contains NAME: "
-                        + ", ".join(g[0] for g in GROUPS))
+    parser.add_argument(
+        "--only",
+        metavar="NAME",
+        help="run only the groups whose name contains NAME: " + ", ".join(g[0] for g in GROUPS),
+    )
     args = parser.parse_args(argv)
     out = sys.stdout
-    selected = [g for g in GROUPS if (args.only is None or args.only in g[0] or g[0] in args.only)
-                and (g[4] or not args.quick)]
+    selected = [
+        g
+        for g in GROUPS
+        if (args.only is None or args.only in g[0] or g[0] in args.only) and (g[4] or not args.quick)
+    ]
     if not selected:
         parser.error(f"no benchmark group matches {args.only!r}")
     start = time.perf_counter()

@@ -12,6 +12,7 @@
   point entered an obstacle and every commanded control stayed within its limits. A run that
   claims success without meeting these is a false success. Any exception fails the figure.
 """
+
 from __future__ import annotations
 
 import time
@@ -43,8 +44,15 @@ def paper_route_request():
     law = assemble.paper_robot_law()
     scene = load_scenario()
     q = np.array(scene.start_q)
-    return request_for(Footprint.of(law.model), q, law.kinematics(q)[0], scene.goal, scene.obstacles,
-                       scene.safety_zone, RouteSettings())
+    return request_for(
+        Footprint.of(law.model),
+        q,
+        law.kinematics(q)[0],
+        scene.goal,
+        scene.obstacles,
+        scene.safety_zone,
+        RouteSettings(),
+    )
 
 
 def bench_route_search(quick: bool, emit) -> None:
@@ -77,20 +85,20 @@ def bench_control_step_during_search(quick: bool, emit) -> None:
         planner.reset(np.array(scene.start_q))
         planner.set_goal(np.array(scene.goal), 0.0)
         period = planner.period_s
-        policy = realtime_thread(CONTROL_PRIORITY)     # processes started from here on run ordinary
+        policy = realtime_thread(CONTROL_PRIORITY)  # processes started from here on run ordinary
         steps, cpu, searches, search_started, late = [], [], [], None, 0
         start = next_tick = time.perf_counter()
         while time.perf_counter() - start < (3.0 if quick else 10.0):
-            if not load.busy:                                   # a search runs all the time
+            if not load.busy:  # a search runs all the time
                 if search_started is not None and load.poll() is not None:
                     searches.append(time.perf_counter() - search_started)
                 search_started = time.perf_counter()
                 load.submit(request)
-            q_ref, q_dot_ref = (np.array(x) for x in planner.reference)    # perfect tracking
+            q_ref, q_dot_ref = (np.array(x) for x in planner.reference)  # perfect tracking
             t0, c0 = time.perf_counter(), time.thread_time()
             planner.step(t0 - start, q_ref, q_dot_ref)
             steps.append(time.perf_counter() - t0)
-            cpu.append(time.thread_time() - c0)          # the step's own work, without preemption
+            cpu.append(time.thread_time() - c0)  # the step's own work, without preemption
             next_tick += period
             pause = next_tick - time.perf_counter()
             if pause > 0:
@@ -100,12 +108,17 @@ def bench_control_step_during_search(quick: bool, emit) -> None:
         if not searches:
             raise RuntimeError("no route search finished in the worker during the measurement")
         steps = np.array(steps) * 1e6
-        emit("control_step_during_search_p50_us", float(np.percentile(steps, 50)), "us", reps=int(steps.size),
-             policy=policy)
+        emit(
+            "control_step_during_search_p50_us",
+            float(np.percentile(steps, 50)),
+            "us",
+            reps=int(steps.size),
+            policy=policy,
+        )
         emit("control_step_during_search_p99_us", float(np.percentile(steps, 99)), "us")
         emit("control_step_during_search_max_us", float(np.max(steps)), "us")
         emit("control_step_periods_overrun", float(late), "count")
-        cpu = np.array(cpu) * 1e6                         # wall minus this: time the thread waited for a CPU
+        cpu = np.array(cpu) * 1e6  # wall minus this: time the thread waited for a CPU
         emit("control_step_during_search_cpu_p99_us", float(np.percentile(cpu, 99)), "us")
         emit("control_step_during_search_cpu_max_us", float(np.max(cpu)), "us")
         emit("route_search_in_worker_ms", 1e3 * float(np.median(searches)), "ms", searches=len(searches))
@@ -126,8 +139,12 @@ def sweep_case(scene):
 
 def judged(summary) -> tuple[bool, bool]:
     """(reached as measured, false success): from the run's true state, not its word."""
-    measured = (summary.final_error <= REACHED_ERROR_M and summary.min_clearance > 0.0
-                and summary.max_control_ratio <= 1.0 + 1e-9 and summary.max_joint_limit_violation <= 1e-6)
+    measured = (
+        summary.final_error <= REACHED_ERROR_M
+        and summary.min_clearance > 0.0
+        and summary.max_control_ratio <= 1.0 + 1e-9
+        and summary.max_joint_limit_violation <= 1e-6
+    )
     return summary.reached and measured, summary.reached and not measured
 
 

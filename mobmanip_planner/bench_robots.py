@@ -11,6 +11,7 @@
 MuJoCo and example-robot-data are test/benchmark dependencies: without them the figure is
 reported as ``NaN`` with a ``note``.
 """
+
 from __future__ import annotations
 
 import time
@@ -35,8 +36,9 @@ def relative_error(ours: np.ndarray, reference: np.ndarray) -> float:
     return float(np.max(np.abs(ours - reference)) / max(float(np.max(np.abs(reference))), 1e-300))
 
 
-def dynamics_against_mujoco(model, urdf_text: str, gravity_m_s2: float, states: int = MUJOCO_STATES,
-                            seed: int = 8) -> dict[str, float]:
+def dynamics_against_mujoco(
+    model, urdf_text: str, gravity_m_s2: float, states: int = MUJOCO_STATES, seed: int = 8
+) -> dict[str, float]:
     """Max relative errors of M(q) and F(q, q_dot) (no friction) of ``model`` against MuJoCo
     built from ``urdf_text``: ``{"mass_matrix": ..., "bias": ..., "states": ...}``."""
     from .core.sim.dynamics import Dynamics
@@ -88,18 +90,35 @@ def bench_figures() -> list[dict]:
     records = []
     try:
         result = paper_dynamics_against_mujoco()
-        records.append({"name": "mujoco_dynamics_max_rel_error",
-                        "value": max(result["mass_matrix"], result["bias"]), "unit": ""})
+        records.append(
+            {
+                "name": "mujoco_dynamics_max_rel_error",
+                "value": max(result["mass_matrix"], result["bias"]),
+                "unit": "",
+            }
+        )
     except ImportError as error:
-        records.append({"name": "mujoco_dynamics_max_rel_error", "value": float("nan"), "unit": "",
-                        "note": f"mujoco not installed ({error})"})
+        records.append(
+            {
+                "name": "mujoco_dynamics_max_rel_error",
+                "value": float("nan"),
+                "unit": "",
+                "note": f"mujoco not installed ({error})",
+            }
+        )
     try:
         timing = tiago_law_timing()
         records.append({"name": "tiago_law_us", "value": timing["law_us"], "unit": "us"})
         records.append({"name": "tiago_law_build_s", "value": timing["build_s"], "unit": "s"})
     except Exception as error:  # noqa: BLE001 - example-robot-data missing: report, do not fail the bench
-        records.append({"name": "tiago_law_us", "value": float("nan"), "unit": "us",
-                        "note": f"TIAGo unavailable ({type(error).__name__}: {error})"})
+        records.append(
+            {
+                "name": "tiago_law_us",
+                "value": float("nan"),
+                "unit": "us",
+                "note": f"TIAGo unavailable ({type(error).__name__}: {error})",
+            }
+        )
     return records
 
 

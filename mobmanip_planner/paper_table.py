@@ -5,6 +5,7 @@ Runs each case offline (planner + plant), writes ``--out DIR/<case>_summary.json
 Markdown table. The paper publishes the task times of simulations 1 and 2 only; the other
 columns compare with what its figures show.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -38,13 +39,17 @@ def main(argv=None) -> int:
         summary = run_case(scenario, scenario.case(name))
         (args.out / f"{name}_summary.json").write_text(json.dumps(summary.to_json_dict(), indent=2) + "\n")
         peaks = " ".join(f"{r:.2f}" for r in summary.peak_control_ratio)
-        rows.append(f"| `{name}` | {summary.state} | {summary.final_time:.1f} | {summary.final_error * 1000:.1f} | "
-                    f"{peaks} | {summary.manipulability_final:.4f} | {summary.min_clearance:+.3f} | "
-                    f"{summary.collided_obstacles or '-'} | {summary.clipped_steps} | "
-                    f"{100 * summary.max_control_jump:.1f} / {100 * summary.control_ripple_rms:.1f} | "
-                    f"{PAPER.get(name, '')} |")
-    print("| case | end state | T [s] | final error [mm] | peak u_i/limit (u1..u5) | final w^r | "
-          "min clearance [m] | collided with | clipped periods | control jump / ripple [% of range] | paper |")
+        rows.append(
+            f"| `{name}` | {summary.state} | {summary.final_time:.1f} | {summary.final_error * 1000:.1f} | "
+            f"{peaks} | {summary.manipulability_final:.4f} | {summary.min_clearance:+.3f} | "
+            f"{summary.collided_obstacles or '-'} | {summary.clipped_steps} | "
+            f"{100 * summary.max_control_jump:.1f} / {100 * summary.control_ripple_rms:.1f} | "
+            f"{PAPER.get(name, '')} |"
+        )
+    print(
+        "| case | end state | T [s] | final error [mm] | peak u_i/limit (u1..u5) | final w^r | "
+        "min clearance [m] | collided with | clipped periods | control jump / ripple [% of range] | paper |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     print("\n".join(rows))
     return 0

@@ -29,6 +29,7 @@ the command says what was lost; an empty or non-MCAP file is one line and exit s
 Which topics are read and what is recomputed from q (also the distance to an obstacle of
 Fig. 3): ``plotting/run_data.py``; the figures are drawn by ``plotting/figures.py``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -47,12 +48,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = _OneLineParser(
         prog="mobmanip-plot",
         description="Draw the paper's figures (distances, controls, manipulability, top view, errors) "
-                    "from recorded runs (MCAP). Several runs are drawn as labelled series.")
+        "from recorded runs (MCAP). Several runs are drawn as labelled series.",
+    )
     parser.add_argument("runs", nargs="+", type=Path, metavar="RUN.mcap", help="recorded run(s)")
-    parser.add_argument("--out", type=Path, default=None,
-                        help="output folder (default: <first run's folder>/<its stem>_figures)")
-    parser.add_argument("--outline-every", type=float, default=None, metavar="S",
-                        help="top view: platform outline every S seconds (default: about 8 outlines)")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="output folder (default: <first run's folder>/<its stem>_figures)",
+    )
+    parser.add_argument(
+        "--outline-every",
+        type=float,
+        default=None,
+        metavar="S",
+        help="top view: platform outline every S seconds (default: about 8 outlines)",
+    )
     try:
         args = parser.parse_args(argv)
         if args.outline_every is not None and not 0 < args.outline_every < float("inf"):

@@ -12,6 +12,7 @@ Planner and simulated plant run in one process in simulated time (no DDS). Exit 
 Every output path is checked before the run starts. Whatever ends the run (the end, an
 error, a signal), the MCAP file is closed readable and the summary JSON is written.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -26,11 +27,11 @@ from pathlib import Path
 import numpy as np
 
 from .core.base.errors import InputError
-from .core.io.scenario import ScenarioError, default_scenario_path, load_scenario, obstacle_set, one_line
+from .core.io.scenario import default_scenario_path, load_scenario, obstacle_set, one_line
 from .core.model.robots import urdf_root_link
 from .core.planning.feasibility import check_goal, check_start
 
-STATUS_PERIOD_S = 0.1      # /planner/status and /planner/robot_markers are recorded at 10 Hz
+STATUS_PERIOD_S = 0.1  # /planner/status and /planner/robot_markers are recorded at 10 Hz
 INTERRUPTED = "interrupted"
 EXIT_REACHED, EXIT_NOT_REACHED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -106,8 +107,9 @@ class BagObserver:
             self.recorder.string("/robot_description", 0.0, urdf)
         self.base_frame = urdf_root_link(urdf)
         self.recorder.point("/goal", 0.0, scenario.goal, frame_id=self.frame)
-        self.recorder.markers("/obstacles", 0.0, obstacle_markers(scenario.obstacles, scenario.safety_zone,
-                                                                  frame_id=self.frame))
+        self.recorder.markers(
+            "/obstacles", 0.0, obstacle_markers(scenario.obstacles, scenario.safety_zone, frame_id=self.frame)
+        )
 
     def start(self, scenario, case, planner) -> None:
         self.planner, self.law = planner, planner.law
@@ -120,16 +122,37 @@ class BagObserver:
         rec.joint_state("/joint_states", t, self.names, q, q_dot)
         xyz, quat = base_transform(q)
         rec.tf("/tf", t, [(self.frame, self.base_frame, xyz, quat)])
-        rec.joint_state("/planner/reference", t, self.names, command.q_ref, command.q_dot_ref,
-                        np.concatenate([self._effort_pad, command.u]))
+        rec.joint_state(
+            "/planner/reference",
+            t,
+            self.names,
+            command.q_ref,
+            command.q_dot_ref,
+            np.concatenate([self._effort_pad, command.u]),
+        )
         rec.float64_array("/effort_controller/commands", t, command.u)
         state = _text(command.state)
         if t >= self._next_status_t or state != self._last_state:
-            rec.status("/planner/status", t, _status_level(state), "mobmanip_planner", state,
-                       status_values(command, self.scenario.goal))
-            rec.markers("/planner/robot_markers", t, robot_markers(
-                self.law, q, self.scenario.goal, self.scenario.obstacles, self.scenario.safety_zone,
-                frame_id=self.frame))
+            rec.status(
+                "/planner/status",
+                t,
+                _status_level(state),
+                "mobmanip_planner",
+                state,
+                status_values(command, self.scenario.goal),
+            )
+            rec.markers(
+                "/planner/robot_markers",
+                t,
+                robot_markers(
+                    self.law,
+                    q,
+                    self.scenario.goal,
+                    self.scenario.obstacles,
+                    self.scenario.safety_zone,
+                    frame_id=self.frame,
+                ),
+            )
             self._next_status_t = t + STATUS_PERIOD_S
             self._last_state = state
 
@@ -138,9 +161,20 @@ class BagObserver:
         try:
             if self.scenario is not None and state != self._last_state:
                 goal = self.scenario.goal
-                self.recorder.status("/planner/status", max(t_s, 0.0), _status_level(state), "mobmanip_planner",
-                                     state, {"state": state, "goal_x": f"{goal[0]:.6f}", "goal_y": f"{goal[1]:.6f}",
-                                             "goal_z": f"{goal[2]:.6f}", "reason": reason})
+                self.recorder.status(
+                    "/planner/status",
+                    max(t_s, 0.0),
+                    _status_level(state),
+                    "mobmanip_planner",
+                    state,
+                    {
+                        "state": state,
+                        "goal_x": f"{goal[0]:.6f}",
+                        "goal_y": f"{goal[1]:.6f}",
+                        "goal_z": f"{goal[2]:.6f}",
+                        "reason": reason,
+                    },
+                )
         finally:
             self.recorder.close()
 
@@ -157,8 +191,13 @@ class ProgressObserver:
         if self.interactive:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=round(time_limit_s, 2), unit="s sim", file=stream, leave=False,
-                            bar_format="{l_bar}{bar}| {n:.1f}/{total:.0f} s sim {postfix}")
+            self.bar = tqdm(
+                total=round(time_limit_s, 2),
+                unit="s sim",
+                file=stream,
+                leave=False,
+                bar_format="{l_bar}{bar}| {n:.1f}/{total:.0f} s sim {postfix}",
+            )
 
     def step(self, command, q, q_dot):
         if self.bar is not None:
@@ -166,8 +205,11 @@ class ProgressObserver:
                 self.bar.n = round(command.t_s, 2)
                 self.bar.set_postfix_str(f"error {command.error_norm:.3f} m, {command.state}", refresh=True)
         elif command.t_s >= self._next_log_t:
-            print(f"t = {command.t_s:6.1f} s  error {command.error_norm:.4f} m  state {command.state}",
-                  file=self.stream, flush=True)
+            print(
+                f"t = {command.t_s:6.1f} s  error {command.error_norm:.4f} m  state {command.state}",
+                file=self.stream,
+                flush=True,
+            )
             self._next_log_t += 5.0
 
     def close(self):
@@ -228,11 +270,20 @@ def _finite_float(text: str) -> float:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _OneLineParser(prog="mobmanip-run", description=__doc__.splitlines()[0])
-    parser.add_argument("--scenario", type=Path, default=None,
-                        help=f"scenario YAML (default: the paper's, {default_scenario_path()})")
+    parser.add_argument(
+        "--scenario",
+        type=Path,
+        default=None,
+        help=f"scenario YAML (default: the paper's, {default_scenario_path()})",
+    )
     parser.add_argument("--case", default="sim2", help="case name in the scenario (default: sim2)")
-    parser.add_argument("--goal", type=_finite_float, nargs=3, metavar=("X", "Y", "Z"),
-                        help="override the scenario's goal (world frame, m)")
+    parser.add_argument(
+        "--goal",
+        type=_finite_float,
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        help="override the scenario's goal (world frame, m)",
+    )
     parser.add_argument("--bag", type=Path, default=None, help="record the run to this .mcap file")
     parser.add_argument("--summary-json", type=Path, default=None, help="write the summary as JSON here")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
@@ -273,18 +324,32 @@ def _prepare(args):
     return scenario, case
 
 
-def _summary_of_unfinished(scenario, case, law, tracker: RunTracker, state: str, reason: str, wall_s: float) -> dict:
+def _summary_of_unfinished(
+    scenario, case, law, tracker: RunTracker, state: str, reason: str, wall_s: float
+) -> dict:
     """The contract's summary keys for a run that ended early (signal, error, rejection):
     what is known, null for the statistics only a finished run has."""
     final_error = None
     if tracker.q is not None and law is not None:
         final_error = float(np.linalg.norm(np.ravel(law.kinematics(tracker.q)[0]) - np.array(scenario.goal)))
     return {
-        "reached": False, "state": state, "reason": reason, "case": case.name, "scenario": scenario.source,
-        "goal": list(scenario.goal), "final_time": tracker.t_s, "final_error": final_error,
-        "min_clearance": None, "max_constraint_residual": None, "max_control_ratio": None,
-        "manipulability_initial": None, "manipulability_final": None, "manipulability_max": None,
-        "max_joint_limit_violation": None, "steps": tracker.steps, "wall_time_s": wall_s,
+        "reached": False,
+        "state": state,
+        "reason": reason,
+        "case": case.name,
+        "scenario": scenario.source,
+        "goal": list(scenario.goal),
+        "final_time": tracker.t_s,
+        "final_error": final_error,
+        "min_clearance": None,
+        "max_constraint_residual": None,
+        "max_control_ratio": None,
+        "manipulability_initial": None,
+        "manipulability_final": None,
+        "manipulability_max": None,
+        "max_joint_limit_violation": None,
+        "steps": tracker.steps,
+        "wall_time_s": wall_s,
     }
 
 
@@ -300,7 +365,7 @@ def _start_configuration(scenario, model) -> np.ndarray:
 def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
-    except SystemExit as exc:               # --help (0) or a bad argument (2, one line printed)
+    except SystemExit as exc:  # --help (0) or a bad argument (2, one line printed)
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     try:
         scenario, case = _prepare(args)
@@ -316,7 +381,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def on_signal(signum, frame):
         name = signal.Signals(signum).name
-        if tracker.stop_requested:          # a second signal: stop at once
+        if tracker.stop_requested:  # a second signal: stop at once
             raise Interrupted(name)
         tracker.stop_requested = name
 
@@ -330,8 +395,11 @@ def main(argv: list[str] | None = None) -> int:
         if args.bag is not None:
             bag = BagObserver(args.bag)
             bag.prepare(scenario, law.model)
-        obstacles = obstacle_set(scenario.obstacles, scenario.safety_zone, scenario.delta, case.rho) \
-            if scenario.obstacles else None
+        obstacles = (
+            obstacle_set(scenario.obstacles, scenario.safety_zone, scenario.delta, case.rho)
+            if scenario.obstacles
+            else None
+        )
         # feasibility up front: an impossible task is rejected before any motion
         q0 = _start_configuration(scenario, law.model)
         rejection = check_start(law, q0, obstacles) or check_goal(law, scenario.goal, obstacles)
@@ -347,14 +415,14 @@ def main(argv: list[str] | None = None) -> int:
     except (Interrupted, KeyboardInterrupt) as exc:
         state, reason = INTERRUPTED, f"{exc.args[0] if exc.args else 'SIGINT'} at t = {tracker.t_s:.2f} s"
     except InputError as exc:
-        if law is not None:                   # bad input found during the run: a fault of the run
+        if law is not None:  # bad input found during the run: a fault of the run
             state, reason = "fault", one_line(exc, 300)
-        else:                                 # the robot itself (robot file): bad input, nothing written
+        else:  # the robot itself (robot file): bad input, nothing written
             bad_robot = one_line(exc)
     except Exception as exc:  # noqa: BLE001 - an error mid-run still finishes the files
         state, reason = "fault", f"{type(exc).__name__}: {one_line(exc, 300)}"
     finally:
-        for sig in handlers:                  # no signal may interrupt the closing of the files
+        for sig in handlers:  # no signal may interrupt the closing of the files
             signal.signal(sig, signal.SIG_IGN)
         if progress is not None:
             progress.close()
@@ -362,8 +430,10 @@ def main(argv: list[str] | None = None) -> int:
             try:
                 bag.finish(tracker.t_s, state, reason)
             except Exception as exc:  # noqa: BLE001 - e.g. the disk is full: say so, keep the summary
-                print(f"mobmanip-run: the recording {args.bag} could not be closed: {one_line(exc, 200)}",
-                      file=sys.stderr)
+                print(
+                    f"mobmanip-run: the recording {args.bag} could not be closed: {one_line(exc, 200)}",
+                    file=sys.stderr,
+                )
     wall = time.perf_counter() - wall_start
     if bad_robot is not None:
         for sig, handler in handlers.items():

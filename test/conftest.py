@@ -1,4 +1,5 @@
 """Shared fixtures: the paper robot, its compiled law, a seeded RNG."""
+
 import sys
 from pathlib import Path
 

@@ -1,4 +1,5 @@
 """Test helper: the planar base pose as a homogeneous transform (world -> the URDF's root)."""
+
 import numpy as np
 
 

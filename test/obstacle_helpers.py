@@ -1,4 +1,5 @@
 """Scenes and numerical helpers shared by the obstacle tests (test_shapes, test_obstacle_set, ...)."""
+
 from __future__ import annotations
 
 import numpy as np

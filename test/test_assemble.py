@@ -1,11 +1,18 @@
 """core/assemble.py: each case of the paper's scenario is built with the strategies it names."""
+
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from mobmanip_planner.core import assemble
-from mobmanip_planner.core.assemble import SIM3_NOISE, build_planner, build_plant, dynamics_of, paper_robot_law
+from mobmanip_planner.core.assemble import (
+    SIM3_NOISE,
+    build_planner,
+    build_plant,
+    dynamics_of,
+    paper_robot_law,
+)
 from mobmanip_planner.core.io.scenario import load_scenario
 from mobmanip_planner.core.planning.galicki import GalickiController
 from mobmanip_planner.core.planning.law_controller import LawController
@@ -55,7 +62,7 @@ def test_the_law_of_a_scenario_is_that_of_its_robot(paper, law, monkeypatch):
     asked = []
     monkeypatch.setattr(assemble, "robot_law", lambda robot: asked.append(robot) or "law of " + robot)
     assert assemble.law_of(replace(paper, robot="tiago")) == "law of tiago"
-    assert assemble.law_of(replace(paper, robot="")) == "law of paper"        # default: the paper's robot
+    assert assemble.law_of(replace(paper, robot="")) == "law of paper"  # default: the paper's robot
     assert asked == ["tiago", "paper"]
 
 
@@ -88,8 +95,9 @@ def test_galicki_takes_the_case_coefficients_and_ignores_online_scaling(paper, b
     # (32) is linear in sigma: the same V_c, q_dot scaled by 0.5 / 0.23
     q0 = np.array(paper.start_q)
     q_dot, V = planner.controller.velocity(q0, np.array(paper.goal), np.zeros(8), 0.0)
-    q_dot_paper, V_paper = built(paper.case("galicki")).controller.velocity(q0, np.array(paper.goal),
-                                                                              np.zeros(8), 0.0)
+    q_dot_paper, V_paper = built(paper.case("galicki")).controller.velocity(
+        q0, np.array(paper.goal), np.zeros(8), 0.0
+    )
     assert V == pytest.approx(V_paper)
     np.testing.assert_allclose(q_dot, q_dot_paper * 0.5 / 0.23, rtol=1e-12)
 
@@ -123,8 +131,10 @@ def test_obstacles_ignored_without_collision_avoidance(paper, built):
     assert planner.obstacles == () and planner.route_worker is not None
 
 
-@pytest.mark.parametrize("name, disturbed, noisy, saturated", [
-    ("sim1", False, False, False), ("sim2", False, False, True), ("sim3", True, True, True)])
+@pytest.mark.parametrize(
+    "name, disturbed, noisy, saturated",
+    [("sim1", False, False, False), ("sim2", False, False, True), ("sim3", True, True, True)],
+)
 def test_build_plant_honours_disturbance_noise_and_limits(paper, law, name, disturbed, noisy, saturated):
     case = paper.case(name)
     plant = build_plant(case)

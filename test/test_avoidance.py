@@ -1,4 +1,5 @@
 """Perturbation (21) through the joint-limit guard; Galicki's V_c (32) decreases."""
+
 import numpy as np
 from conftest import GOAL, Q0
 
@@ -15,11 +16,11 @@ def test_guard_never_pushes_a_joint_beyond_its_limit(law):
     raw = obstacle_set([sphere], 0.5, 0.005, rho=300.0)
     points, jac = law.points_and_jacobians(q)
     literal = raw.perturbation(points, jac, np.zeros(8)).qdd_o
-    assert literal[6] < -1.0                                  # the literal push goes below q2_min
+    assert literal[6] < -1.0  # the literal push goes below q2_min
     guarded = Avoidance(law, raw)(q, np.array([0, 0, 0, 0, 0, 0, -0.2, 0]))[0]
-    assert guarded[6] >= 0.0                                  # at the limit: no push down, braking
+    assert guarded[6] >= 0.0  # at the limit: no push down, braking
     q_mid = q.copy()
-    q_mid[6] = 0.55                                           # halfway into the margin: scaled by 1/4
+    q_mid[6] = 0.55  # halfway into the margin: scaled by 1/4
     points, jac = law.points_and_jacobians(q_mid)
     literal_mid = raw.perturbation(points, jac, np.zeros(8)).qdd_o
     guarded_mid = Avoidance(law, raw)(q_mid, np.zeros(8))[0]
@@ -33,7 +34,7 @@ def test_galicki_field_makes_its_function_decrease_as_designed(law, rng):
     for _ in range(3):
         q = Q0 + rng.normal(0, 0.05, 8)
         q_dot, V = controller.velocity(q, GOAL, zeros, 0.0)
-        np.testing.assert_allclose(law.kinematics(q)[2] @ q_dot, 0, atol=1e-12)     # q_dot = N eta
+        np.testing.assert_allclose(law.kinematics(q)[2] @ q_dot, 0, atol=1e-12)  # q_dot = N eta
         h = 1e-6
         V_next = controller.velocity(q + h * q_dot, GOAL, zeros, 0.0)[1]
-        np.testing.assert_allclose((V_next - V) / h, -sigma * V, rtol=1e-4)         # dV/dt = -sigma V^alpha
+        np.testing.assert_allclose((V_next - V) / h, -sigma * V, rtol=1e-4)  # dV/dt = -sigma V^alpha

@@ -1,4 +1,5 @@
 """The benchmark entry point: ``python -m mobmanip_planner.bench --quick`` prints JSON figures."""
+
 import contextlib
 import io
 import json
@@ -13,7 +14,7 @@ def test_quick_bench_prints_json_figures():
         assert bench.main(["--quick"]) == 0
     lines = [line for line in buffer.getvalue().splitlines() if line.strip()]
     assert lines, "the bench printed nothing"
-    records = [json.loads(line) for line in lines]   # every line is one JSON object
+    records = [json.loads(line) for line in lines]  # every line is one JSON object
     for record in records:
         assert isinstance(record, dict)
         assert {"name", "value", "unit"} <= record.keys(), record
@@ -49,7 +50,9 @@ def _records(args):
     buffer = io.StringIO()
     with contextlib.redirect_stdout(buffer):
         assert bench.main(args) == 0
-    return {r["name"]: r for r in (json.loads(line) for line in buffer.getvalue().splitlines() if line.strip())}
+    return {
+        r["name"]: r for r in (json.loads(line) for line in buffer.getvalue().splitlines() if line.strip())
+    }
 
 
 def test_quick_clutter_sweep_reaches_its_scenes_and_never_claims_a_false_success():

@@ -1,18 +1,25 @@
 """A case of a scenario: typed fields, ranges, caps on the steps of a run, the plant section, the
 paper's built-in cases."""
+
 import re
 
 import pytest
 
-from mobmanip_planner.core.io.case import (BUILTIN_CASES, CASE_KEYS, CASE_RANGES, MAX_CONTROL_STEPS, Case,
-                                           parse_case)
+from mobmanip_planner.core.io.case import (
+    BUILTIN_CASES,
+    CASE_KEYS,
+    CASE_RANGES,
+    MAX_CONTROL_STEPS,
+    Case,
+    parse_case,
+)
 from mobmanip_planner.core.io.scenario_error import ScenarioError
 
 
 def test_the_builtin_cases_are_valid_cases():
     cases = {name: Case(name=name, **values) for name, values in BUILTIN_CASES.items()}
     assert cases["sim2"].lambda_v == 1.62 and cases["galicki"].controller == "galicki"
-    assert cases["sim1"].steps_cap == 12_000          # 120 s at 100 Hz
+    assert cases["sim1"].steps_cap == 12_000  # 120 s at 100 Hz
 
 
 def test_flat_global_layer_and_route_enabled_agree():
@@ -21,15 +28,21 @@ def test_flat_global_layer_and_route_enabled_agree():
     assert Case(name="y").route.enabled and Case(name="y").global_layer
 
 
-@pytest.mark.parametrize("values, message", [
-    ({"lambda_v": -1.0}, "case 'c': lambda_v must be positive, got -1.0"),
-    ({"alpha": 0.2}, "case 'c': alpha = 0.2 is outside the range [0.5, 1]"),
-    ({"rho": "big"}, "case 'c': rho must be a finite number, got 'big'"),
-    ({"noise": 1}, "case 'c': noise must be true or false, got 1"),
-    ({"controller": "pid"}, "controller must be 'pajak' or 'galicki'"),
-    ({"plant_step_s": 0.02}, "must not exceed the control period"),
-    ({"time_limit_s": 3600.0, "control_rate_hz": 1000.0, "plant_step_s": 0.001}, "control steps exceeds the cap"),
-])
+@pytest.mark.parametrize(
+    "values, message",
+    [
+        ({"lambda_v": -1.0}, "case 'c': lambda_v must be positive, got -1.0"),
+        ({"alpha": 0.2}, "case 'c': alpha = 0.2 is outside the range [0.5, 1]"),
+        ({"rho": "big"}, "case 'c': rho must be a finite number, got 'big'"),
+        ({"noise": 1}, "case 'c': noise must be true or false, got 1"),
+        ({"controller": "pid"}, "controller must be 'pajak' or 'galicki'"),
+        ({"plant_step_s": 0.02}, "must not exceed the control period"),
+        (
+            {"time_limit_s": 3600.0, "control_rate_hz": 1000.0, "plant_step_s": 0.001},
+            "control steps exceeds the cap",
+        ),
+    ],
+)
 def test_bad_case_values_are_errors_that_name_the_key(values, message):
     with pytest.raises(ScenarioError, match=re.escape(message)):
         Case(name="c", **values)
@@ -41,14 +54,20 @@ def test_every_ranged_key_is_a_case_key_and_the_step_cap_is_checked():
     assert at_the_cap.steps_cap == MAX_CONTROL_STEPS
 
 
-@pytest.mark.parametrize("raw, message", [
-    ([1], "t.yaml: case 'c' must be a mapping of case keys"),
-    ({"lambda_x": 1}, "t.yaml: case 'c': unknown key(s) lambda_x"),
-    ({"plant": {"step": 0.001}}, "plant: unknown key(s) step"),
-    ({"plant": 3}, "plant must be a mapping of step_s, disturbance, noise"),
-    ({"plant": {"disturbance": True}, "disturbance": False}, "plant.disturbance and disturbance disagree"),
-    ({"mu": -1.0}, "t.yaml: case 'c': mu = -1.0 is outside the range"),
-])
+@pytest.mark.parametrize(
+    "raw, message",
+    [
+        ([1], "t.yaml: case 'c' must be a mapping of case keys"),
+        ({"lambda_x": 1}, "t.yaml: case 'c': unknown key(s) lambda_x"),
+        ({"plant": {"step": 0.001}}, "plant: unknown key(s) step"),
+        ({"plant": 3}, "plant must be a mapping of step_s, disturbance, noise"),
+        (
+            {"plant": {"disturbance": True}, "disturbance": False},
+            "plant.disturbance and disturbance disagree",
+        ),
+        ({"mu": -1.0}, "t.yaml: case 'c': mu = -1.0 is outside the range"),
+    ],
+)
 def test_parse_case_names_the_source_and_the_case(raw, message):
     with pytest.raises(ScenarioError, match=re.escape(message)):
         parse_case("c", raw, "t.yaml")

@@ -1,4 +1,5 @@
 """Value checks (finite numbers, vectors, ranges) and a case's sections read field by field."""
+
 import dataclasses
 import math
 import re
@@ -7,8 +8,15 @@ from pathlib import Path
 import pytest
 
 from mobmanip_planner.core.io.case import parse_case
-from mobmanip_planner.core.io.case_sections import (SECTION_RANGES, SECTIONS, finite, number, read_section,
-                                                    refuse_unknown_keys, vector)
+from mobmanip_planner.core.io.case_sections import (
+    SECTION_RANGES,
+    SECTIONS,
+    finite,
+    number,
+    read_section,
+    refuse_unknown_keys,
+    vector,
+)
 from mobmanip_planner.core.io.scenario_error import ScenarioError
 from mobmanip_planner.core.planning.settings import RouteSettings, StopCriterion, TrackingGains
 
@@ -35,9 +43,11 @@ def test_a_section_checks_each_field_by_its_type_and_range():
     assert read_section(StopCriterion, None, "stop") == StopCriterion()
     assert read_section(TrackingGains, {"kd": 20}, "tracking").kd == 20
     high = SECTION_RANGES["dwell_s"][1]
-    for raw, message in (({"dwell_s": high + 1}, "stop.dwell_s = 61.0 is outside the range [0, 60]"),
-                         ({"dwell": 1.0}, "stop: unknown key(s) dwell"),
-                         ([1, 2], "stop must be a mapping of StopCriterion fields")):
+    for raw, message in (
+        ({"dwell_s": high + 1}, "stop.dwell_s = 61.0 is outside the range [0, 60]"),
+        ({"dwell": 1.0}, "stop: unknown key(s) dwell"),
+        ([1, 2], "stop must be a mapping of StopCriterion fields"),
+    ):
         with pytest.raises(ScenarioError, match=re.escape(message)):
             read_section(StopCriterion, raw, "stop")
     with pytest.raises(ScenarioError, match="route.max_routes must be an integer"):
@@ -47,10 +57,16 @@ def test_a_section_checks_each_field_by_its_type_and_range():
 
 
 def test_case_sections_fill_the_settings_classes_field_by_field():
-    c = parse_case("sim1", {"stop": {"position_tolerance_m": 0.002, "dwell_s": 0.5},
-                            "tracking": {"kp": 100.0, "kd": 20},
-                            "route": {"enabled": False, "max_routes": 5},
-                            "plant": {"step_s": 0.001, "noise": True}}, "t.yaml")
+    c = parse_case(
+        "sim1",
+        {
+            "stop": {"position_tolerance_m": 0.002, "dwell_s": 0.5},
+            "tracking": {"kp": 100.0, "kd": 20},
+            "route": {"enabled": False, "max_routes": 5},
+            "plant": {"step_s": 0.001, "noise": True},
+        },
+        "t.yaml",
+    )
     assert isinstance(c.stop, StopCriterion) and isinstance(c.tracking, TrackingGains)
     assert isinstance(c.route, RouteSettings)
     assert c.stop == dataclasses.replace(StopCriterion(), position_tolerance_m=0.002, dwell_s=0.5)
@@ -63,7 +79,9 @@ def test_case_sections_fill_the_settings_classes_field_by_field():
     for key, cls in SECTIONS.items():
         for f in dataclasses.fields(cls):
             value = getattr(cls(), f.name)
-            assert getattr(getattr(parse_case("sim1", {key: {f.name: value}}, "t.yaml"), key), f.name) == value
+            assert (
+                getattr(getattr(parse_case("sim1", {key: {f.name: value}}, "t.yaml"), key), f.name) == value
+            )
 
 
 def test_msg_docs_give_each_section_fields_default():
@@ -75,7 +93,9 @@ def test_msg_docs_give_each_section_fields_default():
             written = match.group(1).strip()
             value = {"true": True, "false": False}.get(written, None)
             value = value if value is not None else float(written)
-            assert value == f.default, f"{cls.__name__}.{f.name}: the docs say {written}, the class {f.default}"
+            assert value == f.default, (
+                f"{cls.__name__}.{f.name}: the docs say {written}, the class {f.default}"
+            )
 
 
 def test_unknown_keys_are_named_and_the_allowed_ones_listed():

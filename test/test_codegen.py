@@ -1,4 +1,5 @@
 """Generated C code evaluates exactly what CasADi evaluates."""
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -16,7 +17,7 @@ def test_compiled_function_matches_casadi_and_handles_sparse_outputs(rng):
         expected = [np.array(o.full()) for o in f(xv, yv)]
         got = compiled(xv, yv)
         np.testing.assert_allclose(got[0], expected[0].ravel(), atol=1e-15)
-        np.testing.assert_allclose(got[1], expected[1], atol=1e-15)       # sparse Jacobian densified
+        np.testing.assert_allclose(got[1], expected[1], atol=1e-15)  # sparse Jacobian densified
         np.testing.assert_allclose(got[2], yv @ yv, atol=1e-14)
     fallback = CompiledFunction(f, compile_c=False)
     np.testing.assert_allclose(fallback(xv, yv)[1], got[1], atol=1e-15)

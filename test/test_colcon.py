@@ -8,6 +8,7 @@ robot files, launch file and params YAML under ``share/mobmanip_planner/``; ``co
 must run real tests (here: ``test/test_package.py`` through ``--pytest-args``, to keep the
 suite short; the full suite is ``make test``) and report more than 0 of them, all passing.
 """
+
 from __future__ import annotations
 
 import os
@@ -20,8 +21,15 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-COMMANDS = ("mobmanip-run", "mobmanip-planner", "mobmanip-plant", "mobmanip-scenario", "mobmanip-record",
-            "mobmanip-replay", "mobmanip-plot")
+COMMANDS = (
+    "mobmanip-run",
+    "mobmanip-planner",
+    "mobmanip-plant",
+    "mobmanip-scenario",
+    "mobmanip-record",
+    "mobmanip-replay",
+    "mobmanip-plot",
+)
 COLCON_PYTEST_ARGS = ["test/test_package.py"]
 
 pytestmark = pytest.mark.slow
@@ -37,18 +45,29 @@ def _colcon() -> list[str]:
 
 
 def _env() -> dict[str, str]:
-    env = {k: v for k, v in os.environ.items() if k not in ("_ROS_WHEELS_BOOTSTRAP_COMPLETE", "LD_LIBRARY_PATH")}
+    env = {
+        k: v for k, v in os.environ.items() if k not in ("_ROS_WHEELS_BOOTSTRAP_COMPLETE", "LD_LIBRARY_PATH")
+    }
     env.pop("PYTHONPATH", None)
     env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
     return env
 
 
 def _copy_sources(target: Path) -> None:
-    listed = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"], cwd=ROOT,
-                            capture_output=True, timeout=60)
+    listed = subprocess.run(
+        ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+        cwd=ROOT,
+        capture_output=True,
+        timeout=60,
+    )
     if listed.returncode != 0:
-        shutil.copytree(ROOT, target, ignore=shutil.ignore_patterns(".venv", "build", "install", "log", ".git",
-                                                                     "__pycache__", "out", "*.egg-info"))
+        shutil.copytree(
+            ROOT,
+            target,
+            ignore=shutil.ignore_patterns(
+                ".venv", "build", "install", "log", ".git", "__pycache__", "out", "*.egg-info"
+            ),
+        )
         return
     for rel in filter(None, listed.stdout.decode().split("\0")):
         src = ROOT / rel
@@ -63,8 +82,14 @@ def workspace(tmp_path_factory):
     colcon = _colcon()
     ws = tmp_path_factory.mktemp("colcon_ws")
     _copy_sources(ws / "src" / "mobmanip_planner")
-    build = subprocess.run([*colcon, "build", "--event-handlers", "console_direct-"], cwd=ws, env=_env(),
-                           capture_output=True, text=True, timeout=600)
+    build = subprocess.run(
+        [*colcon, "build", "--event-handlers", "console_direct-"],
+        cwd=ws,
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert build.returncode == 0, build.stdout[-4000:] + build.stderr[-4000:]
     return colcon, ws
 
@@ -83,22 +108,44 @@ def test_colcon_build_installs_every_command_the_urdfs_and_launch(workspace):
     for name in ("params.yaml", "paper_scenario.yaml", "paper_robot.yaml"):
         assert (share / "config" / name).is_file(), name
     assert (share / "package.xml").is_file() and (share / "LICENSE").is_file()
-    assert (ws / "install" / "mobmanip_planner" / "share" / "ament_index" / "resource_index" / "packages"
-            / "mobmanip_planner").is_file()
+    assert (
+        ws
+        / "install"
+        / "mobmanip_planner"
+        / "share"
+        / "ament_index"
+        / "resource_index"
+        / "packages"
+        / "mobmanip_planner"
+    ).is_file()
 
 
 def test_colcon_test_runs_the_package_tests(workspace):
     colcon, ws = workspace
-    run = subprocess.run([*colcon, "test", "--event-handlers", "console_direct-", "--pytest-args",
-                          *COLCON_PYTEST_ARGS], cwd=ws, env=_env(), capture_output=True, text=True, timeout=900)
-    results = subprocess.run([*colcon, "test-result", "--all", "--verbose"], cwd=ws, env=_env(),
-                             capture_output=True, text=True, timeout=120)
+    run = subprocess.run(
+        [*colcon, "test", "--event-handlers", "console_direct-", "--pytest-args", *COLCON_PYTEST_ARGS],
+        cwd=ws,
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    results = subprocess.run(
+        [*colcon, "test-result", "--all", "--verbose"],
+        cwd=ws,
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     report = ws / "build" / "mobmanip_planner" / "pytest.xml"
     assert report.is_file(), run.stdout[-4000:] + run.stderr[-4000:]
     suite = ET.parse(report).getroot()
     suite = suite if suite.tag == "testsuite" else suite.find("testsuite")
     tests, failures, errors = (int(suite.get(k, 0)) for k in ("tests", "failures", "errors"))
-    print(f"\ncolcon test: {tests} tests, {failures} failures, {errors} errors; {results.stdout.strip()[-200:]}")
+    print(
+        f"\ncolcon test: {tests} tests, {failures} failures, {errors} errors; {results.stdout.strip()[-200:]}"
+    )
     assert tests > 0, "colcon test ran no tests"
     assert failures == 0 and errors == 0, results.stdout[-4000:]
     assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-4000:]

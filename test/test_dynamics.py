@@ -4,6 +4,7 @@ References: numerical derivatives of the model's T and V (plain CasADi evaluatio
 RobotModel.kinetic_energy / potential_energy), the hand-derived static holding forces of
 the paper robot, and the Lagrange-multiplier (KKT) form of (8).
 """
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -13,7 +14,7 @@ from mobmanip_planner.core.model.paper_robot import PaperRobot
 
 G = 9.81
 M2 = M3 = 20.0  # paper: link masses
-L3 = 0.2        # paper: last link length
+L3 = 0.2  # paper: last link length
 
 
 @pytest.fixture(scope="module")
@@ -36,18 +37,34 @@ def model_fns(robot):
     V = ca.Function("V", [q], [robot.potential_energy(q)])
     A = ca.Function("A", [q], [robot.pfaffian(q)])
     N = ca.Function("N", [q], [robot.null_space(q)])
-    return (lambda q, v: float(T(q, v)), lambda q: float(V(q)),
-            lambda q: np.array(A(q)), lambda q: np.array(N(q)))
+    return (
+        lambda q, v: float(T(q, v)),
+        lambda q: float(V(q)),
+        lambda q: np.array(A(q)),
+        lambda q: np.array(N(q)),
+    )
 
 
 def random_q(rng):
-    return np.concatenate([rng.uniform(-2, 2, 2), rng.uniform(-np.pi, np.pi, 3),
-                           [rng.uniform(-np.pi, np.pi), rng.uniform(0.5, 2.0), rng.uniform(-1.5, 4.7)]])
+    return np.concatenate(
+        [
+            rng.uniform(-2, 2, 2),
+            rng.uniform(-np.pi, np.pi, 3),
+            [rng.uniform(-np.pi, np.pi), rng.uniform(0.5, 2.0), rng.uniform(-1.5, 4.7)],
+        ]
+    )
 
 
 def random_eta(rng, scale=1.0):
-    return scale * np.array([rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5),
-                             rng.uniform(-1, 1), rng.uniform(-0.3, 0.3), rng.uniform(-1, 1)])
+    return scale * np.array(
+        [
+            rng.uniform(-0.5, 0.5),
+            rng.uniform(-0.5, 0.5),
+            rng.uniform(-1, 1),
+            rng.uniform(-0.3, 0.3),
+            rng.uniform(-1, 1),
+        ]
+    )
 
 
 def test_mass_matrix_symmetric_positive_definite(dyn):
@@ -70,8 +87,12 @@ def test_mass_matrix_matches_finite_differences_of_T(dyn, model_fns):
         M_fd = np.empty((8, 8))
         for i in range(8):
             for j in range(8):
-                M_fd[i, j] = (T(q, v + h * E[i] + h * E[j]) - T(q, v + h * E[i] - h * E[j])
-                              - T(q, v - h * E[i] + h * E[j]) + T(q, v - h * E[i] - h * E[j])) / (4 * h * h)
+                M_fd[i, j] = (
+                    T(q, v + h * E[i] + h * E[j])
+                    - T(q, v + h * E[i] - h * E[j])
+                    - T(q, v - h * E[i] + h * E[j])
+                    + T(q, v - h * E[i] - h * E[j])
+                ) / (4 * h * h)
         M = dyn.mass_matrix(q)
         np.testing.assert_allclose(M, M_fd, atol=1e-9 * np.abs(M_fd).max())
         assert T(q, v) == pytest.approx(0.5 * v @ M @ v, rel=1e-12)

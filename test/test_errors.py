@@ -1,4 +1,5 @@
 """core/base/errors.py: one root for every bad-input error, a ValueError, with one-line messages."""
+
 import pytest
 
 from mobmanip_planner.core.base.errors import InputError
@@ -19,12 +20,15 @@ def test_scenario_error_is_an_input_error_and_a_value_error():
     assert type(caught.value) is ScenarioError
 
 
-@pytest.mark.parametrize("data, words", [
-    ({"goal": [1.0, 2.0]}, ["scene.yaml", "goal", "3 numbers", "[1.0, 2.0]"]),
-    ({"goal": [1.0, 2.0, 1.0], "colour": "red"}, ["unknown key", "colour"]),
-    ({"goal": [1.0, 2.0, 1.0], "cases": {"c": {"lambda_v": -1.0}}}, ["case 'c'", "lambda_v", "-1.0"]),
-    ({"goal": [1.0, 2.0, 1.0], "cases": {"c": {"control_limits": "yes"}}}, ["control_limits", "'yes'"]),
-])
+@pytest.mark.parametrize(
+    "data, words",
+    [
+        ({"goal": [1.0, 2.0]}, ["scene.yaml", "goal", "3 numbers", "[1.0, 2.0]"]),
+        ({"goal": [1.0, 2.0, 1.0], "colour": "red"}, ["unknown key", "colour"]),
+        ({"goal": [1.0, 2.0, 1.0], "cases": {"c": {"lambda_v": -1.0}}}, ["case 'c'", "lambda_v", "-1.0"]),
+        ({"goal": [1.0, 2.0, 1.0], "cases": {"c": {"control_limits": "yes"}}}, ["control_limits", "'yes'"]),
+    ],
+)
 def test_a_bad_value_raises_an_input_error_naming_key_and_value_on_one_line(data, words):
     with pytest.raises(InputError) as caught:
         parse_scenario(data, source="scene.yaml")

@@ -1,4 +1,5 @@
 """Feasibility up front: the height band from the model, goals and starts refused with the numbers."""
+
 import time
 
 import casadi as ca
@@ -39,16 +40,19 @@ def test_height_band_is_the_extreme_of_random_configurations(robot, rng):
     assert zs.min() < z_min + 0.05 and zs.max() > z_max - 0.05
 
 
-@pytest.mark.parametrize("goal, words", [
-    ((3.5, 2.0, 0.05), ["below the arm's reach", "z = 0.05 m", "0.3 m"]),
-    ((3.5, 2.0, 10.0), ["above the arm's reach", "z = 10 m", "2.2 m"]),
-    ((3.5, 2.0, 2.3), ["above the arm's reach"]),
-    ((1e300, 0.0, 1.0), ["beyond 1000 m"]),
-    ((float("nan"), 2.0, 1.0), ["not finite"]),
-    ((1.0, 2.0), ["must be 3 numbers"]),
-    ((0.5, 1.3, 0.7), ["inside obstacle 4", "clearance"]),      # the centre of the first sphere
-    ((2.7, 1.9, 0.9), ["inside obstacle 5"]),
-])
+@pytest.mark.parametrize(
+    "goal, words",
+    [
+        ((3.5, 2.0, 0.05), ["below the arm's reach", "z = 0.05 m", "0.3 m"]),
+        ((3.5, 2.0, 10.0), ["above the arm's reach", "z = 10 m", "2.2 m"]),
+        ((3.5, 2.0, 2.3), ["above the arm's reach"]),
+        ((1e300, 0.0, 1.0), ["beyond 1000 m"]),
+        ((float("nan"), 2.0, 1.0), ["not finite"]),
+        ((1.0, 2.0), ["must be 3 numbers"]),
+        ((0.5, 1.3, 0.7), ["inside obstacle 4", "clearance"]),  # the centre of the first sphere
+        ((2.7, 1.9, 0.9), ["inside obstacle 5"]),
+    ],
+)
 def test_impossible_goals_are_refused_with_the_numbers(law, scene, goal, words):
     reason = check_goal(law, goal, scene[1])
     assert reason is not None and "\n" not in reason
@@ -56,8 +60,9 @@ def test_impossible_goals_are_refused_with_the_numbers(law, scene, goal, words):
         assert word in reason
 
 
-@pytest.mark.parametrize("goal", [(3.5, 2.0, 1.0), (3.5, 2.0, 0.3), (3.5, 2.0, 2.2), (-900.0, 5.0, 1.0),
-                                  (0.5, 1.3, 1.0)])   # above the sphere: free
+@pytest.mark.parametrize(
+    "goal", [(3.5, 2.0, 1.0), (3.5, 2.0, 0.3), (3.5, 2.0, 2.2), (-900.0, 5.0, 1.0), (0.5, 1.3, 1.0)]
+)  # above the sphere: free
 def test_reachable_goals_pass(law, scene, goal):
     assert check_goal(law, goal, scene[1]) is None
 
@@ -67,14 +72,17 @@ def test_goal_check_without_obstacles_and_on_a_bare_model(law, robot):
     assert "below" in check_goal(robot, (0.0, 0.0, 0.1))
 
 
-@pytest.mark.parametrize("change, words", [
-    ({6: 0.2}, ["arm_joint2 = 0.2", "below its joint limit 0.5", "by 0.3"]),
-    ({7: 5.0}, ["arm_joint3 = 5", "above its joint limit 4.71239"]),
-    ({5: -4.0}, ["arm_joint1", "below"]),
-    ({0: 0.7, 1: 0.4}, ["inside obstacle 0", "platform", "clearance"]),   # platform on the first cylinder
-    ({0: 2e3}, ["beyond 1000 m"]),
-    ({3: float("inf")}, ["not finite"]),
-])
+@pytest.mark.parametrize(
+    "change, words",
+    [
+        ({6: 0.2}, ["arm_joint2 = 0.2", "below its joint limit 0.5", "by 0.3"]),
+        ({7: 5.0}, ["arm_joint3 = 5", "above its joint limit 4.71239"]),
+        ({5: -4.0}, ["arm_joint1", "below"]),
+        ({0: 0.7, 1: 0.4}, ["inside obstacle 0", "platform", "clearance"]),  # platform on the first cylinder
+        ({0: 2e3}, ["beyond 1000 m"]),
+        ({3: float("inf")}, ["not finite"]),
+    ],
+)
 def test_impossible_starts_are_refused_with_the_numbers(law, scene, change, words):
     q = Q0.copy()
     for i, v in change.items():
@@ -87,7 +95,7 @@ def test_impossible_starts_are_refused_with_the_numbers(law, scene, change, word
 
 def test_the_papers_task_is_feasible_and_checked_fast(law, scene):
     s, obstacles = scene
-    law.model.end_effector_height_range()     # cached after the first call
+    law.model.end_effector_height_range()  # cached after the first call
     start = time.perf_counter()
     for _ in range(20):
         assert check_task(law, np.array(s.start_q), s.goal, obstacles) is None

@@ -1,6 +1,7 @@
 """core/gain_search.py: the paper's procedure for the largest constant time scale c of the gains
 (Sec. 3.3, simulation 2): bisection over whole offline plans, against a known threshold and on
 the obstacle-free task."""
+
 from dataclasses import replace
 from types import SimpleNamespace
 

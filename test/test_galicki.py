@@ -1,5 +1,6 @@
 """core/planning/galicki.py: Galicki's controller (32) against V_c written out in numpy, the decay
 dV_c/dt = -sigma V_c^alpha (its closed-form solutions) and the constraints A(q) q_dot = 0."""
+
 import numpy as np
 import pytest
 from conftest import GOAL, Q0
@@ -7,8 +8,8 @@ from test_paper_robot import paper_f
 
 from mobmanip_planner.core.planning.galicki import GalickiController
 
-SIGMA, MU = 0.23, 10.0                        # the paper's coefficients (Sec. 4)
-Q3_STAR = np.arccos((-0.3 + np.sqrt(0.09 + 8 * 0.04)) / 0.8)   # dw/dq3 = 0: 2 l3 c^2 + l2 c - l3 = 0
+SIGMA, MU = 0.23, 10.0  # the paper's coefficients (Sec. 4)
+Q3_STAR = np.arccos((-0.3 + np.sqrt(0.09 + 8 * 0.04)) / 0.8)  # dw/dq3 = 0: 2 l3 c^2 + l2 c - l3 = 0
 W_MAX = 0.2 * np.sin(Q3_STAR) * (0.3 + 0.2 * np.cos(Q3_STAR))
 Z3, Z8 = np.zeros(3), np.zeros(8)
 
@@ -27,9 +28,13 @@ def numpy_gradient(q, h=1e-6):
 def numpy_A(q):
     """Pfaffian of the (2,0) platform, Sec. 4 (r = 0.075, a = 0.2)."""
     c, s, ra = np.cos(q[2]), np.sin(q[2]), 0.075 / 0.4
-    return np.array([[0, 0, 1, -ra, ra, 0, 0, 0],
-                     [1, 0, 0, -0.0375 * c, -0.0375 * c, 0, 0, 0],
-                     [0, 1, 0, -0.0375 * s, -0.0375 * s, 0, 0, 0]])
+    return np.array(
+        [
+            [0, 0, 1, -ra, ra, 0, 0, 0],
+            [1, 0, 0, -0.0375 * c, -0.0375 * c, 0, 0, 0],
+            [0, 1, 0, -0.0375 * s, -0.0375 * s, 0, 0, 0],
+        ]
+    )
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +43,9 @@ def controllers(law):
 
 
 def random_state(rng):
-    return np.concatenate([rng.uniform(-1, 1, 5), [rng.uniform(-2, 2), rng.uniform(0.6, 1.9), rng.uniform(0.1, 2.5)]])
+    return np.concatenate(
+        [rng.uniform(-1, 1, 5), [rng.uniform(-2, 2), rng.uniform(0.6, 1.9), rng.uniform(0.1, 2.5)]]
+    )
 
 
 def test_V_c_is_the_task_error_plus_the_manipulability_shortfall(controllers, rng):
@@ -50,8 +57,9 @@ def test_V_c_is_the_task_error_plus_the_manipulability_shortfall(controllers, rn
     # above w_max there is no shortfall term (q3 at the optimum: w = w_max)
     q = Q0.copy()
     q[7] = Q3_STAR
-    assert controller.velocity(q, GOAL, Z8, 0.0)[1] == pytest.approx(0.5 * np.sum((paper_f(q) - GOAL) ** 2),
-                                                                    rel=1e-12)
+    assert controller.velocity(q, GOAL, Z8, 0.0)[1] == pytest.approx(
+        0.5 * np.sum((paper_f(q) - GOAL) ** 2), rel=1e-12
+    )
 
 
 @pytest.mark.parametrize("alpha", [1.0, 0.5])
@@ -88,10 +96,13 @@ def roll_out(controller, model, h=0.01, steps=300):
     return np.array(values), advances
 
 
-@pytest.mark.parametrize("alpha, solution", [
-    (1.0, lambda V0, t: V0 * np.exp(-SIGMA * t)),                          # exponential decay
-    (0.5, lambda V0, t: (np.sqrt(V0) - SIGMA * t / 2) ** 2),                # finite-time decay
-])
+@pytest.mark.parametrize(
+    "alpha, solution",
+    [
+        (1.0, lambda V0, t: V0 * np.exp(-SIGMA * t)),  # exponential decay
+        (0.5, lambda V0, t: (np.sqrt(V0) - SIGMA * t / 2) ** 2),  # finite-time decay
+    ],
+)
 def test_advance_roll_out_decays_V_c_along_32(controllers, robot, alpha, solution):
     h = 0.01
     V, _ = roll_out(controllers[alpha], robot, h)

@@ -1,4 +1,5 @@
 """core/model/index.py: performance index (9)-(10) of the paper robot against its analytic terms."""
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -6,7 +7,7 @@ from conftest import Q0
 
 from mobmanip_planner.core.model.index import JointLimitPenalty, performance_index
 
-L2, L3 = 0.3, 0.2                      # config/paper_robot.yaml (paper, Sec. 4)
+L2, L3 = 0.3, 0.2  # config/paper_robot.yaml (paper, Sec. 4)
 Q_ARM_MIN = np.array([-np.pi, 0.5, -np.pi / 2])
 Q_ARM_MAX = np.array([np.pi, 2.0, 1.5 * np.pi])
 
@@ -49,13 +50,19 @@ def test_manipulability_maximum_is_0_0697_at_q3_1_1314(robot):
 def test_index_away_from_the_limits_is_minus_w_plus_the_posture_term(index_fn, rng):
     for _ in range(20):
         # arm well inside its limits; the platform and wheels have none and do not enter
-        q = np.concatenate([rng.uniform(-50, 50, 5), [rng.uniform(-3.0, 3.0), rng.uniform(0.61, 1.89),
-                                                      rng.uniform(-1.4, 4.6)]])
-        expected = -w_analytic(q[7]) + 0.5 * 0.01 * q[5] ** 2      # posture: arm_yaw_weight / 2 q1^2
+        q = np.concatenate(
+            [
+                rng.uniform(-50, 50, 5),
+                [rng.uniform(-3.0, 3.0), rng.uniform(0.61, 1.89), rng.uniform(-1.4, 4.6)],
+            ]
+        )
+        expected = -w_analytic(q[7]) + 0.5 * 0.01 * q[5] ** 2  # posture: arm_yaw_weight / 2 q1^2
         assert float(index_fn(q)[0]) == pytest.approx(expected, abs=1e-15)
 
 
-@pytest.mark.parametrize("joint, side", [(5, "min"), (5, "max"), (6, "min"), (6, "max"), (7, "min"), (7, "max")])
+@pytest.mark.parametrize(
+    "joint, side", [(5, "min"), (5, "max"), (6, "min"), (6, "max"), (7, "min"), (7, "max")]
+)
 def test_index_near_a_limit_adds_rho_eps_minus_c_to_the_fourth(index_fn, joint, side):
     q = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.2, 1.0])
     distance = 0.04
@@ -102,7 +109,7 @@ def test_penalty_third_derivative_by_finite_differences_is_continuous_at_the_mar
 
     samples = np.array([third(c) for c in (0.1 - 5 * h, 0.1 - 2 * h, 0.1, 0.1 + 2 * h, 0.1 + 5 * h)])
     np.testing.assert_allclose(samples, [-120 * 5 * h, -120 * 2 * h, samples[2], 0.0, 0.0], atol=2e-3)
-    assert abs(samples[2]) < 0.2                 # O(h) at the margin, no jump
+    assert abs(samples[2]) < 0.2  # O(h) at the margin, no jump
 
 
 def test_documented_gradients_at_q0_penalty_below_manipulability(robot):
@@ -111,7 +118,7 @@ def test_documented_gradients_at_q0_penalty_below_manipulability(robot):
     q = ca.SX.sym("q", 8)
     gradient = ca.Function("g", [q], [ca.gradient(performance_index(robot, q), q)])
     g = np.array(gradient(Q0)).ravel()
-    assert g[6] == pytest.approx(-4 * 5.0 * 0.1**3, rel=1e-12)     # d/dq2 of 5 (0.1 - (q2 - 0.5))^4 = -0.02
+    assert g[6] == pytest.approx(-4 * 5.0 * 0.1**3, rel=1e-12)  # d/dq2 of 5 (0.1 - (q2 - 0.5))^4 = -0.02
     dw = L3 * np.cos(0.3) * (L2 + L3 * np.cos(0.3)) - L3**2 * np.sin(0.3) ** 2
     assert g[7] == pytest.approx(-dw, rel=1e-12) and dw == pytest.approx(0.09, abs=0.001)
     assert abs(g[6]) < abs(g[7])

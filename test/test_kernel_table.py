@@ -1,4 +1,5 @@
 """The per-obstacle parameter table: one layout, the same in numpy and in C."""
+
 from __future__ import annotations
 
 import re
@@ -15,8 +16,10 @@ from mobmanip_planner.core.obstacles.shapes import Cylinder, Sphere
 
 def test_c_defines_name_every_column_at_its_index():
     defines = dict(re.findall(r"#define MM_COL_(\w+) (\d+)", col.c_defines()))
-    assert {name: int(index) for name, index in defines.items()} == \
-        {**{name: i for i, name in enumerate(col.COLUMNS)}, "COUNT": col.N_COLUMNS}
+    assert {name: int(index) for name, index in defines.items()} == {
+        **{name: i for i, name in enumerate(col.COLUMNS)},
+        "COUNT": col.N_COLUMNS,
+    }
     assert col.c_defines() in pair_kernel.KERNEL
     # the kernel reads the table only through these names
     assert not re.search(r"\bt\[\d", pair_kernel.KERNEL) and "MM_COL_COUNT * j" in pair_kernel.KERNEL
@@ -27,9 +30,13 @@ def test_table_rows_hold_each_obstacles_parameters():
     eps, rho = np.array([0.245, 0.2, 0.1]), np.array([3000.0, 10.0, 1.0])
     T = col.parameter_table(obstacles, eps, rho, delta_m=0.005)
     assert T.shape == (3, col.N_COLUMNS)
-    np.testing.assert_allclose(T[0, [col.CORE_RADIUS, col.CORE_HALF_HEIGHT, col.SURFACE_OFFSET]], [0, 0, 0.255])
-    np.testing.assert_allclose(T[1, [col.CORE_RADIUS, col.CORE_HALF_HEIGHT, col.SURFACE_OFFSET]], [0.25, 0.1, 0.005])
-    np.testing.assert_array_equal(T[2, :col.ZONE_EPS], 0.0)  # a revolution solid is no rounded cylinder
+    np.testing.assert_allclose(
+        T[0, [col.CORE_RADIUS, col.CORE_HALF_HEIGHT, col.SURFACE_OFFSET]], [0, 0, 0.255]
+    )
+    np.testing.assert_allclose(
+        T[1, [col.CORE_RADIUS, col.CORE_HALF_HEIGHT, col.SURFACE_OFFSET]], [0.25, 0.1, 0.005]
+    )
+    np.testing.assert_array_equal(T[2, : col.ZONE_EPS], 0.0)  # a revolution solid is no rounded cylinder
     np.testing.assert_array_equal(T[:, col.ZONE_EPS], eps)
     np.testing.assert_array_equal(T[:, col.RHO], rho)
     np.testing.assert_allclose(T[:, col.PENALTY_COEFFICIENT], penalty_coefficient(eps, rho))

@@ -1,5 +1,6 @@
 """One period of law (26): the compiled RK4 step, the exact damping of (21), the acceleration
 scale that keeps the planned controls (29) within the limits."""
+
 import numpy as np
 
 from mobmanip_planner.core.assemble import dynamics_of
@@ -41,7 +42,7 @@ def test_acceleration_scale_keeps_the_planned_controls_within_the_limits(law):
         q[6] = np.clip(q[6], 0.6, 1.9)
         q_dot = rng.normal(0, 0.3, 8)
         control_map = dynamics.control_map(q, q_dot)
-        q_ddot = rng.normal(0, 30.0, 8)                # far beyond what the actuators give
+        q_ddot = rng.normal(0, 30.0, 8)  # far beyond what the actuators give
         s = controller.acceleration_scale(q, q_dot, q_ddot, control_map, model.u_min, model.u_max)
         q_ddot_c = law.constraint_acceleration(q, q_dot)[0]
         NM, NF = control_map

@@ -1,5 +1,6 @@
 """The house: layers as folders, no upward import, no import circle, short modules, a test file
 for every module of the core (issue "The house")."""
+
 import ast
 from pathlib import Path
 
@@ -35,7 +36,7 @@ def imports_of(path: Path) -> set[str]:
             if target.startswith("mobmanip_planner"):
                 submodules = {f"{target}.{alias.name}" for alias in node.names}
                 found.update(submodules)
-                if node.module is not None:      # ``from . import x`` imports x, not the package
+                if node.module is not None:  # ``from . import x`` imports x, not the package
                     found.add(target)
         elif isinstance(node, ast.Import):
             found.update(a.name for a in node.names if a.name.startswith("mobmanip_planner"))
@@ -53,7 +54,7 @@ def rank(module: str) -> tuple[int, int] | None:
         return (0, LAYERS.index(parts[2]))
     if parts[2] in TOP:
         return (1, TOP.index(parts[2]))
-    return (0, -1)          # core/__init__
+    return (0, -1)  # core/__init__
 
 
 CORE_FILES = sorted(p for p in CORE.rglob("*.py"))

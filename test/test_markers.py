@@ -1,4 +1,5 @@
 """Markers: obstacle encoding round trip through MCAP, validation, DELETE/DELETEALL, robot geometry."""
+
 from dataclasses import replace
 from types import SimpleNamespace
 
@@ -18,7 +19,9 @@ from mobmanip_planner.visual.markers import (
     obstacles_from_markers,
 )
 
-REVOLUTION = ObstacleSpec(type="revolution", center=(3.0, -1.0, 0.0), profile=((0.0, 0.2), (0.5, 0.1), (1.0, 0.3)))
+REVOLUTION = ObstacleSpec(
+    type="revolution", center=(3.0, -1.0, 0.0), profile=((0.0, 0.2), (0.5, 0.1), (1.0, 0.3))
+)
 
 
 @pytest.fixture(scope="module")
@@ -34,9 +37,17 @@ def test_obstacle_markers_encode_shapes_and_zones(paper):
     ms = by_key(obstacle_markers(paper.obstacles, paper.safety_zone))
     assert len(ms) == 12
     cyl, sph = ms[("obstacles", 0)], ms[("obstacles", 4)]
-    assert cyl.type == "cylinder" and tuple(cyl.scale) == (0.5, 0.5, 0.2) and tuple(cyl.position) == (0.7, 0.4, 0.1)
+    assert (
+        cyl.type == "cylinder"
+        and tuple(cyl.scale) == (0.5, 0.5, 0.2)
+        and tuple(cyl.position) == (0.7, 0.4, 0.1)
+    )
     assert tuple(cyl.orientation_xyzw) == (0.0, 0.0, 0.0, 1.0)
-    assert sph.type == "sphere" and tuple(sph.scale) == (0.5, 0.5, 0.5) and tuple(sph.position) == (0.5, 1.3, 0.7)
+    assert (
+        sph.type == "sphere"
+        and tuple(sph.scale) == (0.5, 0.5, 0.5)
+        and tuple(sph.position) == (0.5, 1.3, 0.7)
+    )
     zc, zs = ms[("safety_zones", 0)], ms[("safety_zones", 4)]
     assert zc.scale[:2] == (1.0, 1.0) and zc.scale[2] == pytest.approx(0.7) and zs.scale == (1.0, 1.0, 1.0)
     assert all(m.color_rgba[3] < 1 for m in ms.values())  # translucent
@@ -88,8 +99,9 @@ def test_robot_geometry(law):
         w = ms[("robot", ROBOT_IDS[name])]
         axis = _rotate(w.orientation_xyzw, (0, 0, 1))
         assert abs(axis @ y_axis) == pytest.approx(1.0) and axis[2] == pytest.approx(0.0, abs=1e-12)
-        assert np.asarray(w.position) == pytest.approx([0.5 + side * p.a * y_axis[0], -0.2 + side * p.a * y_axis[1],
-                                                        p.r])
+        assert np.asarray(w.position) == pytest.approx(
+            [0.5 + side * p.a * y_axis[0], -0.2 + side * p.a * y_axis[1], p.r]
+        )
         assert w.scale[:2] == pytest.approx((2 * p.r, 2 * p.r))
     f = law.kinematics(q)[0]
     link3 = ms[("robot", ROBOT_IDS["link3"])]
@@ -111,25 +123,30 @@ def _bad(marker, match):
         obstacles_from_markers([marker])
 
 
-@pytest.mark.parametrize("change, reason", [
-    (dict(type="sphere", scale=(0.5, 0.5, 0.4)), "equal x, y, z"),
-    (dict(type="cylinder", scale=(0.5, 0.4, 0.2)), r"scale.x 0.5 != scale.y 0.4"),
-    (dict(type="cylinder", scale=(-0.5, -0.5, 0.2)), "must be positive"),
-    (dict(type="cylinder", scale=(0.5, 0.5, 0.0)), "height"),
-    (dict(type="sphere", scale=(np.inf,) * 3), "not finite"),
-    (dict(position=(0.0, np.nan, 0.0)), "not finite"),
-    (dict(orientation_xyzw=(np.sin(0.2), 0.0, 0.0, np.cos(0.2))), "must be vertical"),
-    (dict(type="arrow"), "ARROW is not an obstacle"),
-    (dict(type="triangle_list", text="no profile"), "profile"),
-    (dict(type="triangle_list", text='{"profile": [[0.1, 0.2], [0.5, 0.2]]}'), "start at h = 0"),
-])
+@pytest.mark.parametrize(
+    "change, reason",
+    [
+        (dict(type="sphere", scale=(0.5, 0.5, 0.4)), "equal x, y, z"),
+        (dict(type="cylinder", scale=(0.5, 0.4, 0.2)), r"scale.x 0.5 != scale.y 0.4"),
+        (dict(type="cylinder", scale=(-0.5, -0.5, 0.2)), "must be positive"),
+        (dict(type="cylinder", scale=(0.5, 0.5, 0.0)), "height"),
+        (dict(type="sphere", scale=(np.inf,) * 3), "not finite"),
+        (dict(position=(0.0, np.nan, 0.0)), "not finite"),
+        (dict(orientation_xyzw=(np.sin(0.2), 0.0, 0.0, np.cos(0.2))), "must be vertical"),
+        (dict(type="arrow"), "ARROW is not an obstacle"),
+        (dict(type="triangle_list", text="no profile"), "profile"),
+        (dict(type="triangle_list", text='{"profile": [[0.1, 0.2], [0.5, 0.2]]}'), "start at h = 0"),
+    ],
+)
 def test_malformed_markers_raise_with_their_id(change, reason):
     base = MarkerSpec(ns="obstacles", id=7, type="cylinder", position=(1.0, 2.0, 0.1), scale=(0.5, 0.5, 0.2))
     _bad(replace(base, **change), f"marker obstacles/7: .*{reason}")
 
 
 def test_vertical_cylinders_may_be_yawed_and_zero_quaternions_are_identity():
-    yawed = MarkerSpec(ns="o", id=1, type="cylinder", scale=(0.5, 0.5, 0.2), orientation_xyzw=(0, 0, 0.6, 0.8))
+    yawed = MarkerSpec(
+        ns="o", id=1, type="cylinder", scale=(0.5, 0.5, 0.2), orientation_xyzw=(0, 0, 0.6, 0.8)
+    )
     zero = replace(yawed, id=2, orientation_xyzw=(0, 0, 0, 0))
     specs, zone = obstacles_from_markers([yawed, zero])
     assert [s.type for s in specs] == ["cylinder", "cylinder"] and zone is None
@@ -188,17 +205,25 @@ def test_rclpy_like_messages_are_read_by_duck_typing():
         return SimpleNamespace(x=x, y=y, z=z)
 
     def marker(ns, mid, mtype, pos, scale, action=0):
-        return SimpleNamespace(header=SimpleNamespace(frame_id="world"), ns=ns, id=mid, type=mtype, action=action,
-                               pose=SimpleNamespace(position=v3(*pos), orientation=SimpleNamespace(x=0.0, y=0.0, z=0.0,
-                                                                                                  w=1.0)),
-                               scale=v3(*scale), text="")
+        return SimpleNamespace(
+            header=SimpleNamespace(frame_id="world"),
+            ns=ns,
+            id=mid,
+            type=mtype,
+            action=action,
+            pose=SimpleNamespace(position=v3(*pos), orientation=SimpleNamespace(x=0.0, y=0.0, z=0.0, w=1.0)),
+            scale=v3(*scale),
+            text="",
+        )
 
-    array = SimpleNamespace(markers=[
-        marker("", 0, 3, (1.0, 1.0, 0.25), (0.6, 0.6, 0.5)),
-        marker("", 1, 2, (2.0, 0.0, 1.0), (0.4, 0.4, 0.4)),
-        marker("", 1, 2, (0, 0, 0), (0, 0, 0), action=2),
-        marker("labels", 0, 9, (0, 0, 0), (0.1, 0.1, 0.1)),  # a TEXT label: ignored
-    ])
+    array = SimpleNamespace(
+        markers=[
+            marker("", 0, 3, (1.0, 1.0, 0.25), (0.6, 0.6, 0.5)),
+            marker("", 1, 2, (2.0, 0.0, 1.0), (0.4, 0.4, 0.4)),
+            marker("", 1, 2, (0, 0, 0), (0, 0, 0), action=2),
+            marker("labels", 0, 9, (0, 0, 0), (0.1, 0.1, 0.1)),  # a TEXT label: ignored
+        ]
+    )
     specs, zone = obstacles_from_markers(array, world_frame="world")
     assert specs == [ObstacleSpec(type="cylinder", center=(1.0, 1.0, 0.25), radius=0.3, height=0.5)]
     assert zone is None
@@ -229,11 +254,19 @@ def test_a_urdf_robot_is_drawn_by_its_box_and_collision_spheres(law):
     assert box.type == "cube" and box.position[2] == law.model.platform_top_m() / 2
     spheres = [m for m in markers if m.type == "sphere_list"]
     assert sum(len(m.points) for m in spheres) == law.n_collision_points
-    np.testing.assert_allclose([m.position for m in markers if m.id == ROBOT_IDS["end_effector"]][0],
-                               law.kinematics(q)[0], atol=1e-12)
+    np.testing.assert_allclose(
+        [m.position for m in markers if m.id == ROBOT_IDS["end_effector"]][0],
+        law.kinematics(q)[0],
+        atol=1e-12,
+    )
     # robot_markers draws a model without paper parameters this way
-    urdf_like = SimpleNamespace(**{k: getattr(law, k) for k in ("kinematics", "collision_points_only",
-                                                                "collision_body", "points_and_jacobians")})
-    urdf_like.model = SimpleNamespace(platform_box_m=law.model.platform_box_m,
-                                      platform_top_m=law.model.platform_top_m)
+    urdf_like = SimpleNamespace(
+        **{
+            k: getattr(law, k)
+            for k in ("kinematics", "collision_points_only", "collision_body", "points_and_jacobians")
+        }
+    )
+    urdf_like.model = SimpleNamespace(
+        platform_box_m=law.model.platform_box_m, platform_top_m=law.model.platform_top_m
+    )
     assert [m.type for m in robot_markers(urdf_like, q, None)][:1] == ["cube"]

@@ -4,6 +4,7 @@ The paper robot's M(q) and bias forces F(q, q_dot) = C(q, q_dot) q_dot + G(q) (h
 ``core/sim/dynamics.py``, friction off) equal MuJoCo's ``mj_fullM`` and ``qfrc_bias`` for the
 URDF generated from config/paper_robot.yaml (planar base as slide x, slide y, hinge z; wheel
 hinges; the arm), at 200 random states."""
+
 import numpy as np
 import pytest
 
@@ -28,7 +29,9 @@ def test_mujoco_comparison_detects_a_wrong_inertia():
     """The comparison can fail: 1 kg more on link 3 in MuJoCo's copy is seen at once."""
     robot = PaperRobot()
     urdf = paper_robot_urdf(robot.params)
-    heavier = urdf.replace(f'<mass value="{robot.params.link3_kg!r}"/>', f'<mass value="{robot.params.link3_kg + 1.0!r}"/>')
+    heavier = urdf.replace(
+        f'<mass value="{robot.params.link3_kg!r}"/>', f'<mass value="{robot.params.link3_kg + 1.0!r}"/>'
+    )
     assert heavier != urdf
     result = dynamics_against_mujoco(robot, heavier, 9.81, states=20)
     assert max(result["mass_matrix"], result["bias"]) > 1e-3

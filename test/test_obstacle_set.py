@@ -1,4 +1,5 @@
 """ObstacleSet: clearances (20), penalty (22) per obstacle, perturbation (21), Lyapunov function (23)-(25)."""
+
 from __future__ import annotations
 
 import math
@@ -28,7 +29,9 @@ def test_zone_boundary_is_where_the_penalty_starts():
 
 
 def test_penalty_per_obstacle_rho_and_eps():
-    os_ = ObstacleSet([Sphere((0, 0, 0), 0.25), Sphere((5, 0, 0), 0.1)], safety_zone_m=[0.5, 0.3], rho=[2.0, 5.0])
+    os_ = ObstacleSet(
+        [Sphere((0, 0, 0), 0.25), Sphere((5, 0, 0), 0.1)], safety_zone_m=[0.5, 0.3], rho=[2.0, 5.0]
+    )
     np.testing.assert_allclose(os_.eps, [0.245, 0.195])
     k, dk = os_.penalty(np.array([[0.1, 0.1]]))
     np.testing.assert_allclose(k, [[2 * 2.0 / (3 * 0.245) * 0.145**3, 2 * 5.0 / (3 * 0.195) * 0.095**3]])
@@ -78,7 +81,9 @@ def test_push_21_enters_the_zone_without_jumps():
 
 
 def test_perturbation_21_formula():
-    np.testing.assert_allclose(perturbation_21(np.array([1.0, -2.0]), 3.0, np.array([0.5, 1.0])), [-2.5, -1.0])
+    np.testing.assert_allclose(
+        perturbation_21(np.array([1.0, -2.0]), 3.0, np.array([0.5, 1.0])), [-2.5, -1.0]
+    )
 
 
 def test_gradient_fd_obstacle_set_mixed():
@@ -112,7 +117,6 @@ def test_clearance_matches_per_obstacle_and_columns():
     np.testing.assert_array_equal(os_.in_zone(P), c <= os_.eps)
 
 
-
 def test_paper_scene_eps_and_collision():
     os_ = ObstacleSet(paper_obstacles(), 0.5, 0.005)
     np.testing.assert_allclose(os_.eps, 0.245)
@@ -123,11 +127,12 @@ def test_paper_scene_eps_and_collision():
     np.testing.assert_allclose(os_.center_distance([[0.7, 0.4, 0.6]])[0], 0.5)
 
 
-
 def _configs_in_zones(os_, n, rng):
     out = []
     while len(out) < n:
-        q = np.array([rng.uniform(0.0, 3.0), rng.uniform(0.0, 2.4), rng.uniform(-0.5, 1.5), rng.uniform(-2, 2)])
+        q = np.array(
+            [rng.uniform(0.0, 3.0), rng.uniform(0.0, 2.4), rng.uniform(-0.5, 1.5), rng.uniform(-2, 2)]
+        )
         P, _ = arm_points(q)
         c = os_.clearance_values(P)
         if os_.penalty_sum(P) > 0 and c.min() > 0.01:
@@ -170,8 +175,15 @@ def _unscaled_cubic_penalty(c, eps, rho):
     return -rho * t**3, -3.0 * rho * t**2
 
 
-@pytest.mark.parametrize("with_rev, penalty", [(False, cubic_penalty), (True, cubic_penalty), (False, quadratic_penalty),
-                                               (False, _unscaled_cubic_penalty)])
+@pytest.mark.parametrize(
+    "with_rev, penalty",
+    [
+        (False, cubic_penalty),
+        (True, cubic_penalty),
+        (False, quadratic_penalty),
+        (False, _unscaled_cubic_penalty),
+    ],
+)
 def test_perturbation_prefilter_matches_dense(with_rev, penalty):
     """The prefilter must not drop a pair inside a zone (incl. points inside obstacles)."""
     rng = np.random.default_rng(RNG_SEED + 3)
@@ -288,7 +300,6 @@ def test_lyapunov_derivative_formula():
     assert (V(h) - V(-h)) / (2 * h) == pytest.approx(dV, rel=1e-5, abs=1e-9)
 
 
-
 def test_call_shape_errors():
     os_ = ObstacleSet(paper_obstacles())
     with pytest.raises(ValueError, match=r"points must have shape \(L, 3\)"):
@@ -304,8 +315,14 @@ def test_call_shape_errors():
 @pytest.mark.parametrize(
     "make, match",
     [
-        (lambda: ObstacleSet([Sphere((0, 0, 0), 0.25)], safety_zone_m=0.2), "must exceed the characteristic radius"),
-        (lambda: ObstacleSet([Sphere((0, 0, 0), 0.25)], safety_zone_m=0.3, delta_m=0.06), "eps .* must be > 0"),
+        (
+            lambda: ObstacleSet([Sphere((0, 0, 0), 0.25)], safety_zone_m=0.2),
+            "must exceed the characteristic radius",
+        ),
+        (
+            lambda: ObstacleSet([Sphere((0, 0, 0), 0.25)], safety_zone_m=0.3, delta_m=0.06),
+            "eps .* must be > 0",
+        ),
         (lambda: ObstacleSet([Sphere((0, 0, 0), 0.25)], delta_m=-0.01), "delta_m must be >= 0, got -0.01"),
         (lambda: ObstacleSet([Sphere((0, 0, 0), 0.25)], rho=0.0), "rho must be > 0, got 0.0"),
         (lambda: ObstacleSet([Sphere((0, 0, 0), 0.25)], rho=[1.0, 2.0]), "one value per obstacle"),

@@ -1,5 +1,6 @@
 """Other goals in the paper's scene, with the sim-1 and the sim-2 gains and the plant (issue "A
 planner that finishes"): every one is reached collision-free, judged from the true state."""
+
 import pytest
 
 from mobmanip_planner.core.io.scenario import load_scenario

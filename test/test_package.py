@@ -57,14 +57,33 @@ def test_package_xml_is_valid_format3_ament_python(package):
 
 #: top-level import -> its rosdep key (None: pip only, named in a package.xml comment; "test": a test key)
 IMPORT_KEYS = {
-    "rclpy": "rclpy", "rcl_interfaces": "rcl_interfaces", "builtin_interfaces": "builtin_interfaces",
-    "ament_index_python": "ament_index_python", "std_msgs": "std_msgs", "sensor_msgs": "sensor_msgs",
-    "geometry_msgs": "geometry_msgs", "nav_msgs": "nav_msgs", "visualization_msgs": "visualization_msgs",
-    "diagnostic_msgs": "diagnostic_msgs", "tf2_msgs": "tf2_msgs", "numpy": "python3-numpy",
-    "scipy": "python3-scipy", "yaml": "python3-yaml", "casadi": "casadi-pip", "mcap": "mcap-ros2-support",
-    "mcap_ros2": "mcap-ros2-support", "rosbags": "python3-rosbags-pip", "matplotlib": "python3-matplotlib",
-    "tqdm": "python3-tqdm", "trimesh": "python3-trimesh", "ompl": "ompl", "toppra": "python3-toppra-pip",
-    "adam": None, "mujoco": None, "launch": None, "launch_ros": None,
+    "rclpy": "rclpy",
+    "rcl_interfaces": "rcl_interfaces",
+    "builtin_interfaces": "builtin_interfaces",
+    "ament_index_python": "ament_index_python",
+    "std_msgs": "std_msgs",
+    "sensor_msgs": "sensor_msgs",
+    "geometry_msgs": "geometry_msgs",
+    "nav_msgs": "nav_msgs",
+    "visualization_msgs": "visualization_msgs",
+    "diagnostic_msgs": "diagnostic_msgs",
+    "tf2_msgs": "tf2_msgs",
+    "numpy": "python3-numpy",
+    "scipy": "python3-scipy",
+    "yaml": "python3-yaml",
+    "casadi": "casadi-pip",
+    "mcap": "mcap-ros2-support",
+    "mcap_ros2": "mcap-ros2-support",
+    "rosbags": "python3-rosbags-pip",
+    "matplotlib": "python3-matplotlib",
+    "tqdm": "python3-tqdm",
+    "trimesh": "python3-trimesh",
+    "ompl": "ompl",
+    "toppra": "python3-toppra-pip",
+    "adam": None,
+    "mujoco": None,
+    "launch": None,
+    "launch_ros": None,
 }
 
 
@@ -78,7 +97,9 @@ def _third_party_imports() -> set[str]:
                 names |= {a.name.split(".")[0] for a in node.names}
             elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
                 names.add(node.module.split(".")[0])
-    return {n for n in names if n not in sys.stdlib_module_names and n not in ("mobmanip_planner", "__future__")}
+    return {
+        n for n in names if n not in sys.stdlib_module_names and n not in ("mobmanip_planner", "__future__")
+    }
 
 
 def test_package_xml_declares_every_imported_dependency(package):
@@ -87,7 +108,9 @@ def test_package_xml_declares_every_imported_dependency(package):
     text = (ROOT / "package.xml").read_text(encoding="utf-8")
     imported = _third_party_imports()
     unknown = sorted(imported - set(IMPORT_KEYS))
-    assert not unknown, f"imports without a known rosdep key: {unknown} (add them to IMPORT_KEYS and package.xml)"
+    assert not unknown, (
+        f"imports without a known rosdep key: {unknown} (add them to IMPORT_KEYS and package.xml)"
+    )
     for module in sorted(imported):
         key = IMPORT_KEYS[module]
         if key is None:
@@ -95,8 +118,18 @@ def test_package_xml_declares_every_imported_dependency(package):
         assert key in declared, f"package.xml lacks the rosdep key {key!r} for `import {module}`"
     for pip_only in ("adam-robotics", "yourdfpy", "mujoco", "colcon-core"):
         assert pip_only in text, f"package.xml should name the pip-only dependency {pip_only} in a comment"
-    for key in ("casadi-pip", "mcap-ros2-support", "python3-rosbags-pip", "python3-matplotlib", "python3-tqdm",
-                "rcl_interfaces", "builtin_interfaces", "ament_index_python", "nav_msgs", "tf2_msgs"):
+    for key in (
+        "casadi-pip",
+        "mcap-ros2-support",
+        "python3-rosbags-pip",
+        "python3-matplotlib",
+        "python3-tqdm",
+        "rcl_interfaces",
+        "builtin_interfaces",
+        "ament_index_python",
+        "nav_msgs",
+        "tf2_msgs",
+    ):
         assert key in declared, key
     assert "python3-pytest" in {d.name for d in package.test_depends}
 
@@ -162,7 +195,9 @@ def test_installed_entry_points_are_current(setup_kwargs):
         dist = distribution("mobmanip_planner")
     except PackageNotFoundError:
         pytest.skip("mobmanip_planner is not installed in this interpreter (run `make venv`)")
-    installed = {ep.name: ep.value.replace(" ", "") for ep in dist.entry_points if ep.group == "console_scripts"}
+    installed = {
+        ep.name: ep.value.replace(" ", "") for ep in dist.entry_points if ep.group == "console_scripts"
+    }
     assert installed == _scripts(setup_kwargs)
 
 
@@ -176,7 +211,9 @@ def test_entry_point_targets_exist(command):
         if parent != Path("."):
             assert (ROOT / parent / "__init__.py").is_file(), f"{command}: {parent}/__init__.py missing"
     tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
-    assert any(isinstance(n, ast.FunctionDef) and n.name == func for n in tree.body), f"{module} has no {func}()"
+    assert any(isinstance(n, ast.FunctionDef) and n.name == func for n in tree.body), (
+        f"{module} has no {func}()"
+    )
     guards = [
         n
         for n in tree.body
@@ -200,8 +237,14 @@ def test_setup_installs_packages_and_data_files(setup_kwargs):
     assert (ROOT / "resource" / "mobmanip_planner").is_file()
     assert "package.xml" in data["share/mobmanip_planner"]
     assert "LICENSE" in data["share/mobmanip_planner"]
-    for folder, pattern in (("config", "*.yaml"), ("config/robots", "*.yaml"), ("urdf", "*.urdf"),
-                            ("launch", "*.py"), ("msg_docs", "*.md"), ("bags", "*")):
+    for folder, pattern in (
+        ("config", "*.yaml"),
+        ("config/robots", "*.yaml"),
+        ("urdf", "*.urdf"),
+        ("launch", "*.py"),
+        ("msg_docs", "*.md"),
+        ("bags", "*"),
+    ):
         want = sorted(str(p.relative_to(ROOT)) for p in (ROOT / folder).glob(pattern) if p.is_file())
         assert sorted(data[f"share/mobmanip_planner/{folder}"]) == want, folder
     assert data["share/mobmanip_planner/msg_docs"], "msg_docs/*.md should ship with the package"
@@ -258,7 +301,9 @@ def _modules_under(*folders: Path) -> list[str]:
 def ros_free_import():
     modules = _modules_under(PKG / "core", PKG / "recording")
     assert "mobmanip_planner.core" in modules
-    env = {k: v for k, v in os.environ.items() if k not in ("_ROS_WHEELS_BOOTSTRAP_COMPLETE", "LD_LIBRARY_PATH")}
+    env = {
+        k: v for k, v in os.environ.items() if k not in ("_ROS_WHEELS_BOOTSTRAP_COMPLETE", "LD_LIBRARY_PATH")
+    }
     env["PYTHONPATH"] = os.pathsep.join([str(ROOT), *filter(None, [env.get("PYTHONPATH")])])
     proc = subprocess.run(
         [sys.executable, "-c", _CHILD, json.dumps(modules)],
@@ -280,4 +325,6 @@ def test_core_and_recording_modules_import(ros_free_import):
 def test_core_and_recording_do_not_import_ros(ros_free_import):
     modules, result = ros_free_import
     assert result["base"] == [], f"the bare interpreter already holds {result['base']}"
-    assert result["leaks"] == {}, f"ROS modules imported by: {result['leaks']} (checked {len(modules)} modules)"
+    assert result["leaks"] == {}, (
+        f"ROS modules imported by: {result['leaks']} (checked {len(modules)} modules)"
+    )

@@ -1,4 +1,5 @@
 """The compiled pair kernel of (20)-(22) equals the numpy ObstacleSet, to 1e-10."""
+
 import numpy as np
 import pytest
 
@@ -8,8 +9,18 @@ from mobmanip_planner.core.obstacles.avoidance import Avoidance
 
 
 def _random_q(rng):
-    return np.array([rng.uniform(-0.5, 3), rng.uniform(-0.5, 2.5), rng.uniform(-3, 3), 0, 0,
-                     rng.uniform(-2, 2), rng.uniform(0.5, 1.5), rng.uniform(0, 2)])
+    return np.array(
+        [
+            rng.uniform(-0.5, 3),
+            rng.uniform(-0.5, 2.5),
+            rng.uniform(-3, 3),
+            0,
+            0,
+            rng.uniform(-2, 2),
+            rng.uniform(0.5, 1.5),
+            rng.uniform(0, 2),
+        ]
+    )
 
 
 def test_compiled_kernel_equals_the_numpy_obstacle_set(law, rng):
@@ -26,7 +37,9 @@ def test_compiled_kernel_equals_the_numpy_obstacle_set(law, rng):
         assert lowest == clearance.min()
         np.testing.assert_allclose(dk, reference.dkappa_dq, rtol=1e-10, atol=1e-9)
         np.testing.assert_allclose(ksum, reference.kappa_sum, rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(clearance, avoidance.obstacles.clearance_values(points).min(axis=0), atol=1e-12)
+        np.testing.assert_allclose(
+            clearance, avoidance.obstacles.clearance_values(points).min(axis=0), atol=1e-12
+        )
         active += ksum > 0
     assert active > 10
 
@@ -35,7 +48,7 @@ def test_kernel_pushes_out_of_an_obstacle_the_robot_is_inside(law):
     """Points inside a cylinder (the kernel's nearest-face branch) and deep in the zones."""
     q = np.array([1.0, 1.0, 0.3, 0, 0, 0.4, 0.8, 1.0])
     points, jac = law.points_and_jacobians(q)
-    around = ObstacleSpec("cylinder", tuple(points[0]), 0.3, 0.4)        # around the first collision point
+    around = ObstacleSpec("cylinder", tuple(points[0]), 0.3, 0.4)  # around the first collision point
     beside = ObstacleSpec("sphere", tuple(points[-1] + [0.2, 0.0, 0.0]), 0.25)
     avoidance = Avoidance(law, obstacle_set([around, beside], 0.6, 0.005, rho=3000.0))
     reference = avoidance.obstacles.perturbation(points, jac, np.zeros(8))

@@ -1,4 +1,5 @@
 """The paper robot against the formulas printed in Sec. 4 and against finite differences."""
+
 import casadi as ca
 import numpy as np
 from conftest import Q0
@@ -39,7 +40,7 @@ def test_null_space_annihilates_the_pfaffian_and_has_full_rank(law, rng):
         _, _, A, N, P = law.kinematics(q)
         np.testing.assert_allclose(A @ N, 0, atol=1e-14)
         assert np.linalg.matrix_rank(N) == 5 and np.linalg.matrix_rank(A) == 3
-        np.testing.assert_allclose(A @ P, 0, atol=1e-12)          # projector 1 - A#A
+        np.testing.assert_allclose(A @ P, 0, atol=1e-12)  # projector 1 - A#A
         np.testing.assert_allclose(P @ P, P, atol=1e-12)
 
 
@@ -68,9 +69,13 @@ def test_holonomic_manipulability_equals_det_of_arm_jacobian(robot, rng):
         qv = rng.uniform(0.1, 2.5, 8)
         q1, q3 = qv[5], qv[7]
         s1, c1, s3, c3 = np.sin(q1), np.cos(q1), np.sin(q3), np.cos(q3)
-        jr = np.array([[-s1 * (0.3 + 0.2 * c3), 0, -0.2 * c1 * s3],
-                       [c1 * (0.3 + 0.2 * c3), 0, -0.2 * s1 * s3],
-                       [0, 1, -0.2 * c3]])
+        jr = np.array(
+            [
+                [-s1 * (0.3 + 0.2 * c3), 0, -0.2 * c1 * s3],
+                [c1 * (0.3 + 0.2 * c3), 0, -0.2 * s1 * s3],
+                [0, 1, -0.2 * c3],
+            ]
+        )
         assert abs(float(w(qv)) - abs(np.linalg.det(jr))) < 1e-12
 
 
@@ -86,5 +91,8 @@ def test_collision_points_cover_platform_and_links(law):
         gaps = np.linalg.norm(np.diff(points[idx], axis=0), axis=1)
         assert np.all(gaps <= 0.1 + 1e-9)
     h = 1e-6
-    fd = (law.points_and_jacobians(Q0 + h * np.eye(8)[2])[0] - law.points_and_jacobians(Q0 - h * np.eye(8)[2])[0]) / (2 * h)
+    fd = (
+        law.points_and_jacobians(Q0 + h * np.eye(8)[2])[0]
+        - law.points_and_jacobians(Q0 - h * np.eye(8)[2])[0]
+    ) / (2 * h)
     np.testing.assert_allclose(jac[:, :, 2], fd, atol=1e-8)

@@ -2,6 +2,7 @@
 cannot — the whole loop (route, law, avoidance, scaling, plant) completes the task within the
 paper's time, collision-free against the platform's box, with smooth controls planned within
 their limits. Judged from the true plant state and the recorded controls, not the planner's word."""
+
 import numpy as np
 import pytest
 
@@ -10,7 +11,7 @@ from mobmanip_planner.core.io.summary import control_smoothness
 from mobmanip_planner.core.planning.route_search import Disc, Footprint, box_clearance
 from mobmanip_planner.core.runner import RunObserver, run_case
 
-PAPER_T_S = {"sim2": 34.82, "online_scaling": 25.0}     # paper's sim 2; the issue's target for online scaling
+PAPER_T_S = {"sim2": 34.82, "online_scaling": 25.0}  # paper's sim 2; the issue's target for online scaling
 
 
 class Trace(RunObserver):
@@ -72,8 +73,11 @@ def test_the_platforms_box_never_touches_a_floor_obstacle(scene, runs, law, name
     against the floor footprint of every obstacle low enough to touch it."""
     _, trace = runs[name]
     footprint = Footprint.of(law.model)
-    discs = tuple(Disc(*o.floor_footprint(footprint.platform_top_m)) for o in scene.obstacles
-                  if o.floor_footprint(footprint.platform_top_m) is not None)
+    discs = tuple(
+        Disc(*o.floor_footprint(footprint.platform_top_m))
+        for o in scene.obstacles
+        if o.floor_footprint(footprint.platform_top_m) is not None
+    )
     radii = np.array([d.radius_m for d in discs])
     lowest = min(box_clearance(footprint, (q[0], q[1], q[2]), discs, radii) for q in trace.q)
     assert lowest > 0.0

@@ -1,5 +1,6 @@
 """core/model/paper_urdf.py: the paper robot's URDF from config/paper_robot.yaml (its forward
 kinematics against yourdfpy: test_urdf.py; its dynamics against MuJoCo: test_mujoco_dynamics.py)."""
+
 import xml.etree.ElementTree as ET
 
 import pytest
@@ -10,8 +11,9 @@ from mobmanip_planner.description.paper_urdf import installed_urdf_path
 
 
 def test_installed_urdf_is_the_generated_one():
-    assert installed_urdf_path().read_text() == paper_robot_urdf(), \
+    assert installed_urdf_path().read_text() == paper_robot_urdf(), (
         "urdf/paper_robot.urdf is stale: python -m mobmanip_planner.description"
+    )
 
 
 def test_urdf_masses_add_up_to_the_models():

@@ -1,4 +1,5 @@
 """core/base/paths.py: ``config/`` of the source tree, else of a pip install, else of the ament index."""
+
 import sys
 import types
 from pathlib import Path
@@ -21,7 +22,7 @@ def test_the_default_scenario_is_the_paper_scenario_of_config_dir():
     from mobmanip_planner.core.io.scenario import default_scenario_path, load_scenario
 
     assert default_scenario_path() == paths.config_dir() / "paper_scenario.yaml"
-    assert load_scenario().goal == (3.5, 2.0, 1.0)          # P_f of the paper, Sec. 4
+    assert load_scenario().goal == (3.5, 2.0, 1.0)  # P_f of the paper, Sec. 4
 
 
 @pytest.fixture
@@ -29,9 +30,10 @@ def outside_the_source_tree(tmp_path, monkeypatch):
     """paths.py as if installed in site-packages (no config/ three folders up) and no ament index."""
     site = tmp_path / "lib" / "site-packages" / "mobmanip_planner" / "core" / "base" / "paths.py"
     monkeypatch.setattr(paths, "__file__", str(site))
-    monkeypatch.setattr(paths, "sys", types.SimpleNamespace(prefix=str(tmp_path / "venv"),
-                                                          base_prefix=str(tmp_path / "base")))
-    monkeypatch.setitem(sys.modules, "ament_index_python", None)       # import fails
+    monkeypatch.setattr(
+        paths, "sys", types.SimpleNamespace(prefix=str(tmp_path / "venv"), base_prefix=str(tmp_path / "base"))
+    )
+    monkeypatch.setitem(sys.modules, "ament_index_python", None)  # import fails
     monkeypatch.setitem(sys.modules, "ament_index_python.packages", None)
     return tmp_path, site.parents[3]
 

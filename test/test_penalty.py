@@ -1,11 +1,16 @@
 """Penalty (22): the paper's quadratic, and the cubic one the planner uses (C^1 push across c = eps)."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from mobmanip_planner.core.obstacles.penalty import (COMPILED_PENALTY, cubic_penalty, penalty_coefficient,
-                                                     quadratic_penalty)
+from mobmanip_planner.core.obstacles.penalty import (
+    COMPILED_PENALTY,
+    cubic_penalty,
+    penalty_coefficient,
+    quadratic_penalty,
+)
 
 EPS = 0.245  # the paper's scene: 0.5 - 0.25 - 0.005
 RHO = 3000.0
@@ -43,7 +48,9 @@ def test_cubic_penalty_formula_and_its_surface_push_equals_the_quadratic_one():
     np.testing.assert_allclose(penalty_coefficient(EPS, RHO), 2 * RHO / (3 * EPS))
     # at the enlarged surface c = 0 the push is the paper's: 2 rho eps = 1470 for the paper's scene
     for eps in (0.1, EPS, 0.4):
-        assert cubic_penalty(0.0, eps, RHO)[1] == pytest.approx(quadratic_penalty(0.0, eps, RHO)[1], rel=1e-14)
+        assert cubic_penalty(0.0, eps, RHO)[1] == pytest.approx(
+            quadratic_penalty(0.0, eps, RHO)[1], rel=1e-14
+        )
     assert cubic_penalty(0.0, EPS, RHO)[1] == pytest.approx(-1470.0)
     assert cubic_penalty(0.0, EPS, RHO)[0] == pytest.approx(2 / 3 * RHO * EPS**2)
 
@@ -53,8 +60,11 @@ def test_cubic_push_is_continuous_with_a_continuous_slope_across_the_zone_bounda
     for h in (1e-2, 1e-3, 1e-4):
         inside, outside = EPS - h, EPS + h
         push_in, push_out = cubic_penalty(inside, EPS, RHO)[1], cubic_penalty(outside, EPS, RHO)[1]
-        assert abs(push_in - push_out) <= 2 * RHO / EPS * h**2 * (1 + 1e-9)   # O(h^2): continuous
-        slope_in, slope_out = _push_slope(cubic_penalty, inside, 1e-3 * h), _push_slope(cubic_penalty, outside, 1e-3 * h)
+        assert abs(push_in - push_out) <= 2 * RHO / EPS * h**2 * (1 + 1e-9)  # O(h^2): continuous
+        slope_in, slope_out = (
+            _push_slope(cubic_penalty, inside, 1e-3 * h),
+            _push_slope(cubic_penalty, outside, 1e-3 * h),
+        )
         assert slope_out == 0.0
         assert abs(slope_in) == pytest.approx(4 * RHO / EPS * h, rel=1e-4)  # -> 0 with h: C^1
 

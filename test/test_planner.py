@@ -1,5 +1,6 @@
 """The planner built directly: reject, fault and resume, reached, stuck, the route decision,
 divergence, and its public state (the node never writes it)."""
+
 import numpy as np
 import pytest
 
@@ -46,8 +47,15 @@ def test_free_space_goal_is_reached_by_the_direct_motion(law):
     assert any("direct motion" in e for _, e in planner.events)
 
 
-@pytest.mark.parametrize("goal, words", [((1.0, 1.0, 5.0), "height"), ((1.0, 1.0, 0.05), "height"),
-                                         ((np.nan, 0.0, 1.0), "finite"), ((0.5, 1.3, 0.7), "inside")])
+@pytest.mark.parametrize(
+    "goal, words",
+    [
+        ((1.0, 1.0, 5.0), "height"),
+        ((1.0, 1.0, 0.05), "height"),
+        ((np.nan, 0.0, 1.0), "finite"),
+        ((0.5, 1.3, 0.7), "inside"),
+    ],
+)
 def test_impossible_goals_are_rejected_at_once_with_the_reason(law, goal, words):
     planner = planner_of(law)
     sphere = ObstacleSpec("sphere", (0.5, 1.3, 0.7), 0.25)
@@ -85,7 +93,7 @@ def test_a_goal_resumed_on_a_moving_robot_is_planned_from_rest_and_reached(law):
     planner, plant = build_planner(scene, case, law), build_plant(case, law)
     planner.set_obstacles(scene.obstacles, obstacle_set(scene.obstacles, 0.5, 0.005, 3000.0), 0.5)
     q0 = np.array(scene.start_q)
-    q_dot0 = np.array([0.0, 0.002, 0.0, 0.033, 0.033, 0.0, 0.027, 0.567])      # measured live at the resume
+    q_dot0 = np.array([0.0, 0.002, 0.0, 0.033, 0.033, 0.0, 0.027, 0.567])  # measured live at the resume
     plant.reset(q0, plant.dynamics.eta_from_q_dot(q0, q_dot0))
     goal = law.kinematics(q0)[0] + [0.0, 0.3, 0.05]
     planner.reset(q0)
@@ -102,7 +110,9 @@ def test_a_goal_resumed_on_a_moving_robot_is_planned_from_rest_and_reached(law):
         if command.state is not State.MOVING:
             break
     assert command.state is State.REACHED, command.reason
-    assert max(errors) < 0.35 and errors[-1] < 0.005, f"worst error {max(errors):.3f} m, final {errors[-1]:.4f} m"
+    assert max(errors) < 0.35 and errors[-1] < 0.005, (
+        f"worst error {max(errors):.3f} m, final {errors[-1]:.4f} m"
+    )
 
 
 def test_resume_without_an_active_goal_is_idle(law):
@@ -124,8 +134,10 @@ def test_a_blocked_straight_way_is_planned_around_before_moving(law):
 
 
 def test_no_route_ends_stuck_with_the_reason(law):
-    ring = [ObstacleSpec("cylinder", (3.0 + 0.9 * np.cos(a), 0.9 * np.sin(a), 0.1), 0.3, 0.2)
-            for a in np.linspace(0, 2 * np.pi, 14, endpoint=False)]
+    ring = [
+        ObstacleSpec("cylinder", (3.0 + 0.9 * np.cos(a), 0.9 * np.sin(a), 0.1), 0.3, 0.2)
+        for a in np.linspace(0, 2 * np.pi, 14, endpoint=False)
+    ]
     planner = planner_of(law, route=RouteSettings(planning_checks=1500))
     planner.set_obstacles(ring, obstacle_set(ring, 0.5, 0.005, 3000.0), 0.5)
     planner.reset(Q0)
@@ -140,7 +152,7 @@ def test_divergence_restarts_the_plan_from_the_measured_state(law):
     planner.set_goal((1.5, 1.0, 0.8), 0.0)
     follow(planner, Q0, 20)
     pushed = planner.reference[0].copy()
-    pushed[6] += 0.2                                     # the arm is 20 cm off the plan
+    pushed[6] += 0.2  # the arm is 20 cm off the plan
     planner.step(0.2, pushed, np.zeros(8))
     assert planner.divergences == 1
     assert "measured state left the plan" in planner.events[-1][1]
@@ -162,7 +174,7 @@ def test_a_robot_that_keeps_leaving_its_plan_is_held_in_fault_not_chased(law):
     for i in range(200):
         t = 0.05 + i * planner.period_s
         q = planner.reference[0].copy()
-        q[0] += 0.06                          # always 6 cm off the (re-started) plan
+        q[0] += 0.06  # always 6 cm off the (re-started) plan
         command = planner.step(t, q, q_dot)
         if command.state is not State.MOVING:
             break
@@ -171,7 +183,7 @@ def test_a_robot_that_keeps_leaving_its_plan_is_held_in_fault_not_chased(law):
     assert "base 0.060 m" in command.reason
     held = planner.step(t + 0.01, q, q_dot)
     assert held.state is State.FAULT and np.allclose(held.q_dot_ref, 0) and np.all(np.isfinite(held.u))
-    np.testing.assert_allclose(held.q_ref, q)                  # it stops where the robot is
+    np.testing.assert_allclose(held.q_ref, q)  # it stops where the robot is
     assert np.all(held.u >= law.model.u_min) and np.all(held.u <= law.model.u_max)
 
 
@@ -197,7 +209,7 @@ def test_a_robot_settled_off_the_goal_is_planned_from_where_it_is_and_reached(la
     planner.reset(Q0)
     planner.set_goal((1.5, 1.0, 0.8), 0.0)
     command, q, q_dot = follow(planner, Q0, 6000)
-    assert command.state is State.REACHED               # perfect tracking first
+    assert command.state is State.REACHED  # perfect tracking first
     planner.reset(Q0)
     planner.set_goal((1.5, 1.0, 0.8), 0.0)
     offset, drifted = np.zeros(8), False
@@ -205,15 +217,17 @@ def test_a_robot_settled_off_the_goal_is_planned_from_where_it_is_and_reached(la
         t = i * planner.period_s
         q, q_dot = planner.reference
         events = len(planner.events)
-        command = planner.step(t, q + offset, q_dot)     # the robot: the plan, and the drift
+        command = planner.step(t, q + offset, q_dot)  # the robot: the plan, and the drift
         if len(planner.events) > events and "measured end-effector" in planner.events[-1][1]:
-            offset[:] = 0.0                              # the plan now starts where the robot is
+            offset[:] = 0.0  # the plan now starts where the robot is
         if command.planned_error_norm < 1e-3 and not drifted:
-            offset[0], drifted = 0.015, True             # the platform drifted aside once at the goal
+            offset[0], drifted = 0.015, True  # the platform drifted aside once at the goal
         if command.state is not State.MOVING:
             break
     assert command.state is State.REACHED, (command.state, command.reason, command.error_norm)
-    assert any("measured end-effector" in e and "planning from the measured state" in e for _, e in planner.events)
+    assert any(
+        "measured end-effector" in e and "planning from the measured state" in e for _, e in planner.events
+    )
 
 
 def test_time_limit_ends_stuck_quoting_the_measured_error(law):
@@ -249,6 +263,7 @@ def test_a_route_from_the_worker_process_is_handed_over_without_a_jump(law):
         q, q_dot = Q0, np.zeros(8)
         accelerations, following = [], []
         import time
+
         deadline = time.perf_counter() + 60.0
         while time.perf_counter() < deadline:
             command = planner.step(len(accelerations) * 0.01, q, q_dot)
@@ -260,8 +275,8 @@ def test_a_route_from_the_worker_process_is_handed_over_without_a_jump(law):
             time.sleep(0.002)
         assert any(following), "no route arrived"
         first = following.index(True)
-        assert first > 0                                    # the step did not wait for the search
+        assert first > 0  # the step did not wait for the search
         jumps = np.abs(np.diff(np.array(accelerations), axis=0)).max(axis=1)
-        assert jumps[first - 1: first + 5].max() < 0.05     # share of each control's range per period
+        assert jumps[first - 1 : first + 5].max() < 0.05  # share of each control's range per period
     finally:
         planner.close()

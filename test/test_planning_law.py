@@ -1,6 +1,7 @@
 """core/law/planning_law.py: transversality (11), error (12)-(13) and law (26) against
 independent references: numpy re-derivations, finite differences, the analytic solution of
 (14), the Lyapunov function (15)."""
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -28,9 +29,13 @@ def numpy_transversality(q, h=1e-6):
     """(11) with J^F = wheel columns, from finite differences of f and I."""
     j = np.column_stack([(paper_f(q + h * e) - paper_f(q - h * e)) / (2 * h) for e in np.eye(8)])
     c, s, ra = np.cos(q[2]), np.sin(q[2]), 0.075 / 0.4
-    A = np.array([[0, 0, 1, -ra, ra, 0, 0, 0],
-                  [1, 0, 0, -0.0375 * c, -0.0375 * c, 0, 0, 0],
-                  [0, 1, 0, -0.0375 * s, -0.0375 * s, 0, 0, 0]])
+    A = np.array(
+        [
+            [0, 0, 1, -ra, ra, 0, 0, 0],
+            [1, 0, 0, -0.0375 * c, -0.0375 * c, 0, 0, 0],
+            [0, 1, 0, -0.0375 * s, -0.0375 * s, 0, 0, 0],
+        ]
+    )
     J = np.vstack([j, A])
     grad = np.array([(numpy_index(q + h * e) - numpy_index(q - h * e)) / (2 * h) for e in np.eye(8)])
     rest, free = [0, 1, 2, 5, 6, 7], [3, 4]
@@ -47,9 +52,12 @@ def test_initial_error_is_consistent_with_the_choice_of_J_F(law):
 
 def test_transversality_matches_finite_differences_at_random_states(law, rng):
     for _ in range(5):
-        q = np.concatenate([rng.uniform(-2, 2, 5), [rng.uniform(-2, 2), rng.uniform(0.7, 1.8), rng.uniform(0.3, 2.0)]])
-        np.testing.assert_allclose(law.errors(q, np.zeros(8), GOAL, Z3)[0][3:], numpy_transversality(q),
-                                   rtol=1e-5, atol=1e-8)
+        q = np.concatenate(
+            [rng.uniform(-2, 2, 5), [rng.uniform(-2, 2), rng.uniform(0.7, 1.8), rng.uniform(0.3, 2.0)]]
+        )
+        np.testing.assert_allclose(
+            law.errors(q, np.zeros(8), GOAL, Z3)[0][3:], numpy_transversality(q), rtol=1e-5, atol=1e-8
+        )
 
 
 def test_law_imposes_the_error_dynamics_14(law, rng):
@@ -57,7 +65,9 @@ def test_law_imposes_the_error_dynamics_14(law, rng):
     gains = Gains.uniform(law.model, 3.6, 3.0, 1.0)
     q = Q0 + rng.normal(0, 0.2, 8)
     q_dot = rng.normal(0, 0.3, 8)
-    q_ddot = law.acceleration(q, q_dot, GOAL, Z3, Z3, gains.lambda_v, gains.lambda_l, gains.lambda_ll, np.zeros(8))[0]
+    q_ddot = law.acceleration(
+        q, q_dot, GOAL, Z3, Z3, gains.lambda_v, gains.lambda_l, gains.lambda_ll, np.zeros(8)
+    )[0]
 
     def E_at(t):
         return law.errors(q + t * q_dot + 0.5 * t * t * q_ddot, q_dot + t * q_ddot, GOAL, Z3)
@@ -119,7 +129,7 @@ def test_free_space_end_effector_follows_the_analytic_solution_of_14(law, free_s
     assert summary.reached and summary.final_error <= 1e-3
     t = np.array(trace.t)
     s1, s2 = np.roots([1.0, case.lambda_v, case.lambda_l])
-    phi = (s2 * np.exp(s1 * t) - s1 * np.exp(s2 * t)) / (s2 - s1)      # phi(0) = 1, phi'(0) = 0
+    phi = (s2 * np.exp(s1 * t) - s1 * np.exp(s2 * t)) / (s2 - s1)  # phi(0) = 1, phi'(0) = 0
     e0 = paper_f(Q0) - GOAL
     e = np.array([paper_f(q) for q in trace.q]) - GOAL
     deviation = np.linalg.norm(e - np.outer(phi, e0), axis=1)
@@ -161,7 +171,7 @@ class IndexOfQ3Only(PaperRobot):
 def test_posture_term_makes_the_final_configuration_well_posed(law, free_space_runs):
     """Known trap: without a secondary term [E^I_q; A] is singular at the goal."""
     q_final = free_space_runs["sim1"][2].q[-1].copy()
-    q_final[7] = np.arccos((-0.3 + np.sqrt(0.09 + 8 * 0.04)) / 0.8)   # exactly the manipulability optimum
+    q_final[7] = np.arccos((-0.3 + np.sqrt(0.09 + 8 * 0.04)) / 0.8)  # exactly the manipulability optimum
     literal = PlanningLaw(IndexOfQ3Only())
     cond_literal = np.linalg.cond(literal.errors(q_final, np.zeros(8), GOAL, Z3)[5])
     cond_ours = np.linalg.cond(law.errors(q_final, np.zeros(8), GOAL, Z3)[5])

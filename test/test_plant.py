@@ -3,6 +3,7 @@
 Energies, constraint matrices and the disturbance are recomputed here from the model
 (plain CasADi) and from the paper's formula, not taken from the plant.
 """
+
 import math
 
 import casadi as ca
@@ -10,8 +11,15 @@ import numpy as np
 import pytest
 
 from mobmanip_planner.core.sim.dynamics import Dynamics
-from mobmanip_planner.core.sim.plant import (Disturbance, MeasurementNoise, Plant, PlantDiverged, PlantFault,
-                                             PlantInputFault, actuated_mask)
+from mobmanip_planner.core.sim.plant import (
+    Disturbance,
+    MeasurementNoise,
+    Plant,
+    PlantDiverged,
+    PlantFault,
+    PlantInputFault,
+    actuated_mask,
+)
 from mobmanip_planner.core.model.paper_robot import PaperRobot
 
 G = 9.81
@@ -106,8 +114,9 @@ def test_power_balance(plant, smooth_disturbed, model_fns, robot, with_disturban
     # 5-point stencil (error h^4 E^(5) / 30)
     power_fd = (e[:-4] - 8 * e[1:-3] + 8 * e[3:-1] - e[4:]) / (12 * h)
     mask = actuated_mask(robot)
-    power = np.array([(B @ u - (SMOOTH(s.q_dot, s.t_s, mask) if with_disturbance else 0)) @ s.q_dot
-                      for s in states[2:-2]])
+    power = np.array(
+        [(B @ u - (SMOOTH(s.q_dot, s.t_s, mask) if with_disturbance else 0)) @ s.q_dot for s in states[2:-2]]
+    )
     scale = np.abs(power).max()
     assert scale > 10.0
     # measured errors: ~4e-11 * scale without D, ~3e-7 * scale with D
@@ -152,9 +161,18 @@ def test_disturbance_formula():
     for t in (0.3, 1.7):
         fric = 0.5 * v + 0.5 * np.tanh(v / 0.01)
         fric[:3] = 0
-        osc = math.cos(25 * t) * np.array([0, 0, 0, 0.2 * math.sin(t), 0.2 * math.sin(t + math.pi / 6),
-                                           10 * math.sin(t + math.pi / 3), 50 * math.sin(t + math.pi / 4),
-                                           10 * math.sin(t + math.pi / 2)])
+        osc = math.cos(25 * t) * np.array(
+            [
+                0,
+                0,
+                0,
+                0.2 * math.sin(t),
+                0.2 * math.sin(t + math.pi / 6),
+                10 * math.sin(t + math.pi / 3),
+                50 * math.sin(t + math.pi / 4),
+                10 * math.sin(t + math.pi / 2),
+            ]
+        )
         np.testing.assert_allclose(d(v, t, mask), fric + osc, atol=1e-12)
         sym_v, sym_t = ca.SX.sym("v", 8), ca.SX.sym("t")
         f = ca.Function("D", [sym_v, sym_t], [d.sx(sym_v, sym_t, mask)])
@@ -255,15 +273,19 @@ def sim3_plant(robot):
 
 def test_end_stops_are_the_arm_joints(sim3_plant, robot):
     assert [(i, lo, hi) for i, _, lo, hi, _ in sim3_plant.stops] == [
-        (i, robot.q_min[i], robot.q_max[i]) for i in (5, 6, 7)]
+        (i, robot.q_min[i], robot.q_max[i]) for i in (5, 6, 7)
+    ]
 
 
-@pytest.mark.parametrize("u, joint, side", [
-    ([0, 0, 0, 0, 0], 6, "min"),            # u4 = 0: the arm falls onto the lower stop of q2
-    ([0, 0, 0, 450, 0], 6, "max"),          # full prismatic force upwards: q2 against its upper stop
-    ([0, 0, 30, 450, 0], 5, "max"),         # full joint-1 torque: the arm yaw against +pi
-    ([0, 0, 0, 450, 20], 7, "min"),         # full joint-3 torque (B column -1): q3 against -pi/2
-])
+@pytest.mark.parametrize(
+    "u, joint, side",
+    [
+        ([0, 0, 0, 0, 0], 6, "min"),  # u4 = 0: the arm falls onto the lower stop of q2
+        ([0, 0, 0, 450, 0], 6, "max"),  # full prismatic force upwards: q2 against its upper stop
+        ([0, 0, 30, 450, 0], 5, "max"),  # full joint-1 torque: the arm yaw against +pi
+        ([0, 0, 0, 450, 20], 7, "min"),  # full joint-3 torque (B column -1): q3 against -pi/2
+    ],
+)
 def test_pushing_into_a_limit_never_passes_it(sim3_plant, robot, model_fns, u, joint, side):
     """Like simulation 3 (disturbance, friction) but with a constant control that drives one
     joint into its stop for 4 s: the joint stays within 1e-6 of the limit, comes to rest
@@ -272,7 +294,7 @@ def test_pushing_into_a_limit_never_passes_it(sim3_plant, robot, model_fns, u, j
     limit = robot.q_min[joint] if side == "min" else robot.q_max[joint]
     q = Q0.copy()
     q[5] = 0.5 if joint == 5 else 0.0
-    q[7] = -1.0 if joint == 7 else q[7]     # link 3 raised: the torque beats gravity from there
+    q[7] = -1.0 if joint == 7 else q[7]  # link 3 raised: the torque beats gravity from there
     sim3_plant.reset(q, np.array([0.3, 0.2, 0.0, 0.0, 0.0]))
     before = sim3_plant.stop_count
     worst = -np.inf
@@ -283,8 +305,8 @@ def test_pushing_into_a_limit_never_passes_it(sim3_plant, robot, model_fns, u, j
         assert np.all(s.q[5:] >= robot.q_min[5:] - 1e-6) and np.all(s.q[5:] <= robot.q_max[5:] + 1e-6)
         assert np.abs(A(s.q) @ s.q_dot).max() < 1e-9
     assert worst <= 1e-6
-    assert s.q[joint] == pytest.approx(limit, abs=1e-6)      # it did reach the stop ...
-    assert abs(s.q_dot[joint]) < 0.05                        # ... and rests there (disturbance aside)
+    assert s.q[joint] == pytest.approx(limit, abs=1e-6)  # it did reach the stop ...
+    assert abs(s.q_dot[joint]) < 0.05  # ... and rests there (disturbance aside)
     assert sim3_plant.stop_count > before
 
 
@@ -311,7 +333,7 @@ def test_non_finite_input_and_divergence_are_plant_faults(robot, dyn, plant):
     with pytest.raises(PlantInputFault):
         plant.step([0, 0, 0], 0.01)
     fast = Plant(robot, dyn, step_s=0.001, max_speed=5.0, end_stops=False)
-    fast.reset(Q0, np.array([0.0, 0.0, 6.0, 0.0, 0.0]))            # arm yaw at 6 rad/s
+    fast.reset(Q0, np.array([0.0, 0.0, 6.0, 0.0, 0.0]))  # arm yaw at 6 rad/s
     with pytest.raises(PlantDiverged, match="arm_joint1") as info:
         fast.step(np.zeros(5), 0.01)
     assert isinstance(info.value, PlantFault) and isinstance(info.value, FloatingPointError)

@@ -1,4 +1,5 @@
 """mobmanip-plot: figures read back from the Figure objects against independently computed values."""
+
 import struct
 from pathlib import Path
 
@@ -12,7 +13,16 @@ from mobmanip_planner.core.io.scenario import load_scenario
 from mobmanip_planner.recording import RunRecorder
 from mobmanip_planner.visual.markers import obstacle_markers
 
-JOINTS = ("base_x", "base_y", "base_theta", "wheel_right", "wheel_left", "arm_joint1", "arm_joint2", "arm_joint3")
+JOINTS = (
+    "base_x",
+    "base_y",
+    "base_theta",
+    "wheel_right",
+    "wheel_left",
+    "arm_joint1",
+    "arm_joint2",
+    "arm_joint3",
+)
 
 
 def record_case(path: Path, case: str, config_dir: Path) -> dict:
@@ -22,29 +32,40 @@ def record_case(path: Path, case: str, config_dir: Path) -> dict:
     paper = load_scenario(config_dir / "paper_scenario.yaml")
     log = {"t": [], "q": [], "q_dot": [], "u": []}
     with RunRecorder(path) as rec:
+
         def on_start(scenario, case_, planner):
             rec.point("/goal", 0.0, free.goal)
             rec.markers("/obstacles", 0.0, obstacle_markers(paper.obstacles, paper.safety_zone))
 
         def on_step(command, q, q_dot):
             rec.joint_state("/joint_states", command.t_s, JOINTS, q, q_dot)
-            rec.joint_state("/planner/reference", command.t_s, JOINTS, command.q_ref, command.q_dot_ref,
-                            [0.0, 0.0, 0.0, *command.u])
+            rec.joint_state(
+                "/planner/reference",
+                command.t_s,
+                JOINTS,
+                command.q_ref,
+                command.q_dot_ref,
+                [0.0, 0.0, 0.0, *command.u],
+            )
             rec.float64_array("/effort_controller/commands", command.t_s, command.u)
             for key, value in (("t", command.t_s), ("q", q), ("q_dot", q_dot), ("u", command.u)):
                 log[key].append(np.array(value, dtype=float))
 
         summary = run_case(free, free.case(case), RunObserver(on_start=on_start, on_step=on_step))
     log = {k: np.array(v) for k, v in log.items()}
-    log.update(summary=summary, obstacles=list(paper.obstacles), zone=paper.safety_zone, goal=np.array(free.goal))
+    log.update(
+        summary=summary, obstacles=list(paper.obstacles), zone=paper.safety_zone, goal=np.array(free.goal)
+    )
     return log
 
 
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory, config_dir):
     root = tmp_path_factory.mktemp("runs")
-    return {case: (root / f"{case}.mcap", record_case(root / f"{case}.mcap", case, config_dir))
-            for case in ("sim1", "sim2")}
+    return {
+        case: (root / f"{case}.mcap", record_case(root / f"{case}.mcap", case, config_dir))
+        for case in ("sim1", "sim2")
+    }
 
 
 @pytest.fixture(scope="module")
@@ -171,7 +192,8 @@ def test_top_view_figure(single, law):
     assert len(obstacles) == 6 and len(zones) == 6
     assert {p.get_radius() for p in obstacles} == {0.25} and {p.get_radius() for p in zones} == {0.5}
     assert sorted(tuple(np.round(p.center, 9)) for p in obstacles) == sorted(
-        tuple(np.round(s.center[:2], 9)) for s in log["obstacles"])
+        tuple(np.round(s.center[:2], 9)) for s in log["obstacles"]
+    )
     (path,) = lines(figs["top_view"], "sim1/platform_path")
     np.testing.assert_allclose(path.get_xdata(), log["q"][:, 0])
     np.testing.assert_allclose(path.get_ydata(), log["q"][:, 1])
@@ -204,11 +226,17 @@ def test_errors_figure(single, law):
 def test_several_runs_are_labelled_series(recorded, law):
     runs = [run_data.load_run(recorded[c][0]) for c in ("sim1", "sim2")]
     figs = figures.make_figures(runs, law=law)
-    assert len(lines(figs["distances"], "sim1/distance/")) == len(lines(figs["distances"], "sim2/distance/")) == 6
+    assert (
+        len(lines(figs["distances"], "sim1/distance/"))
+        == len(lines(figs["distances"], "sim2/distance/"))
+        == 6
+    )
     labels = [ln.get_label() for ln in figs["manipulability"].axes[0].get_lines()]
     assert any("sim1" in s for s in labels) and any("sim2" in s for s in labels)
     (w2,) = lines(figs["manipulability"], "sim2/manipulability")
-    assert np.max(w2.get_ydata()) == pytest.approx(recorded["sim2"][1]["summary"].manipulability_max, abs=1e-12)
+    assert np.max(w2.get_ydata()) == pytest.approx(
+        recorded["sim2"][1]["summary"].manipulability_max, abs=1e-12
+    )
     wheel_labels = [ln.get_label() for ln in lines(figs["controls_wheels"], "sim2/u/")]
     assert wheel_labels == ["sim2: $u_1$ (wheel_right)", "sim2: $u_2$ (wheel_left)"]
     (t2,) = lines(figs["errors"], "sim2/error")
@@ -263,19 +291,20 @@ def test_a_bare_recording_draws_what_it_holds_and_says_what_not(tmp_path, law, c
 REFERENCE_BAG = Path(__file__).resolve().parents[1] / "bags" / "paper_sim2.mcap"
 
 
-@pytest.mark.skipif(not REFERENCE_BAG.is_file() or REFERENCE_BAG.stat().st_size < 10_000,
-                    reason="reference bag not present")
+@pytest.mark.skipif(
+    not REFERENCE_BAG.is_file() or REFERENCE_BAG.stat().st_size < 10_000, reason="reference bag not present"
+)
 def test_the_reference_bag_cut_at_half_is_drawn_from_its_readable_part(tmp_path, law, capsys):
     data = REFERENCE_BAG.read_bytes()
     half = tmp_path / "half.mcap"
-    half.write_bytes(data[:len(data) // 2])
+    half.write_bytes(data[: len(data) // 2])
     full = run_data.load_run(REFERENCE_BAG)
     run = run_data.load_run(half)
     assert full.lost == "" and "incomplete recording" in run.lost
     # a prefix of the full run, and a substantial one
     assert 0.25 * len(full.t) < len(run.t) < len(full.t)
-    np.testing.assert_array_equal(run.q, full.q[:len(run.t)])
-    np.testing.assert_array_equal(run.u[:len(run.t_u)], full.u[:len(run.t_u)])
+    np.testing.assert_array_equal(run.q, full.q[: len(run.t)])
+    np.testing.assert_array_equal(run.u[: len(run.t_u)], full.u[: len(run.t_u)])
     assert len(run.obstacles) == len(full.obstacles) == 6
     out = tmp_path / "figs"
     assert plot.main([str(half), "--out", str(out)]) == 0
@@ -287,12 +316,15 @@ def test_the_reference_bag_cut_at_half_is_drawn_from_its_readable_part(tmp_path,
     assert len(u1.get_xdata()) == len(run.t_u) > 0.25 * len(full.t_u)
 
 
-@pytest.mark.parametrize("content, message", [
-    (b"", "empty file"),
-    (b"not an mcap file at all\n", "not an MCAP file"),
-    (b"\x89MCAP0\r\n", "nothing"),
-    (bytes(range(256)) * 40, "not an MCAP file"),
-])
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        (b"", "empty file"),
+        (b"not an mcap file at all\n", "not an MCAP file"),
+        (b"\x89MCAP0\r\n", "nothing"),
+        (bytes(range(256)) * 40, "not an MCAP file"),
+    ],
+)
 def test_command_line_gives_one_line_for_a_file_that_is_not_a_recording(tmp_path, capsys, content, message):
     bad = tmp_path / "bad.mcap"
     bad.write_bytes(content)
@@ -303,6 +335,7 @@ def test_command_line_gives_one_line_for_a_file_that_is_not_a_recording(tmp_path
 
 
 # --- another robot: TIAGo --------------------------------------------------------------------
+
 
 def record_tiago(path: Path, config_dir: Path, time_limit_s: float = 2.0) -> dict:
     """The first seconds of TIAGo's sim2 case, recorded with TIAGo's joint and actuator names."""
@@ -315,6 +348,7 @@ def record_tiago(path: Path, config_dir: Path, time_limit_s: float = 2.0) -> dic
     names = law.model.joint_names
     log = {"q": [], "u": []}
     with RunRecorder(path) as rec:
+
         def on_start(scenario_, case_, planner):
             rec.point("/goal", 0.0, scenario.goal)
             rec.markers("/obstacles", 0.0, obstacle_markers(scenario.obstacles, scenario.safety_zone))
@@ -327,8 +361,13 @@ def record_tiago(path: Path, config_dir: Path, time_limit_s: float = 2.0) -> dic
 
         case = replace(scenario.case("sim2"), time_limit_s=time_limit_s)
         summary = run_case(scenario, case, RunObserver(on_start=on_start, on_step=on_step), law=law)
-    return {"q": np.array(log["q"]), "u": np.array(log["u"]), "summary": summary, "law": law,
-            "n_obstacles": len(scenario.obstacles)}
+    return {
+        "q": np.array(log["q"]),
+        "u": np.array(log["u"]),
+        "summary": summary,
+        "law": law,
+        "n_obstacles": len(scenario.obstacles),
+    }
 
 
 @pytest.fixture(scope="module")
@@ -365,7 +404,8 @@ def test_tiago_figures_are_drawn_with_tiagos_actuator_names_and_limits(tiago):
     assert tuple(figs) == figures.FIGURE_NAMES
     wheels, arm = figs["controls_wheels"], figs["controls_arm"]
     assert [ln.get_label() for ln in lines(wheels, "tiago/u/")] == [
-        f"$u_{k + 1}$ ({model.actuator_names[k]})" for k in (0, 1)]
+        f"$u_{k + 1}$ ({model.actuator_names[k]})" for k in (0, 1)
+    ]
     assert hline_values(wheels, "limit/0") == [model.u_min[0], model.u_max[0]] == [-6.0, 6.0]
     assert "[N m]" in wheels.axes[0].get_ylabel()
     arm_legends = legend_texts(arm)
@@ -373,14 +413,16 @@ def test_tiago_figures_are_drawn_with_tiagos_actuator_names_and_limits(tiago):
         (ln,) = lines(arm, f"tiago/u/{k}")
         assert ln.get_label() == f"$u_{k + 1}$ ({model.actuator_names[k]})" and ln.get_label() in arm_legends
         np.testing.assert_allclose(ln.get_ydata(), log["u"][:, k])
-        limit = [g for g in lines(arm, "limit/") if str(k) in g.get_gid()[len("limit/"):].split(",")]
+        limit = [g for g in lines(arm, "limit/") if str(k) in g.get_gid()[len("limit/") :].split(",")]
         assert sorted({float(v) for g in limit for v in g.get_ydata()}) == [model.u_min[k], model.u_max[k]]
         assert all(g.axes is ln.axes for g in limit)
     # the torso lift is prismatic: a force in N, apart from the arm's torques in N m
     (torso,) = lines(arm, "tiago/u/2")
     assert model.actuator_names[2] == "torso_lift_joint" and torso.axes.get_ylabel() == "prismatic force [N]"
     assert [ax.get_ylabel() for ax in arm.axes] == ["joint torque [N m]", "prismatic force [N]"]
-    assert not any("arm_joint" in text or "wheel_right)" in text for f in figs.values() for text in legend_texts(f))
+    assert not any(
+        "arm_joint" in text or "wheel_right)" in text for f in figs.values() for text in legend_texts(f)
+    )
 
 
 def test_tiago_manipulability_top_view_and_distances(tiago):
@@ -395,7 +437,9 @@ def test_tiago_manipulability_top_view_and_distances(tiago):
     np.testing.assert_allclose(corners.min(axis=0), [x0, y0], atol=1e-12)
     np.testing.assert_allclose(corners.max(axis=0), [x1, y1], atol=1e-12)
     (ee,) = lines(figs["top_view"], "tiago/ee_path")
-    assert (ee.get_xdata()[-1], ee.get_ydata()[-1]) == pytest.approx(tuple(law.kinematics(log["q"][-1])[0][:2]))
+    assert (ee.get_xdata()[-1], ee.get_ydata()[-1]) == pytest.approx(
+        tuple(law.kinematics(log["q"][-1])[0][:2])
+    )
     assert len(lines(figs["top_view"], "tiago/arm")) == len(lines(figs["top_view"], "tiago/outline"))
     assert len(lines(figs["distances"], "tiago/distance/")) == log["n_obstacles"]
 

@@ -1,10 +1,16 @@
 """core/io/random_scenes.py: seeded random cluttered scenes keep the spacing the module promises."""
+
 import math
 
 import numpy as np
 import pytest
 
-from mobmanip_planner.core.io.random_scenes import PAPER_START_Q, _disc_route_exists, random_scene, random_scenes
+from mobmanip_planner.core.io.random_scenes import (
+    PAPER_START_Q,
+    _disc_route_exists,
+    random_scene,
+    random_scenes,
+)
 from mobmanip_planner.core.io.scenario import obstacle_set
 
 
@@ -40,8 +46,8 @@ def test_obstacle_surfaces_keep_0_75_m_apart(scenes):
     for scene in scenes:
         obstacles = scene.obstacles
         for i, a in enumerate(obstacles):
-            for b in obstacles[i + 1:]:
-                gap = math.dist(a.center[:2], b.center[:2]) - a.radius - b.radius      # in plan view
+            for b in obstacles[i + 1 :]:
+                gap = math.dist(a.center[:2], b.center[:2]) - a.radius - b.radius  # in plan view
                 assert gap >= 0.75, (scene.goal, a, b, gap)
 
 
@@ -55,7 +61,9 @@ def test_the_goal_is_outside_every_safety_zone(scenes):
     for scene in scenes:
         goal = np.array(scene.goal)
         for o in scene.obstacles:
-            assert np.linalg.norm(goal - np.array(o.center)) > scene.safety_zone    # zone radius from the centre
+            assert (
+                np.linalg.norm(goal - np.array(o.center)) > scene.safety_zone
+            )  # zone radius from the centre
         zones = obstacle_set(scene.obstacles, scene.safety_zone, scene.delta, 3000.0)
         assert not zones.in_zone(goal.reshape(1, 3)).any()
 
@@ -67,7 +75,7 @@ def test_disc_route_search_against_hand_made_walls():
     wall = [(2.0, y, 0.2) for y in np.arange(-3.0, 3.01, 0.3)]
     assert not _disc_route_exists(start, goal, wall, 0.22)
     # a gap of 0.8 m between two surfaces: a disc of 0.44 m passes, one of 0.9 m does not
-    gap = [d for d in wall if abs(d[1]) > 0.5]       # the nearest discs at y = +-0.6: surfaces 0.8 apart
+    gap = [d for d in wall if abs(d[1]) > 0.5]  # the nearest discs at y = +-0.6: surfaces 0.8 apart
     assert _disc_route_exists(start, goal, gap, 0.22)
     assert not _disc_route_exists(start, goal, gap, 0.45)
     # a start inside an obstacle's clearance

@@ -172,7 +172,9 @@ def test_markers_round_trip(run):
     assert m[("robot", 3)].action == 2  # DELETE
 
 
-@pytest.mark.filterwarnings("ignore::DeprecationWarning")  # mcap_ros2.reader says so, yet it is the documented entry
+@pytest.mark.filterwarnings(
+    "ignore::DeprecationWarning"
+)  # mcap_ros2.reader says so, yet it is the documented entry
 def test_mcap_ros2_decoder_agrees(run):
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
@@ -248,19 +250,29 @@ def _encoded(tmp_path: Path, write) -> tuple[bytes, str]:
 def test_encoders_match_rosbags_serializer(tmp_path, rng, frame):
     ts = cdr.typestore()
     cases = [
-        lambda r: r.joint_state("/a", 1.25, JOINTS, rng.normal(size=8), rng.normal(size=8), rng.normal(size=8), frame),
+        lambda r: r.joint_state(
+            "/a", 1.25, JOINTS, rng.normal(size=8), rng.normal(size=8), rng.normal(size=8), frame
+        ),
         lambda r: r.joint_state("/a", 2.0, ["j"] * 3, rng.normal(size=3), (), rng.normal(size=3), frame),
         lambda r: r.joint_state("/a", 2.0, [], (), (), (), frame),
         lambda r: r.float64_array("/c", 0.5, rng.normal(size=5)),
         lambda r: r.float64_array("/c", 0.5, []),
         lambda r: r.point("/g", 3.0, (1.0, -2.0, 0.5), frame_id=frame),
-        lambda r: r.status("/s", 4.0, "warn", "n" + frame, "stuck", {"k" * len(frame): "v", "reason": frame + "x"}),
+        lambda r: r.status(
+            "/s", 4.0, "warn", "n" + frame, "stuck", {"k" * len(frame): "v", "reason": frame + "x"}
+        ),
         lambda r: r.status("/s", 4.0, 3, "", "", {}),
         lambda r: r.markers("/m", 5.0, [MarkerSpec("ns" + frame, 4, "sphere", frame_id=frame), *_markers()]),
         lambda r: r.markers("/m", 5.0, []),
         lambda r: r.string("/robot_description", 0.0, "<robot name='" + frame + "'/>"),
-        lambda r: r.tf("/tf", 6.5, [(frame or None, "base_link", (1.0, -2.0, 0.0), (0.0, 0.0, 0.6, 0.8)),
-                                    ("a", "b" + frame, (0.1, 0.2, 0.3), (0.5, 0.5, 0.5, 0.5))]),
+        lambda r: r.tf(
+            "/tf",
+            6.5,
+            [
+                (frame or None, "base_link", (1.0, -2.0, 0.0), (0.0, 0.0, 0.6, 0.8)),
+                ("a", "b" + frame, (0.1, 0.2, 0.3), (0.5, 0.5, 0.5, 0.5)),
+            ],
+        ),
         lambda r: r.tf("/tf", 6.5, []),
     ]
     for write in cases:
@@ -308,7 +320,6 @@ def test_close_is_idempotent_and_empty_run_readable(tmp_path):
     assert read_run(path) == {}
 
 
-
 # --- crash safety and salvage ----------------------------------------------------------------
 _KILLED_WRITER = """
 import sys, time
@@ -333,10 +344,14 @@ def test_a_recorder_killed_with_sigkill_loses_at_most_half_a_second(tmp_path):
     import time
 
     path = tmp_path / "killed.mcap"
-    child = subprocess.Popen([sys.executable, "-c", _KILLED_WRITER, str(path)], stdout=subprocess.PIPE, text=True,
-                             cwd=Path(__file__).resolve().parents[1])
+    child = subprocess.Popen(
+        [sys.executable, "-c", _KILLED_WRITER, str(path)],
+        stdout=subprocess.PIPE,
+        text=True,
+        cwd=Path(__file__).resolve().parents[1],
+    )
     assert child.stdout.readline().strip() == "started"
-    time.sleep(2.3)                       # the live recorder of the issue lost its last 2.3 s chunk
+    time.sleep(2.3)  # the live recorder of the issue lost its last 2.3 s chunk
     killed_at = time.time()
     os.kill(child.pid, signal.SIGKILL)
     child.wait(timeout=10)
@@ -353,7 +368,7 @@ def test_without_periodic_flushes_the_same_kill_loses_more(tmp_path):
     rec = RunRecorder(tmp_path / "open.mcap", flush_period_s=None)
     for i in range(2000):
         rec.joint_state("/joint_states", i * 0.002, JOINTS, np.zeros(8), np.zeros(8))
-    rec._file.flush()                    # what the OS has when the process dies now
+    rec._file.flush()  # what the OS has when the process dies now
     with pytest.raises(mcap_reading.RecordingError, match="nothing to read"):
         mcap_reading.read_run_report(tmp_path / "open.mcap")
     rec.flush()
@@ -361,9 +376,14 @@ def test_without_periodic_flushes_the_same_kill_loses_more(tmp_path):
     rec.close()
 
 
-@pytest.mark.parametrize("content, message", [
-    (b"", "empty file"), (b"PK\x03\x04 zip", "not an MCAP file"), (b"\x89MCAP0\r", "nothing recorded"),
-])
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        (b"", "empty file"),
+        (b"PK\x03\x04 zip", "not an MCAP file"),
+        (b"\x89MCAP0\r", "nothing recorded"),
+    ],
+)
 def test_readers_refuse_files_that_are_not_recordings(tmp_path, content, message):
     bad = tmp_path / "bad.mcap"
     bad.write_bytes(content)
@@ -383,16 +403,18 @@ def test_truncated_file_yields_a_prefix_and_says_what_was_lost(tmp_path, rng):
     assert lost == ""
     for fraction in (0.5, 0.9):
         cut = tmp_path / f"cut_{int(fraction * 100)}.mcap"
-        cut.write_bytes(data[:int(len(data) * fraction)])
+        cut.write_bytes(data[: int(len(data) * fraction)])
         part, lost = mcap_reading.read_run_report(cut)
         assert "incomplete recording" in lost and "recovered" in lost
         n = len(part["/joint_states"])
         assert 0.8 * fraction * 3000 < n < 3000
         assert part["/goal"][0][1].point.x == 3.5
         for topic, messages in part.items():
-            assert [t for t, _ in messages] == [t for t, _ in full[topic][:len(messages)]]
+            assert [t for t, _ in messages] == [t for t, _ in full[topic][: len(messages)]]
         last = len(part["/joint_states"]) - 1
-        np.testing.assert_array_equal(part["/joint_states"][last][1].position, full["/joint_states"][last][1].position)
+        np.testing.assert_array_equal(
+            part["/joint_states"][last][1].position, full["/joint_states"][last][1].position
+        )
 
 
 def test_a_damaged_chunk_is_skipped_and_the_rest_recovered(tmp_path, rng):
@@ -408,13 +430,13 @@ def test_a_damaged_chunk_is_skipped_and_the_rest_recovered(tmp_path, rng):
     middle = chunks[len(chunks) // 2]
     data = bytearray(path.read_bytes())
     start = middle.chunk_start_offset + middle.chunk_length // 2
-    data[start:start + 64] = bytes(64)              # zeros in the compressed data of one chunk
+    data[start : start + 64] = bytes(64)  # zeros in the compressed data of one chunk
     damaged = tmp_path / "damaged.mcap"
     damaged.write_bytes(bytes(data))
     part, lost = mcap_reading.read_run_report(damaged)
     assert "damaged recording" in lost and "1 damaged chunk(s) skipped" in lost
     times = [t for t, _ in part["/joint_states"]]
-    assert 1500 < len(times) < 2000 and times[-1] == pytest.approx(0.01 * 1999)   # chunks after it survive
+    assert 1500 < len(times) < 2000 and times[-1] == pytest.approx(0.01 * 1999)  # chunks after it survive
 
 
 def test_flush_if_due_writes_the_messages_of_a_quiet_spell(tmp_path):
@@ -426,6 +448,6 @@ def test_flush_if_due_writes_the_messages_of_a_quiet_spell(tmp_path):
         rec.joint_state("/joint_states", 0.1 * i, JOINTS, np.zeros(8), np.zeros(8))
     time.sleep(0.06)
     rec.flush_if_due()
-    assert len(mcap_reading.read_run(tmp_path / "quiet.mcap")["/joint_states"]) == 3    # on disk, not closed
-    assert not rec.flush_if_due()                                                   # nothing waits
+    assert len(mcap_reading.read_run(tmp_path / "quiet.mcap")["/joint_states"]) == 3  # on disk, not closed
+    assert not rec.flush_if_due()  # nothing waits
     rec.close()

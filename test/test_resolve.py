@@ -1,4 +1,5 @@
 """core/base/resolve.py: where the files a robot file names live."""
+
 from pathlib import Path
 
 import pytest
@@ -9,7 +10,10 @@ from mobmanip_planner.core.base.resolve import resolve_uri, urdf_with_absolute_m
 
 
 def test_package_uri_of_this_package_is_the_share_folder():
-    assert resolve_uri("package://mobmanip_planner/urdf/paper_robot.urdf") == share_dir() / "urdf" / "paper_robot.urdf"
+    assert (
+        resolve_uri("package://mobmanip_planner/urdf/paper_robot.urdf")
+        == share_dir() / "urdf" / "paper_robot.urdf"
+    )
 
 
 def test_relative_paths_are_taken_from_the_given_folder(tmp_path):

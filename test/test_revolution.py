@@ -1,4 +1,5 @@
 """Solid of revolution: S(P) (19) against a cylinder and a dense independent reference."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -38,17 +39,23 @@ def test_nonconvex_distance_matches_a_much_denser_boundary():
     H = v.height_m
     hh = np.linspace(0, H, 20001)
     rr = PchipInterpolator(prof[:, 0], prof[:, 1])(hh)
-    bnd = np.vstack([
-        np.column_stack([np.linspace(0, rr[0], 2001), np.zeros(2001)]),
-        np.column_stack([rr, hh]),
-        np.column_stack([np.linspace(rr[-1], 0, 2001), np.full(2001, H)]),
-    ])
+    bnd = np.vstack(
+        [
+            np.column_stack([np.linspace(0, rr[0], 2001), np.zeros(2001)]),
+            np.column_stack([rr, hh]),
+            np.column_stack([np.linspace(rr[-1], 0, 2001), np.full(2001, H)]),
+        ]
+    )
     P = np.array(v.base) + rng.uniform([-0.5, -0.5, -0.2], [0.5, 0.5, 0.9], (300, 3))
     S, _ = v.signed_distance(P)
     d = P - v.base
     q = np.column_stack([np.hypot(d[:, 0], d[:, 1]), d[:, 2]])
     ref = np.sqrt(((q[:, None, :] - bnd[None]) ** 2).sum(-1)).min(1)
-    inside = (d[:, 2] > 0) & (d[:, 2] < H) & (q[:, 0] < PchipInterpolator(prof[:, 0], prof[:, 1])(np.clip(d[:, 2], 0, H)))
+    inside = (
+        (d[:, 2] > 0)
+        & (d[:, 2] < H)
+        & (q[:, 0] < PchipInterpolator(prof[:, 0], prof[:, 1])(np.clip(d[:, 2], 0, H)))
+    )
     np.testing.assert_allclose(np.abs(S), ref, atol=2e-4)
     far = ref > 1e-3
     assert np.all((S[far] < 0) == inside[far])
@@ -63,8 +70,9 @@ def test_gradient_on_the_surface_and_on_the_axis_is_a_unit_vector():
     v = vase()
     h = 0.3
     r = float(v.radius_at(h))
-    S, g = v.signed_distance(np.array([[v.base[0] + r, v.base[1], v.base[2] + h],
-                                       [v.base[0], v.base[1], v.base[2] + 0.35]]))
+    S, g = v.signed_distance(
+        np.array([[v.base[0] + r, v.base[1], v.base[2] + h], [v.base[0], v.base[1], v.base[2] + 0.35]])
+    )
     assert abs(S[0]) < 1e-4
     np.testing.assert_allclose(np.linalg.norm(g, axis=1), 1.0, atol=1e-9)
     assert g[0, 0] > 0.5  # outward

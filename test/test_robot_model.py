@@ -1,5 +1,6 @@
 """The robot-model interface (core/model/robot_model.py): what every model must satisfy, checked on
 the models shipped (the paper robot here; TIAGo in test_tiago.py), and the interface's defaults."""
+
 import casadi as ca
 import numpy as np
 import pytest

@@ -1,11 +1,18 @@
 """core/model/robots.py: a scenario's ``robot`` -> a RobotModel, its home posture and URDF."""
+
 import numpy as np
 import pytest
 
 from mobmanip_planner.core.base.errors import InputError
 from mobmanip_planner.core.model.paper_robot import PaperRobot
-from mobmanip_planner.core.model.robots import (home_configuration, robot_file_path, robot_for_joint_names,
-                                                robot_model, robot_names, robot_urdf)
+from mobmanip_planner.core.model.robots import (
+    home_configuration,
+    robot_file_path,
+    robot_for_joint_names,
+    robot_model,
+    robot_names,
+    robot_urdf,
+)
 from mobmanip_planner.core.model.urdf_robot import UrdfRobot
 
 

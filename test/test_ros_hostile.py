@@ -7,6 +7,7 @@ Outcomes are judged from the topics (``planner/status``, ``diagnostics``, the pl
 ``joint_states``, the command stream's DDS source timestamps), not from the node's logs.
 The offline rows of the matrix (scenario files, CLI, plot, replay) are in test_hostile.py.
 """
+
 from __future__ import annotations
 
 import math
@@ -21,17 +22,23 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy", reason="rclpy (ROS 2 Jazzy) is not installed")
 
-from geometry_msgs.msg import PointStamped  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
 from mobmanip_planner.ros import qos  # noqa: E402
 from mobmanip_planner.ros.conversions import JOINT_NAMES, joint_state_msg, point_stamped_msg  # noqa: E402
-from test_ros_nodes import (FREE_SPACE, NodeProcess, Probe, Stack, assert_clean_exit, command_gaps,  # noqa: E402
-                            goal_is)
+from test_ros_nodes import (  # noqa: E402
+    FREE_SPACE,
+    NodeProcess,
+    Probe,
+    Stack,
+    assert_clean_exit,
+    command_gaps,
+    goal_is,
+)
 
-DOMAIN_ID = 2 + (os.getpid() + 37) % 98          # apart from test_ros_nodes' 100..199
+DOMAIN_ID = 2 + (os.getpid() + 37) % 98  # apart from test_ros_nodes' 100..199
 SHUTDOWN_ROUNDS = 20
 
 
@@ -63,6 +70,7 @@ class Hostile(Probe):
                 if (state is None or msg.message == state) and (where is None or where(v)):
                     return v
             return None
+
         return self.wait(find, timeout)
 
     def plant_diag(self, after: int = 0, timeout: float = 3.0, where=None):
@@ -73,11 +81,16 @@ class Hostile(Probe):
                     if "plant" in s.name and (where is None or where(v)):
                         return v
             return None
+
         return self.wait(find, timeout)
 
     def plant_diag_all(self):
-        return [{kv.key: kv.value for kv in s.values} for d in list(self.diagnostics) for s in d.status
-                if "plant" in s.name]
+        return [
+            {kv.key: kv.value for kv in s.values}
+            for d in list(self.diagnostics)
+            for s in d.status
+            if "plant" in s.name
+        ]
 
     def plant_states(self, since: float, until: float = math.inf):
         """The plant's own /joint_states received in [since, until) (the spoofs are told apart by
@@ -90,8 +103,13 @@ def live(ros_context):
     stack = Stack()
     probe = Hostile(ros_context)
     stack.start("plant", "plant_node", "plant up", domain_id=DOMAIN_ID, params={"scenario": FREE_SPACE})
-    stack.start("planner", "planner_node", "planner up", domain_id=DOMAIN_ID,
-                params={"scenario": FREE_SPACE, "use_scenario_obstacles": "false"})
+    stack.start(
+        "planner",
+        "planner_node",
+        "planner up",
+        domain_id=DOMAIN_ID,
+        params={"scenario": FREE_SPACE, "use_scenario_obstacles": "false"},
+    )
     assert probe.wait_status("idle", 30.0), f"planner not idle: {probe.last_values()}"
     for pub in (probe.goal, probe.obstacles, probe.spoof, probe.command):
         assert probe.wait(lambda p=pub: p.get_subscription_count() > 0, 10.0)
@@ -105,8 +123,16 @@ def live(ros_context):
 
 
 # --- the table ----------------------------------------------------------------------------------
-def marker(kind=Marker.SPHERE, position=(2.0, 2.0, 1.0), scale=(0.4, 0.4, 0.4), frame="world", ns="obstacles",
-           mid=0, action=Marker.ADD, orientation=(0.0, 0.0, 0.0, 1.0)) -> Marker:
+def marker(
+    kind=Marker.SPHERE,
+    position=(2.0, 2.0, 1.0),
+    scale=(0.4, 0.4, 0.4),
+    frame="world",
+    ns="obstacles",
+    mid=0,
+    action=Marker.ADD,
+    orientation=(0.0, 0.0, 0.0, 1.0),
+) -> Marker:
     m = Marker(ns=ns, id=mid, type=kind, action=action)
     m.header.frame_id = frame
     m.pose.position.x, m.pose.position.y, m.pose.position.z = (float(v) for v in position)
@@ -119,8 +145,8 @@ def marker(kind=Marker.SPHERE, position=(2.0, 2.0, 1.0), scale=(0.4, 0.4, 0.4), 
 @dataclass
 class Row:
     name: str
-    send: Callable            # (probe) -> None
-    expect: Callable          # (probe, status index before, plant diagnostics index before) -> str ('' = ok)
+    send: Callable  # (probe) -> None
+    expect: Callable  # (probe, status index before, plant diagnostics index before) -> str ('' = ok)
 
 
 def goal_row(name, xyz, frame="world", state="rejected", reason="", within_s=1.0):
@@ -132,15 +158,22 @@ def goal_row(name, xyz, frame="world", state="rejected", reason="", within_s=1.0
 
         def same(v):
             got = [float(v[f"goal_{c}"]) for c in "xyz"]
-            return all((s is None and not math.isfinite(g)) or (s is not None and math.isclose(g, s, rel_tol=1e-9))
-                       for s, g in zip(shown, got))
+            return all(
+                (s is None and not math.isfinite(g)) or (s is not None and math.isclose(g, s, rel_tol=1e-9))
+                for s, g in zip(shown, got)
+            )
+
         v = p.values(n, where=lambda v: same(v) and reason in v["reason"], state=state, timeout=within_s)
         if v is None:
-            return (f"no `{state}` with the goal's coordinates and {reason!r} in the reason within {within_s:g} s; "
-                    f"last {p.last_values()}")
+            return (
+                f"no `{state}` with the goal's coordinates and {reason!r} in the reason within "
+                f"{within_s:g} s; "
+                f"last {p.last_values()}"
+            )
         if state == "rejected" and not v["reason"]:
             return "rejected without a reason"
         return ""
+
     return Row(name, send, expect)
 
 
@@ -155,12 +188,13 @@ def obstacles_row(name, markers, error: str):
         if v["obstacles"] != "1":
             return f"the previous set of 1 obstacle was not kept ({v['obstacles']})"
         return ""
+
     return Row(name, send, expect)
 
 
 def measurement_row(name, build, error: str):
     def send(p):
-        for _ in range(3):                       # next to the plant's own 100 Hz stream
+        for _ in range(3):  # next to the plant's own 100 Hz stream
             p.spoof.publish(build())
             time.sleep(0.02)
 
@@ -169,6 +203,7 @@ def measurement_row(name, build, error: str):
         if v is None:
             return f"no measurement_error with {error!r}; last {p.last_values().get('measurement_error')!r}"
         return ""
+
     return Row(name, send, expect)
 
 
@@ -177,14 +212,17 @@ def command_row(name, data):
 
     def send(p):
         latest = p.plant_diag(0, timeout=3.0)
-        base["ignored"] = max((int(v["commands_ignored"]) for v in p.plant_diag_all()), default=0) if latest else 0
-        for _ in range(3):                       # next to the planner's own 100 Hz commands
+        base["ignored"] = (
+            max((int(v["commands_ignored"]) for v in p.plant_diag_all()), default=0) if latest else 0
+        )
+        for _ in range(3):  # next to the planner's own 100 Hz commands
             p.command.publish(Float64MultiArray(data=data))
             time.sleep(0.02)
 
     def expect(p, _, d):
         v = p.plant_diag(d, timeout=3.0, where=lambda v: int(v["commands_ignored"]) > base["ignored"])
         return "" if v else "the plant did not count the command as ignored"
+
     return Row(name, send, expect)
 
 
@@ -206,9 +244,15 @@ ROWS = [
     goal_row("goal below the reach (z = 0.05 m)", (1.0, 1.0, 0.05)),
     goal_row("goal below the floor", (1.0, 1.0, -1.0)),
     goal_row("a valid goal still starts", (0.2, 0.9, 0.6), state="moving", within_s=2.0),
-    Row("one sphere obstacle is accepted", lambda p: p.obstacles.publish(MarkerArray(markers=[SPHERE])),
-        lambda p, n, _: "" if p.values(n, where=lambda v: v["obstacles"] == "1" and not v["obstacle_error"])
-        else f"not accepted: {p.last_values()}"),
+    Row(
+        "one sphere obstacle is accepted",
+        lambda p: p.obstacles.publish(MarkerArray(markers=[SPHERE])),
+        lambda p, n, _: (
+            ""
+            if p.values(n, where=lambda v: v["obstacles"] == "1" and not v["obstacle_error"])
+            else f"not accepted: {p.last_values()}"
+        ),
+    ),
     goal_row("goal inside the obstacle", (2.0, 2.0, 1.0), reason="inside"),
     obstacles_row("elliptic cylinder", [marker(Marker.CYLINDER, scale=(0.5, 0.3, 0.2), mid=5)], "scale.x"),
     obstacles_row("ellipsoid sphere", [marker(scale=(0.5, 0.3, 0.3), mid=5)], "equal x, y, z"),
@@ -217,17 +261,22 @@ ROWS = [
     obstacles_row("NaN position", [marker(position=(math.nan, 0.0, 0.5), mid=5)], "not finite"),
     obstacles_row("infinite scale", [marker(scale=(math.inf,) * 3, mid=5)], "not finite"),
     obstacles_row("negative diameter", [marker(scale=(-0.4, -0.4, -0.4), mid=5)], "must be positive"),
-    obstacles_row("zero height cylinder", [marker(Marker.CYLINDER, scale=(0.4, 0.4, 0.0), mid=5)],
-                  "must be positive"),
+    obstacles_row(
+        "zero height cylinder", [marker(Marker.CYLINDER, scale=(0.4, 0.4, 0.0), mid=5)], "must be positive"
+    ),
     obstacles_row("frame map", [marker(frame="map", mid=5)], "'map'"),
-    obstacles_row("tilted cylinder", [marker(Marker.CYLINDER, mid=5, scale=(0.4, 0.4, 0.3),
-                                             orientation=(0.3826834, 0.0, 0.0, 0.9238795))], "tilts"),
+    obstacles_row(
+        "tilted cylinder",
+        [marker(Marker.CYLINDER, mid=5, scale=(0.4, 0.4, 0.3), orientation=(0.3826834, 0.0, 0.0, 0.9238795))],
+        "tilts",
+    ),
     obstacles_row("unknown action 7", [marker(mid=5, action=7)], "unknown action"),
     measurement_row("joint_states without base_x", js(JOINT_NAMES[1:], [0.0] * 7), "missing joint"),
     measurement_row("joint_states with NaN", js(position=[math.nan] + [0.0] * 7), "non-finite"),
     measurement_row("joint_states with 3 positions", js(position=[0.0] * 3), "3 positions"),
-    measurement_row("joint_states without velocities", lambda: joint_state_msg(JOINT_NAMES, [0.0] * 8, []),
-                    "velocit"),
+    measurement_row(
+        "joint_states without velocities", lambda: joint_state_msg(JOINT_NAMES, [0.0] * 8, []), "velocit"
+    ),
     measurement_row("joint_states naming a joint twice", js(JOINT_NAMES + ("base_x",), [0.0] * 9), "twice"),
     command_row("command of 3 values", [1.0, 2.0, 3.0]),
     command_row("command with NaN", [math.nan, 0.0, 0.0, 200.0, 10.0]),
@@ -242,8 +291,9 @@ def test_hostile_live_input_gets_its_expected_outcome(live, row):
     row.send(probe)
     problem = row.expect(probe, n, d)
     assert not problem, f"{row.name}: {problem}"
-    assert stack.nodes["planner"].proc.poll() is None and stack.nodes["plant"].proc.poll() is None, \
+    assert stack.nodes["planner"].proc.poll() is None and stack.nodes["plant"].proc.poll() is None, (
         "a node died"
+    )
 
 
 # --- 10,000 obstacle markers ------------------------------------------------------------------------
@@ -253,8 +303,10 @@ def test_ten_thousand_markers_keep_the_control_rate_and_deleteall_is_prompt(live
     probe, _ = live
     rng = np.random.default_rng(12)
     xy = rng.uniform(-15.0, 15.0, size=(10_000, 2))
-    markers = [marker(position=(x, y, rng.uniform(0.1, 2.5)), scale=(0.05, 0.05, 0.05), ns="clutter", mid=i)
-               for i, (x, y) in enumerate(xy)]
+    markers = [
+        marker(position=(x, y, rng.uniform(0.1, 2.5)), scale=(0.05, 0.05, 0.05), ns="clutter", mid=i)
+        for i, (x, y) in enumerate(xy)
+    ]
     n = len(probe.status)
     start = time.monotonic()
     probe.obstacles.publish(MarkerArray(markers=markers))
@@ -264,9 +316,11 @@ def test_ten_thousand_markers_keep_the_control_rate_and_deleteall_is_prompt(live
     time.sleep(0.5)
     gaps = command_gaps(probe.commands, start, time.monotonic())
     rate = gaps.size / gaps.sum()
-    print(f"\n10,000 markers: processed in {v['obstacles_processing_ms']} ms (in the node), status after "
-          f"{done - start:.2f} s; kept {v['obstacles']} (culled {v['obstacles_culled']}, capped "
-          f"{v['obstacles_capped']}); commands {rate:.1f} Hz, max gap {1e3 * gaps.max():.1f} ms")
+    print(
+        f"\n10,000 markers: processed in {v['obstacles_processing_ms']} ms (in the node), status after "
+        f"{done - start:.2f} s; kept {v['obstacles']} (culled {v['obstacles_culled']}, capped "
+        f"{v['obstacles_capped']}); commands {rate:.1f} Hz, max gap {1e3 * gaps.max():.1f} ms"
+    )
     assert int(v["obstacles"]) <= 48
     assert rate >= 90.0, f"commands at {rate:.1f} Hz while the array was processed"
     assert gaps.max() <= 0.05, f"a gap of {1e3 * gaps.max():.1f} ms between commands"
@@ -277,8 +331,10 @@ def test_ten_thousand_markers_keep_the_control_rate_and_deleteall_is_prompt(live
     v = probe.values(n, where=lambda v: v["obstacles"] == "0" and v["obstacles_received"] == "0", timeout=5.0)
     took = time.monotonic() - sent
     assert v, f"DELETEALL not applied: {probe.last_values()}"
-    print(f"DELETEALL: applied and reported {1e3 * took:.0f} ms after it was sent "
-          f"(processing {v['obstacles_processing_ms']} ms)")
+    print(
+        f"DELETEALL: applied and reported {1e3 * took:.0f} ms after it was sent "
+        f"(processing {v['obstacles_processing_ms']} ms)"
+    )
     assert took < 0.5, f"DELETEALL took {took:.2f} s"
 
 
@@ -286,15 +342,25 @@ def test_ten_thousand_markers_keep_the_control_rate_and_deleteall_is_prompt(live
 def spoof_for(probe, seconds: float, position, velocity=None) -> None:
     end = time.monotonic() + seconds
     while time.monotonic() < end:
-        probe.spoof.publish(joint_state_msg(JOINT_NAMES, position, velocity if velocity is not None else [0.0] * 8))
+        probe.spoof.publish(
+            joint_state_msg(JOINT_NAMES, position, velocity if velocity is not None else [0.0] * 8)
+        )
         time.sleep(0.01)
 
 
-@pytest.mark.parametrize("what, position, velocity, reason", [
-    ("positions of 1e300", [1e300] * 8, None, "beyond its limits"),
-    ("arm_joint2 at 3 m (limit 2 m)", [0.0, 0.0, math.pi / 2, 0.0, 0.0, 0.0, 3.0, 0.3], None, "arm_joint2"),
-    ("velocities of 1e6", [0.0, 0.0, math.pi / 2, 0.0, 0.0, 0.0, 0.5, 0.3], [1e6] * 8, "velocity"),
-])
+@pytest.mark.parametrize(
+    "what, position, velocity, reason",
+    [
+        ("positions of 1e300", [1e300] * 8, None, "beyond its limits"),
+        (
+            "arm_joint2 at 3 m (limit 2 m)",
+            [0.0, 0.0, math.pi / 2, 0.0, 0.0, 0.0, 3.0, 0.3],
+            None,
+            "arm_joint2",
+        ),
+        ("velocities of 1e6", [0.0, 0.0, math.pi / 2, 0.0, 0.0, 0.0, 0.5, 0.3], [1e6] * 8, "velocity"),
+    ],
+)
 def test_spoofed_joint_states_hold_the_robot_within_its_limits(live, law, what, position, velocity, reason):
     """A second publisher on joint_states for 1 s while the robot moves to a goal: `fault` with the
     reason, the plant's own measurements stay within the joint limits (+-5 cm) and the platform
@@ -325,18 +391,23 @@ def test_spoofed_joint_states_hold_the_robot_within_its_limits(live, law, what, 
     assert resumed, f"the goal did not resume after the spoof: {probe.last_values()}"
     again = next(t for t, m in probe.status[faulted:] if m.message == "moving")
     assert again > stopped, "`moving` again while the spoof went on"
-    print(f"\nspoof ({what}): fault '{v['reason'][:70]}...'; platform drift {1e3 * drift:.1f} mm; "
-          f"resumed {again - stopped:.2f} s after it ended")
+    print(
+        f"\nspoof ({what}): fault '{v['reason'][:70]}...'; platform drift {1e3 * drift:.1f} mm; "
+        f"resumed {again - stopped:.2f} s after it ended"
+    )
 
 
 # --- a stalled controller: the plant pauses instead of holding an old command ----------------------
-@pytest.mark.parametrize("last_tick, now, command, expected", [
-    (0.00, 0.01, 0.005, 0.01),      # the normal tick: the elapsed time
-    (0.00, 0.10, 0.095, 0.02),      # this process stalled: at most max_step_s per tick
-    (0.03, 0.04, 0.000, 0.00),      # no command for 40 ms: paused (held 20 ms past its arrival)
-    (0.01, 0.02, 0.000, 0.01),      # ... up to 20 ms past it
-    (0.015, 0.025, 0.000, 0.005),   # ... and not one millisecond more
-])
+@pytest.mark.parametrize(
+    "last_tick, now, command, expected",
+    [
+        (0.00, 0.01, 0.005, 0.01),  # the normal tick: the elapsed time
+        (0.00, 0.10, 0.095, 0.02),  # this process stalled: at most max_step_s per tick
+        (0.03, 0.04, 0.000, 0.00),  # no command for 40 ms: paused (held 20 ms past its arrival)
+        (0.01, 0.02, 0.000, 0.01),  # ... up to 20 ms past it
+        (0.015, 0.025, 0.000, 0.005),  # ... and not one millisecond more
+    ],
+)
 def test_a_command_is_held_for_at_most_max_step_s(last_tick, now, command, expected):
     from mobmanip_planner.ros.plant_node import held_interval
 
@@ -402,9 +473,9 @@ def test_twenty_sigint_shutdowns_of_every_node_end_within_two_seconds(tmp_path):
             nodes[module] = NodeProcess(module, domain, args=args + extra)
         phase = i % 4
         for node in nodes.values():
-            if phase < 2:      # mid-start-up: the node's code runs (rclpy's C library is loaded)
+            if phase < 2:  # mid-start-up: the node's code runs (rclpy's C library is loaded)
                 wait_mapped(node, "librcl", 60.0)
-            else:              # running
+            else:  # running
                 node.wait_line(" up" if node.module in ("planner_node", "plant_node") else "INFO", 60.0)
         time.sleep((0.0, 0.3, 0.0, 1.0)[phase])
         for module, node in nodes.items():
@@ -423,7 +494,9 @@ def test_twenty_sigint_shutdowns_of_every_node_end_within_two_seconds(tmp_path):
             times[module].append(took)
             out = node.output
             if node.proc.returncode != 0 or took >= 2.0 or "Traceback" in out:
-                failures.append(f"round {i} {module}: status {node.proc.returncode}, {took:.2f} s\n{out[-4000:]}")
+                failures.append(
+                    f"round {i} {module}: status {node.proc.returncode}, {took:.2f} s\n{out[-4000:]}"
+                )
             node.kill()
     summary = ", ".join(f"{m} max {max(t):.3f} s" for m, t in times.items())
     print(f"\n{SHUTDOWN_ROUNDS} SIGINT shutdowns per node: {summary}")

@@ -10,6 +10,7 @@ SIGINT: exit status 0, no traceback, within 2 s.
 
 The module is skipped when rclpy cannot start DDS.
 """
+
 from __future__ import annotations
 
 import math
@@ -41,7 +42,7 @@ DOMAIN_ID = 100 + os.getpid() % 100
 FREE_SPACE = str(ROOT / "config" / "free_space_scenario.yaml")
 PAPER = str(ROOT / "config" / "paper_scenario.yaml")
 PAPER_GOAL = (3.5, 2.0, 1.0)
-PERIOD_S = 0.01                        # the planner's default control period (100 Hz)
+PERIOD_S = 0.01  # the planner's default control period (100 Hz)
 SHUTDOWN_LIMIT_S = 2.0
 #: seconds of the live run to the paper's goal watched for gaps (the route is planned at its start)
 PAPER_RUN_WATCH_S = 8.0
@@ -50,9 +51,15 @@ PROBE_DEPTH = 2000
 
 def child_env(domain_id: int) -> dict[str, str]:
     """The environment of a node process: the wheels' re-launch variables removed, private domain."""
-    env = {k: v for k, v in os.environ.items() if k not in ("_ROS_WHEELS_BOOTSTRAP_COMPLETE", "LD_LIBRARY_PATH")}
-    env.update(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1",
-               PYTHONPATH=os.pathsep.join(filter(None, [env.get("PYTHONPATH", ""), str(ROOT)])))
+    env = {
+        k: v for k, v in os.environ.items() if k not in ("_ROS_WHEELS_BOOTSTRAP_COMPLETE", "LD_LIBRARY_PATH")
+    }
+    env.update(
+        ROS_DOMAIN_ID=str(domain_id),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        PYTHONUNBUFFERED="1",
+        PYTHONPATH=os.pathsep.join(filter(None, [env.get("PYTHONPATH", ""), str(ROOT)])),
+    )
     return env
 
 
@@ -65,8 +72,15 @@ class NodeProcess:
         if ros:
             cmd += ["--ros-args", *ros]
         self.module = module
-        self.proc = subprocess.Popen(cmd, cwd=ROOT, env=child_env(domain_id), stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        self.proc = subprocess.Popen(
+            cmd,
+            cwd=ROOT,
+            env=child_env(domain_id),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            start_new_session=True,
+        )
         self.lines: list[str] = []
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()
@@ -117,7 +131,9 @@ def assert_clean_exit(node: NodeProcess, sig=signal.SIGINT) -> float:
     status, seconds = node.stop(sig)
     out = node.output
     assert status == 0, f"{node.module} exited {status} after {sig!r}:\n{out[-3000:]}"
-    assert "Traceback" not in out and "RCLError" not in out, f"{node.module} printed a traceback:\n{out[-3000:]}"
+    assert "Traceback" not in out and "RCLError" not in out, (
+        f"{node.module} printed a traceback:\n{out[-3000:]}"
+    )
     assert seconds < SHUTDOWN_LIMIT_S, f"{node.module} took {seconds:.2f} s to exit"
     return seconds
 
@@ -130,20 +146,34 @@ class Probe:
         self.node = rclpy.create_node("test_probe", namespace=namespace, context=context)
         self.status: list[tuple[float, DiagnosticStatus]] = []
         self.diagnostics: list[DiagnosticArray] = []
-        self.commands: list[tuple[float, float, np.ndarray]] = []     # (source s, received s, u)
+        self.commands: list[tuple[float, float, np.ndarray]] = []  # (source s, received s, u)
         self.joint_states: list[tuple[float, JointState]] = []
         self.descriptions: list[str] = []
         n = self.node
-        n.create_subscription(DiagnosticStatus, "planner/status",
-                              lambda m: self.status.append((time.monotonic(), m)), PROBE_DEPTH)
+        n.create_subscription(
+            DiagnosticStatus,
+            "planner/status",
+            lambda m: self.status.append((time.monotonic(), m)),
+            PROBE_DEPTH,
+        )
         n.create_subscription(DiagnosticArray, "diagnostics", self.diagnostics.append, PROBE_DEPTH)
-        n.create_subscription(Float64MultiArray, "effort_controller/commands", self._on_command,
-                              QoSProfile(depth=PROBE_DEPTH, reliability=ReliabilityPolicy.RELIABLE))
-        n.create_subscription(JointState, "joint_states", lambda m: self.joint_states.append((time.monotonic(), m)),
-                              PROBE_DEPTH)
-        n.create_subscription(String, "robot_description", lambda m: self.descriptions.append(m.data),
-                              QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                                         durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        n.create_subscription(
+            Float64MultiArray,
+            "effort_controller/commands",
+            self._on_command,
+            QoSProfile(depth=PROBE_DEPTH, reliability=ReliabilityPolicy.RELIABLE),
+        )
+        n.create_subscription(
+            JointState, "joint_states", lambda m: self.joint_states.append((time.monotonic(), m)), PROBE_DEPTH
+        )
+        n.create_subscription(
+            String,
+            "robot_description",
+            lambda m: self.descriptions.append(m.data),
+            QoSProfile(
+                depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+            ),
+        )
         self.goal = n.create_publisher(PointStamped, "goal", qos.RELIABLE)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(n)
@@ -171,12 +201,14 @@ class Probe:
 
     def wait_status(self, state: str, timeout: float, after: int = 0, where=None) -> dict | None:
         """Values of the first status with message ``state`` received after index ``after``."""
+
         def find():
             for _, msg in list(self.status[after:]):
                 values = {kv.key: kv.value for kv in msg.values}
                 if msg.message == state and (where is None or where(values)):
                     return values
             return None
+
         return self.wait(find, timeout)
 
     def last_values(self) -> dict:
@@ -194,11 +226,14 @@ class Probe:
 
 
 def goal_is(xyz):
-    return lambda v: all(math.isclose(float(v[f"goal_{c}"]), float(x), abs_tol=1e-6) for c, x in zip("xyz", xyz))
+    return lambda v: all(
+        math.isclose(float(v[f"goal_{c}"]), float(x), abs_tol=1e-6) for c, x in zip("xyz", xyz)
+    )
 
 
 def command_gaps(commands, start_s: float, end_s: float) -> np.ndarray:
-    """Intervals between published commands (DDS source timestamps) within [start_s, end_s] (received time)."""
+    """Intervals between published commands (DDS source timestamps) within [start_s, end_s]
+    (received time)."""
     t = np.array([src for src, rcv, _ in commands if start_s <= rcv <= end_s])
     return np.diff(np.sort(t))
 
@@ -296,9 +331,18 @@ def test_a_goal_published_once_starts_the_planner_every_time(robot, law):
         values = robot.wait_status("moving", 3.0, after=n, where=goal_is(goal))
         answered += values is not None
         if values is None:
-            missed.append((i, [(m.message, {kv.key: kv.value for kv in m.values}.get("reason"))
-                               for _, m in robot.status[n:n + 5]]))
-    assert answered == trials, f"{trials - answered} of {trials} goals published once got no `moving`: {missed}"
+            missed.append(
+                (
+                    i,
+                    [
+                        (m.message, {kv.key: kv.value for kv in m.values}.get("reason"))
+                        for _, m in robot.status[n : n + 5]
+                    ],
+                )
+            )
+    assert answered == trials, (
+        f"{trials - answered} of {trials} goals published once got no `moving`: {missed}"
+    )
 
 
 def test_a_goal_above_the_reach_is_rejected_within_one_second(robot):
@@ -320,14 +364,30 @@ def test_live_run_to_the_paper_goal_streams_commands_without_gaps(robot):
     assert robot.wait_status("moving", 2.0, after=n, where=goal_is(PAPER_GOAL)), robot.last_values()
     time.sleep(PAPER_RUN_WATCH_S)
     gaps = command_gaps(robot.commands, start, time.monotonic())
-    assert gaps.size > 0.9 * PAPER_RUN_WATCH_S / PERIOD_S, f"only {gaps.size} commands in {PAPER_RUN_WATCH_S} s"
-    print(f"\npaper goal, first {PAPER_RUN_WATCH_S:g} s: {gaps.size + 1} commands, interval mean "
-          f"{1e3 * gaps.mean():.2f} ms, p99 {1e3 * np.percentile(gaps, 99):.2f} ms, max {1e3 * gaps.max():.2f} ms")
-    own = [(round(t - start, 2), {k: v for k, v in ((kv.key, kv.value) for kv in m.values)
-                                   if k in ("period_ms_max", "step_ms_max")}) for t, m in robot.status[n:]]
+    assert gaps.size > 0.9 * PAPER_RUN_WATCH_S / PERIOD_S, (
+        f"only {gaps.size} commands in {PAPER_RUN_WATCH_S} s"
+    )
+    print(
+        f"\npaper goal, first {PAPER_RUN_WATCH_S:g} s: {gaps.size + 1} commands, interval mean "
+        f"{1e3 * gaps.mean():.2f} ms, p99 {1e3 * np.percentile(gaps, 99):.2f} ms, "
+        f"max {1e3 * gaps.max():.2f} ms"
+    )
+    own = [
+        (
+            round(t - start, 2),
+            {
+                k: v
+                for k, v in ((kv.key, kv.value) for kv in m.values)
+                if k in ("period_ms_max", "step_ms_max")
+            },
+        )
+        for t, m in robot.status[n:]
+    ]
     slow = [o for o in own if float(o[1].get("period_ms_max", 0)) > 2e3 * PERIOD_S]
-    assert gaps.max() <= 2 * PERIOD_S, (f"a gap of {1e3 * gaps.max():.1f} ms between commands (> 2 periods); "
-                                        f"the node's own timing around it: {slow[:5]}")
+    assert gaps.max() <= 2 * PERIOD_S, (
+        f"a gap of {1e3 * gaps.max():.1f} ms between commands (> 2 periods); "
+        f"the node's own timing around it: {slow[:5]}"
+    )
     q = np.array(robot.joint_states[-1][1].position)
     assert np.hypot(q[0], q[1]) > 0.05 or robot.wait_status("reached", 0.1, after=n), "the robot did not move"
 
@@ -347,9 +407,11 @@ def test_killing_the_plant_faults_and_restarting_it_resumes_the_goal(robot, stac
     stack.nodes["plant"].kill()
     killed = time.monotonic()
     values = robot.wait_status("fault", 2.0, after=n)
-    assert values and "stale" in values["reason"] and goal_is(goal)(values), f"no stale fault: {robot.last_values()}"
+    assert values and "stale" in values["reason"] and goal_is(goal)(values), (
+        f"no stale fault: {robot.last_values()}"
+    )
     latency = next(t for t, m in robot.status[n:] if m.message == "fault") - killed
-    n, k = len(robot.status), len(robot.joint_states)       # from here on: the new plant's messages only
+    n, k = len(robot.status), len(robot.joint_states)  # from here on: the new plant's messages only
     stack.start("plant", "plant_node", "plant up", domain_id=DOMAIN_ID, params={"scenario": PAPER})
     values = robot.wait_status("moving", 20.0, after=n, where=goal_is(goal))
     assert values, f"the goal did not resume: {robot.last_values()}"
@@ -359,20 +421,38 @@ def test_killing_the_plant_faults_and_restarting_it_resumes_the_goal(robot, stac
     reached = robot.wait_status("reached", 20.0, after=n, where=goal_is(goal))
     q = np.array(robot.joint_states[-1][1].position)
     error1 = np.linalg.norm(law.kinematics(q)[0] - goal)
-    print(f"\nfault {1e3 * latency:.0f} ms after SIGKILL of the plant; resumed with the new plant: end-effector "
-          f"error {error0:.3f} m -> {error1:.3f} m in {time.monotonic() - resumed:.1f} s"
-          f"{' (reached)' if reached else ''}; last status {robot.last_values().get('state')}")
+    print(
+        f"\nfault {1e3 * latency:.0f} ms after SIGKILL of the plant; resumed with the new plant: "
+        "end-effector "
+        f"error {error0:.3f} m -> {error1:.3f} m in {time.monotonic() - resumed:.1f} s"
+        f"{' (reached)' if reached else ''}; last status {robot.last_values().get('state')}"
+    )
     planner_log = "".join(line for line in stack.nodes["planner"].lines if "obstacles:" not in line)[-3000:]
-    assert error1 < 0.5 * error0, f"the resumed goal does not bring the robot to it; planner log:\n{planner_log}"
+    assert error1 < 0.5 * error0, (
+        f"the resumed goal does not bring the robot to it; planner log:\n{planner_log}"
+    )
 
 
 def test_planner_and_plant_show_up_on_diagnostics(robot):
-    assert robot.wait(lambda: {s.name for d in robot.diagnostics for s in d.status} >= {
-        "mobmanip_planner: planner", "mobmanip_plant: simulation"}, 5.0), \
-        {s.name for d in robot.diagnostics for s in d.status}
+    assert robot.wait(
+        lambda: (
+            {s.name for d in robot.diagnostics for s in d.status}
+            >= {"mobmanip_planner: planner", "mobmanip_plant: simulation"}
+        ),
+        5.0,
+    ), {s.name for d in robot.diagnostics for s in d.status}
     entry = next(s for d in robot.diagnostics for s in d.status if "planner" in s.name)
     keys = {kv.key for kv in entry.values}
-    assert {"state", "goal_x", "goal_y", "goal_z", "error_norm", "min_clearance", "manipulability", "reason"} <= keys
+    assert {
+        "state",
+        "goal_x",
+        "goal_y",
+        "goal_z",
+        "error_norm",
+        "min_clearance",
+        "manipulability",
+        "reason",
+    } <= keys
     stamped = [d for d in robot.diagnostics if d.header.stamp.sec > 0]
     assert stamped and abs(stamped[-1].header.stamp.sec - time.time()) < 60, "diagnostics are not stamped"
 
@@ -390,7 +470,7 @@ def robot1(stack, ros_context):
     arm-only joint_states that this test's relay publishes (names shuffled, one extra joint)."""
     probe = Probe(ros_context, namespace="/robot1")
     relay_pub = probe.node.create_publisher(JointState, "arm_joint_states", qos.RELIABLE)
-    order = [7, 3, 6, 4, 5]                          # arm_joint3, wheel_right, arm_joint2, wheel_left, arm_joint1
+    order = [7, 3, 6, 4, 5]  # arm_joint3, wheel_right, arm_joint2, wheel_left, arm_joint1
 
     def relay(msg: JointState) -> None:
         out = JointState()
@@ -402,10 +482,17 @@ def robot1(stack, ros_context):
 
     probe.node.create_subscription(JointState, "joint_states", relay, 10)
     ns = ["-r", "__ns:=/robot1"]
-    stack.start("plant1", "plant_node", "plant up", domain_id=DOMAIN_ID, ros_args=ns, params={"scenario": FREE_SPACE})
-    stack.start("planner1", "planner_node", "planner up", domain_id=DOMAIN_ID,
-                ros_args=ns + ["-r", "joint_states:=arm_joint_states"],
-                params={"scenario": FREE_SPACE, "case": "sim1", "base_from_odom": "true"})
+    stack.start(
+        "plant1", "plant_node", "plant up", domain_id=DOMAIN_ID, ros_args=ns, params={"scenario": FREE_SPACE}
+    )
+    stack.start(
+        "planner1",
+        "planner_node",
+        "planner up",
+        domain_id=DOMAIN_ID,
+        ros_args=ns + ["-r", "joint_states:=arm_joint_states"],
+        params={"scenario": FREE_SPACE, "case": "sim1", "base_from_odom": "true"},
+    )
     assert probe.wait_status("idle", 20.0), f"/robot1 planner not idle: {probe.last_values()}"
     yield probe
     probe.close()
@@ -413,16 +500,27 @@ def robot1(stack, ros_context):
 
 def test_namespace_moves_all_traffic_under_robot1(robot1):
     topics = dict(robot1.node.get_topic_names_and_types())
-    planner_topics = {"/robot1/goal", "/robot1/obstacles", "/robot1/effort_controller/commands",
-                      "/robot1/planner/reference", "/robot1/planner/status", "/robot1/planner/robot_markers",
-                      "/robot1/diagnostics", "/robot1/joint_states", "/robot1/odom", "/robot1/robot_description",
-                      "/robot1/arm_joint_states"}
+    planner_topics = {
+        "/robot1/goal",
+        "/robot1/obstacles",
+        "/robot1/effort_controller/commands",
+        "/robot1/planner/reference",
+        "/robot1/planner/status",
+        "/robot1/planner/robot_markers",
+        "/robot1/diagnostics",
+        "/robot1/joint_states",
+        "/robot1/odom",
+        "/robot1/robot_description",
+        "/robot1/arm_joint_states",
+    }
     assert planner_topics <= set(topics), sorted(planner_topics - set(topics))
     for name in ("mobmanip_planner", "mobmanip_plant"):
         ns_of = {n: s for n, s in robot1.node.get_node_names_and_namespaces()}
         assert ns_of.get(name) in ("/robot1", "/"), name
-    pubs = {name: [i.node_namespace for i in robot1.node.get_publishers_info_by_topic(name)]
-            for name in ("/effort_controller/commands", "/planner/status", "/joint_states", "/diagnostics")}
+    pubs = {
+        name: [i.node_namespace for i in robot1.node.get_publishers_info_by_topic(name)]
+        for name in ("/effort_controller/commands", "/planner/status", "/joint_states", "/diagnostics")
+    }
     robot1_nodes_at_root = {t: spaces for t, spaces in pubs.items() if "/robot1" in spaces}
     assert not robot1_nodes_at_root, f"/robot1 nodes publish at the root: {robot1_nodes_at_root}"
 
@@ -456,7 +554,9 @@ def test_tiago_runs_through_the_nodes_with_the_robot_parameter(stack, ros_contex
         ns = ["-r", "__ns:=/tiago"]
         params = {"scenario": str(ROOT / "config" / "tiago_scenario.yaml"), "robot": "tiago", "case": "sim2"}
         stack.start("plant_tiago", "plant_node", "plant up", domain_id=DOMAIN_ID, ros_args=ns, params=params)
-        stack.start("planner_tiago", "planner_node", "planner up", domain_id=DOMAIN_ID, ros_args=ns, params=params)
+        stack.start(
+            "planner_tiago", "planner_node", "planner up", domain_id=DOMAIN_ID, ros_args=ns, params=params
+        )
         assert probe.wait_status("idle", 60.0), f"TIAGo planner not idle: {probe.last_values()}"
         f0 = np.asarray(tiago.kinematics(home_configuration(model))[0], dtype=float).ravel()
         goal = f0 + [0.3, 0.2, 0.1]
@@ -469,9 +569,13 @@ def test_tiago_runs_through_the_nodes_with_the_robot_parameter(stack, ros_contex
         q = np.array(probe.joint_states[-1][1].position)
         error = float(np.linalg.norm(np.asarray(tiago.kinematics(q)[0]).ravel() - goal))
         base = np.array([m.position[:2] for _, m in probe.joint_states])
-        print(f"\nTIAGo live: {'reached' if reached else probe.last_values().get('state')}, measured error "
-              f"{1e3 * error:.1f} mm, platform within {np.abs(base).max():.2f} m of the origin")
-        assert reached and error < 0.01, f"TIAGo did not reach {goal}: error {error:.3f} m, {probe.last_values()}"
+        print(
+            f"\nTIAGo live: {'reached' if reached else probe.last_values().get('state')}, measured error "
+            f"{1e3 * error:.1f} mm, platform within {np.abs(base).max():.2f} m of the origin"
+        )
+        assert reached and error < 0.01, (
+            f"TIAGo did not reach {goal}: error {error:.3f} m, {probe.last_values()}"
+        )
     finally:
         probe.close()
 
@@ -482,9 +586,13 @@ def test_sigint_and_sigterm_stop_every_node_cleanly(stack, robot, robot1):
     from mobmanip_planner.ros import runtime
 
     assert runtime.SHUTDOWN_DEADLINE_S < SHUTDOWN_LIMIT_S
-    times = {f"{name} ({'SIGTERM' if name.endswith('1') else 'SIGINT'})":
-             assert_clean_exit(node, signal.SIGTERM if name.endswith("1") else signal.SIGINT)
-             for name, node in stack.nodes.items() if node.proc.poll() is None}
+    times = {
+        f"{name} ({'SIGTERM' if name.endswith('1') else 'SIGINT'})": assert_clean_exit(
+            node, signal.SIGTERM if name.endswith("1") else signal.SIGINT
+        )
+        for name, node in stack.nodes.items()
+        if node.proc.poll() is None
+    }
     print("\nsignal to exit: " + ", ".join(f"{k} {1e3 * v:.0f} ms" for k, v in times.items()))
     assert len(times) >= 4
 
@@ -502,8 +610,9 @@ def test_params_file_ranges(ros_context, tmp_path):
         assert node.control_rate_hz == 100.0 and node.case.name == "sim2"
         for name in node._parameters:
             descriptor = node.describe_parameter(name)
-            assert not (descriptor.floating_point_range and descriptor.integer_range), \
+            assert not (descriptor.floating_point_range and descriptor.integer_range), (
                 f"{name}: a descriptor carries both range types"
+            )
     finally:
         node.close()
         node.destroy_node()
@@ -551,7 +660,9 @@ def test_a_live_recording_holds_the_urdf_and_tf_at_the_recorded_base_pose(ros_co
     run = read_run(path)
     assert run.get("/robot_description"), sorted(run)
     assert "end_effector" in run["/robot_description"][0][1].data
-    assert len(run.get("/tf", [])) > 50 and len(run["/joint_states"]) > 50, {k: len(v) for k, v in run.items()}
+    assert len(run.get("/tf", [])) > 50 and len(run["/joint_states"]) > 50, {
+        k: len(v) for k, v in run.items()
+    }
     t_js, js = run["/joint_states"][-1]
     q = dict(zip(js.name, js.position))
     tf_t, tf = min(run["/tf"], key=lambda item: abs(item[0] - t_js))
@@ -572,8 +683,11 @@ def test_a_live_recording_holds_the_urdf_and_tf_at_the_recorded_base_pose(ros_co
         node.create_subscription(JointState, "joint_states", received.append, 1000)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
-        replay = NodeProcess("replay_node", domain, args=[str(path), "--rate", "1", "--topics", "/joint_states",
-                                                          "--linger", "0.5"])
+        replay = NodeProcess(
+            "replay_node",
+            domain,
+            args=[str(path), "--rate", "1", "--topics", "/joint_states", "--linger", "0.5"],
+        )
         end = time.monotonic() + 30.0
         while replay.proc.poll() is None and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
@@ -581,7 +695,9 @@ def test_a_live_recording_holds_the_urdf_and_tf_at_the_recorded_base_pose(ros_co
         executor.spin_once(timeout_sec=0.1)
         assert replay.proc.returncode == 0, replay.output[-2000:]
         # (replay publishes reliable, keep-last 10: on a loaded machine some are overwritten in flight)
-        assert len(received) >= 0.5 * len(run["/joint_states"]), f"{len(received)} of {len(run['/joint_states'])}"
+        assert len(received) >= 0.5 * len(run["/joint_states"]), (
+            f"{len(received)} of {len(run['/joint_states'])}"
+        )
         assert list(received[-1].name) == list(JOINT_NAMES)
         executor.shutdown()
         node.destroy_node()

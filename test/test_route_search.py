@@ -1,23 +1,43 @@
 """Route search: the box footprint, the direct-motion test, routes that keep the footprint clear."""
+
 import math
 
 import numpy as np
 import pytest
 
-from mobmanip_planner.core.planning.route_search import (Disc, Footprint, RouteRequest, box_clearance, direct_is_free,
-                                                         end_effector_path, final_poses, plan_route, request_for,
-                                                         sample_straight, segment_clearance)
+from mobmanip_planner.core.planning.route_search import (
+    Disc,
+    Footprint,
+    RouteRequest,
+    box_clearance,
+    direct_is_free,
+    end_effector_path,
+    final_poses,
+    plan_route,
+    request_for,
+    sample_straight,
+    segment_clearance,
+)
 from mobmanip_planner.core.planning.settings import RouteSettings
 
-BOX = Footprint(box_x_m=(-0.18, 0.38), box_y_m=(-0.2, 0.2), platform_top_m=0.3, reach_m=0.585,
-                end_effector_z_m=(0.3, 2.2))
+BOX = Footprint(
+    box_x_m=(-0.18, 0.38), box_y_m=(-0.2, 0.2), platform_top_m=0.3, reach_m=0.585, end_effector_z_m=(0.3, 2.2)
+)
 
 
 def request(floor=(), zones=None, arm=(), pose=(0.0, 0.0, 0.0), goal=(3.0, 0.0, 1.0), **settings):
     zones = tuple(d.radius_m + 0.25 for d in floor) if zones is None else zones
     ee = (pose[0] + BOX.reach_m * math.cos(pose[2]), pose[1] + BOX.reach_m * math.sin(pose[2]), 0.6)
-    return RouteRequest(platform_pose=pose, end_effector=ee, goal=goal, floor=tuple(floor), floor_zone_m=zones,
-                        arm=tuple(arm), footprint=BOX, settings=RouteSettings(**settings))
+    return RouteRequest(
+        platform_pose=pose,
+        end_effector=ee,
+        goal=goal,
+        floor=tuple(floor),
+        floor_zone_m=zones,
+        arm=tuple(arm),
+        footprint=BOX,
+        settings=RouteSettings(**settings),
+    )
 
 
 def test_box_clearance_is_the_exact_distance_from_the_box_to_a_disc():
@@ -25,10 +45,14 @@ def test_box_clearance_is_the_exact_distance_from_the_box_to_a_disc():
     # heading 0: the box's front face is at x = 0.38
     assert box_clearance(BOX, (0.0, 0.0, 0.0), disc, np.array([0.1])) == pytest.approx(1.0 - 0.38 - 0.1)
     # turned by 90 degrees the side faces it: y half-width 0.2
-    assert box_clearance(BOX, (0.0, 0.0, math.pi / 2), disc, np.array([0.1])) == pytest.approx(1.0 - 0.2 - 0.1)
+    assert box_clearance(BOX, (0.0, 0.0, math.pi / 2), disc, np.array([0.1])) == pytest.approx(
+        1.0 - 0.2 - 0.1
+    )
     # corner: box corner (0.38, 0.2) to a disc centred at (1, 1)
     corner = (Disc(1.0, 1.0, 0.0),)
-    assert box_clearance(BOX, (0.0, 0.0, 0.0), corner, np.array([0.0])) == pytest.approx(math.hypot(0.62, 0.8))
+    assert box_clearance(BOX, (0.0, 0.0, 0.0), corner, np.array([0.0])) == pytest.approx(
+        math.hypot(0.62, 0.8)
+    )
     # inside: negative
     assert box_clearance(BOX, (0.0, 0.0, 0.0), (Disc(0.1, 0.0, 0.05),), np.array([0.05])) < 0
 
@@ -72,7 +96,7 @@ def test_route_keeps_the_whole_footprint_clear_and_drives_forward():
     assert route.kind == "route"
     hard = np.array([d.radius_m for d in wall])
     for pose in route.platform_path:
-        assert box_clearance(BOX, pose, req.floor, hard + 0.1) > -1e-9      # the required margin
+        assert box_clearance(BOX, pose, req.floor, hard + 0.1) > -1e-9  # the required margin
     # nonholonomic: consecutive poses move along their heading (Dubins curves), never sideways
     steps = np.diff(route.platform_path[:, :2], axis=0)
     heading = route.platform_path[:-1, 2]
@@ -85,7 +109,10 @@ def test_route_keeps_the_whole_footprint_clear_and_drives_forward():
 
 
 def test_no_route_when_the_goal_is_walled_in_says_why():
-    ring = [Disc(3.0 + 1.0 * math.cos(a), 1.0 * math.sin(a), 0.3) for a in np.linspace(0, 2 * math.pi, 20, endpoint=False)]
+    ring = [
+        Disc(3.0 + 1.0 * math.cos(a), 1.0 * math.sin(a), 0.3)
+        for a in np.linspace(0, 2 * math.pi, 20, endpoint=False)
+    ]
     route = plan_route(request(floor=ring, planning_time_s=0.1))
     assert route.kind == "none" and "no route" in route.reason
 
@@ -96,7 +123,7 @@ def test_end_effector_path_lifts_over_an_arm_level_obstacle():
     path = sample_straight((0.0, 0.0, 0.0), (2.4, 0.0, 0.0))
     req = request(arm=[ArmObstacle((1.7, 0.0, 0.7), 0.5)], goal=(3.0, 0.0, 0.7))
     points = end_effector_path(req, path)
-    for point in points[len(points) // 4:-1]:
+    for point in points[len(points) // 4 : -1]:
         distance = np.linalg.norm(point - np.array([1.7, 0.0, 0.7]))
         assert distance >= 0.5 + req.settings.arm_clearance_m - 1e-9 or abs(point[0] - 1.7) > 0.6
 
@@ -106,8 +133,15 @@ def test_request_for_sees_floor_obstacles_and_zones_that_reach_the_platform(law)
 
     scene = load_scenario()
     q = np.array(scene.start_q)
-    req = request_for(Footprint.of(law.model), q, law.kinematics(q)[0], scene.goal, scene.obstacles,
-                      scene.safety_zone, RouteSettings())
+    req = request_for(
+        Footprint.of(law.model),
+        q,
+        law.kinematics(q)[0],
+        scene.goal,
+        scene.obstacles,
+        scene.safety_zone,
+        RouteSettings(),
+    )
     # four cylinders touch the platform; the two spheres are passed by the arm, and the platform
     # keeps the arm's column from under them: 6 floor items, the spheres' with their whole zone
     assert len(req.floor) == 6 and len(req.arm) == 2
@@ -134,10 +168,20 @@ def test_a_superseded_search_stops_at_once():
     from mobmanip_planner.core.planning.settings import RouteSettings
 
     box = Footprint((-0.18, 0.38), (-0.2, 0.2), 0.3, 0.585, (0.3, 2.2))
-    ring = tuple(Disc(1.3 * math.cos(a), 1.3 * math.sin(a), 0.35) for a in np.linspace(0, 2 * np.pi, 16, endpoint=False))
-    request = RouteRequest(platform_pose=(0.0, 0.0, 0.0), end_effector=(0.585, 0.0, 0.6), goal=(3.0, 0.0, 1.0),
-                           floor=ring, floor_zone_m=(0.5,) * len(ring), arm=(), footprint=box,
-                           settings=RouteSettings(planning_checks=10_000_000, planning_time_s=5.0))
+    ring = tuple(
+        Disc(1.3 * math.cos(a), 1.3 * math.sin(a), 0.35)
+        for a in np.linspace(0, 2 * np.pi, 16, endpoint=False)
+    )
+    request = RouteRequest(
+        platform_pose=(0.0, 0.0, 0.0),
+        end_effector=(0.585, 0.0, 0.6),
+        goal=(3.0, 0.0, 1.0),
+        floor=ring,
+        floor_zone_m=(0.5,) * len(ring),
+        arm=(),
+        footprint=box,
+        settings=RouteSettings(planning_checks=10_000_000, planning_time_s=5.0),
+    )
     started = time.perf_counter()
     route = plan_route(request, superseded=lambda: time.perf_counter() - started > 0.05)
     assert route.kind == "none" and "superseded" in route.reason

@@ -1,4 +1,5 @@
 """Route workers: inline (offline, at once) and in a process (live, never blocking)."""
+
 import time
 
 import numpy as np
@@ -11,9 +12,16 @@ BOX = Footprint((-0.18, 0.38), (-0.2, 0.2), 0.3, 0.585, (0.3, 2.2))
 
 
 def blocked_request():
-    return RouteRequest(platform_pose=(0.0, 0.0, 0.0), end_effector=(0.585, 0.0, 0.6), goal=(3.0, 0.0, 1.0),
-                        floor=(Disc(1.5, 0.0, 0.25),), floor_zone_m=(0.5,), arm=(), footprint=BOX,
-                        settings=RouteSettings(planning_checks=2000))
+    return RouteRequest(
+        platform_pose=(0.0, 0.0, 0.0),
+        end_effector=(0.585, 0.0, 0.6),
+        goal=(3.0, 0.0, 1.0),
+        floor=(Disc(1.5, 0.0, 0.25),),
+        floor_zone_m=(0.5,),
+        arm=(),
+        footprint=BOX,
+        settings=RouteSettings(planning_checks=2000),
+    )
 
 
 def test_inline_worker_answers_at_the_next_poll():
@@ -37,20 +45,32 @@ def test_process_worker_never_blocks_and_hands_over_a_route():
             polls.append(time.perf_counter() - t0)
             time.sleep(0.01)
         assert route is not None and route.kind == "route"
-        assert len(polls) > 1 and max(polls) < 0.01          # submit and poll return at once
+        assert len(polls) > 1 and max(polls) < 0.01  # submit and poll return at once
         hard = np.array([0.25])
         from mobmanip_planner.core.planning.route_search import box_clearance
-        assert all(box_clearance(BOX, pose, (Disc(1.5, 0.0, 0.25),), hard) > 0 for pose in route.platform_path)
+
+        assert all(
+            box_clearance(BOX, pose, (Disc(1.5, 0.0, 0.25),), hard) > 0 for pose in route.platform_path
+        )
     finally:
         worker.close()
 
 
 def hopeless_request():
     """No route exists (the start is walled in): each of the search's margins runs to its 5 s cap."""
-    ring = tuple(Disc(1.3 * np.cos(a), 1.3 * np.sin(a), 0.35) for a in np.linspace(0, 2 * np.pi, 16, endpoint=False))
-    return RouteRequest(platform_pose=(0.0, 0.0, 0.0), end_effector=(0.585, 0.0, 0.6), goal=(3.0, 0.0, 1.0),
-                        floor=ring, floor_zone_m=(0.5,) * len(ring), arm=(), footprint=BOX,
-                        settings=RouteSettings(planning_checks=10_000_000, planning_time_s=5.0))
+    ring = tuple(
+        Disc(1.3 * np.cos(a), 1.3 * np.sin(a), 0.35) for a in np.linspace(0, 2 * np.pi, 16, endpoint=False)
+    )
+    return RouteRequest(
+        platform_pose=(0.0, 0.0, 0.0),
+        end_effector=(0.585, 0.0, 0.6),
+        goal=(3.0, 0.0, 1.0),
+        floor=ring,
+        floor_zone_m=(0.5,) * len(ring),
+        arm=(),
+        footprint=BOX,
+        settings=RouteSettings(planning_checks=10_000_000, planning_time_s=5.0),
+    )
 
 
 def test_a_running_search_stops_when_a_new_request_arrives():
@@ -58,9 +78,9 @@ def test_a_running_search_stops_when_a_new_request_arrives():
     the new request's route arrives as fast as alone (before: queued behind the old search)."""
     worker = ProcessRouteWorker()
     try:
-        worker._pool.submit(time.sleep, 0).result(timeout=60)      # the worker has started
+        worker._pool.submit(time.sleep, 0).result(timeout=60)  # the worker has started
         worker.submit(hopeless_request())
-        time.sleep(1.0)                                             # it is searching now
+        time.sleep(1.0)  # it is searching now
         assert worker.busy
         started = time.perf_counter()
         worker.submit(blocked_request())
@@ -89,7 +109,7 @@ def _alive(pid: int) -> bool:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
-    with open(f"/proc/{pid}/stat") as stat:                     # a zombie has ended too
+    with open(f"/proc/{pid}/stat") as stat:  # a zombie has ended too
         return stat.read().split(")")[-1].split()[0] != "Z"
 
 
@@ -116,10 +136,12 @@ def test_close_ends_the_worker_process_even_during_a_search():
     import os
 
     worker = ProcessRouteWorker()
-    worker._pool.submit(time.sleep, 0).result(timeout=60)      # the worker has started
+    worker._pool.submit(time.sleep, 0).result(timeout=60)  # the worker has started
     pids = _worker_pids(worker)
     worker.submit(blocked_request())
-    assert os.getpriority(os.PRIO_PROCESS, pids[0]) > os.getpriority(os.PRIO_PROCESS, 0)  # below the control loop
+    assert os.getpriority(os.PRIO_PROCESS, pids[0]) > os.getpriority(
+        os.PRIO_PROCESS, 0
+    )  # below the control loop
     worker.close()
     assert all(_wait_gone(pid) for pid in pids)
 
@@ -130,18 +152,20 @@ def test_the_worker_process_exits_when_its_parent_is_killed():
     import subprocess
     import sys
 
-    code = ("import time\n"
-            "from mobmanip_planner.core.planning.route_worker import ProcessRouteWorker\n"
-            "if __name__ == '__main__':\n"
-            "    w = ProcessRouteWorker()\n"
-            "    w._pool.submit(time.sleep, 0).result()\n"
-            "    print(*[p.pid for p in w._pool._processes.values()], flush=True)\n"
-            "    time.sleep(60)\n")
+    code = (
+        "import time\n"
+        "from mobmanip_planner.core.planning.route_worker import ProcessRouteWorker\n"
+        "if __name__ == '__main__':\n"
+        "    w = ProcessRouteWorker()\n"
+        "    w._pool.submit(time.sleep, 0).result()\n"
+        "    print(*[p.pid for p in w._pool._processes.values()], flush=True)\n"
+        "    time.sleep(60)\n"
+    )
     parent = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
     try:
         pids = [int(pid) for pid in parent.stdout.readline().split()]
         assert pids and all(_alive(pid) for pid in pids)
     finally:
-        os.kill(parent.pid, signal.SIGKILL)                     # no close(): the parent just dies
+        os.kill(parent.pid, signal.SIGKILL)  # no close(): the parent just dies
         parent.wait()
     assert all(_wait_gone(pid) for pid in pids)

@@ -1,15 +1,14 @@
 """mobmanip-run: outputs checked first, every ending (reached, time limit, rejected, fault, signal)
 leaves a readable MCAP with /robot_description and /tf and a summary JSON."""
+
 import json
 import math
-import os
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 import yaml
 from mcap.reader import make_reader
@@ -38,8 +37,22 @@ def _summary_in_file(path: Path):
 
 def test_a_run_records_robot_description_and_tf_at_the_base_pose(short_scenario, tmp_path, law):
     bag, js = tmp_path / "run.mcap", tmp_path / "run.json"
-    assert run.main(["--scenario", str(short_scenario), "--case", "short", "--bag", str(bag),
-                     "--summary-json", str(js), "--quiet"]) == 1          # time limit: not reached
+    assert (
+        run.main(
+            [
+                "--scenario",
+                str(short_scenario),
+                "--case",
+                "short",
+                "--bag",
+                str(bag),
+                "--summary-json",
+                str(js),
+                "--quiet",
+            ]
+        )
+        == 1
+    )  # time limit: not reached
     summary = json.loads(js.read_text())
     assert summary["reached"] is False and summary["steps"] > 100
     assert _summary_in_file(bag) is not None
@@ -51,19 +64,27 @@ def test_a_run_records_robot_description_and_tf_at_the_base_pose(short_scenario,
     assert len(tf) == len(states) > 100
     for (t_tf, msg), (t_js, state) in zip(tf, states):
         (transform,) = msg.transforms
-        assert t_tf == t_js and transform.header.frame_id == "world" and transform.child_frame_id == "base_link"
+        assert (
+            t_tf == t_js and transform.header.frame_id == "world" and transform.child_frame_id == "base_link"
+        )
         x, y, theta = state.position[:3]
         tr, rot = transform.transform.translation, transform.transform.rotation
         assert (tr.x, tr.y, tr.z) == (x, y, 0.0)
-        assert math.atan2(2 * rot.w * rot.z, 1 - 2 * rot.z**2) == pytest.approx(math.remainder(theta, 2 * math.pi),
-                                                                               abs=1e-12)
+        assert math.atan2(2 * rot.w * rot.z, 1 - 2 * rot.z**2) == pytest.approx(
+            math.remainder(theta, 2 * math.pi), abs=1e-12
+        )
         assert rot.x == rot.y == 0.0 and rot.z**2 + rot.w**2 == pytest.approx(1.0)
     assert data["/planner/status"][-1][1].message != "reached"
 
 
-@pytest.mark.parametrize("goal, word", [((3.5, 2.0, 0.05), "below the arm's reach"),
-                                        ((3.5, 2.0, 10.0), "above the arm's reach"),
-                                        ((0.5, 1.3, 0.7), "inside obstacle 4")])
+@pytest.mark.parametrize(
+    "goal, word",
+    [
+        ((3.5, 2.0, 0.05), "below the arm's reach"),
+        ((3.5, 2.0, 10.0), "above the arm's reach"),
+        ((0.5, 1.3, 0.7), "inside obstacle 4"),
+    ],
+)
 def test_an_impossible_goal_is_rejected_within_a_second(tmp_path, law, capsys, goal, word):
     bag, js = tmp_path / "rejected.mcap", tmp_path / "rejected.json"
     start = time.perf_counter()
@@ -79,30 +100,38 @@ def test_an_impossible_goal_is_rejected_within_a_second(tmp_path, law, capsys, g
     assert data["/planner/status"][-1][1].message == "rejected" and not data.get("/joint_states")
 
 
-@pytest.mark.parametrize("option, make, message", [
-    ("--bag", lambda d: (d / "x.mcap").mkdir() or d / "x.mcap", "is a directory"),
-    ("--bag", lambda d: d / "run.bag", "must end in '.mcap'"),
-    ("--bag", lambda d: (d / "file").write_text("") or d / "file" / "run.mcap", "is not a directory"),
-    ("--summary-json", lambda d: d, "is a directory"),
-    ("--summary-json", lambda d: (d / "file").write_text("") or d / "file" / "s.json", "is not a directory"),
-])
+@pytest.mark.parametrize(
+    "option, make, message",
+    [
+        ("--bag", lambda d: (d / "x.mcap").mkdir() or d / "x.mcap", "is a directory"),
+        ("--bag", lambda d: d / "run.bag", "must end in '.mcap'"),
+        ("--bag", lambda d: (d / "file").write_text("") or d / "file" / "run.mcap", "is not a directory"),
+        ("--summary-json", lambda d: d, "is a directory"),
+        (
+            "--summary-json",
+            lambda d: (d / "file").write_text("") or d / "file" / "s.json",
+            "is not a directory",
+        ),
+    ],
+)
 def test_output_paths_are_checked_before_the_run(tmp_path, capsys, option, make, message):
     target = make(tmp_path)
     before = sorted(tmp_path.rglob("*"))
     start = time.perf_counter()
     assert run.main([option, str(target), "--quiet"]) == 2
-    assert time.perf_counter() - start < 1.0          # before the run, not after it
+    assert time.perf_counter() - start < 1.0  # before the run, not after it
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0]
-    assert sorted(tmp_path.rglob("*")) == before      # nothing written
+    assert sorted(tmp_path.rglob("*")) == before  # nothing written
 
 
 def test_same_file_for_bag_and_summary_is_refused(tmp_path, capsys):
     assert run.main(["--bag", str(tmp_path / "a.mcap"), "--summary-json", str(tmp_path / "a.mcap")]) == 2
 
 
-def test_an_error_mid_run_still_closes_the_recording_and_writes_the_summary(short_scenario, tmp_path, monkeypatch,
-                                                                           law, capsys):
+def test_an_error_mid_run_still_closes_the_recording_and_writes_the_summary(
+    short_scenario, tmp_path, monkeypatch, law, capsys
+):
     """The plant diverges after 50 control steps: the run ends `fault` (exit 1, no traceback),
     the MCAP has its summary and the steps before, the JSON says fault and why."""
     original = Plant.step
@@ -116,8 +145,22 @@ def test_an_error_mid_run_still_closes_the_recording_and_writes_the_summary(shor
 
     monkeypatch.setattr(Plant, "step", failing_step)
     bag, js = tmp_path / "fault.mcap", tmp_path / "fault.json"
-    assert run.main(["--scenario", str(short_scenario), "--case", "short", "--bag", str(bag),
-                     "--summary-json", str(js), "--quiet"]) == 1
+    assert (
+        run.main(
+            [
+                "--scenario",
+                str(short_scenario),
+                "--case",
+                "short",
+                "--bag",
+                str(bag),
+                "--summary-json",
+                str(js),
+                "--quiet",
+            ]
+        )
+        == 1
+    )
     summary = json.loads(js.read_text())
     assert summary["state"] == "fault" and not summary["reached"] and "not finite" in summary["reason"]
     assert _summary_in_file(bag) is not None
@@ -130,11 +173,26 @@ def test_an_error_mid_run_still_closes_the_recording_and_writes_the_summary(shor
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_during_a_run_closes_the_mcap_and_writes_an_interrupted_summary(tmp_path, sig):
     bag, js = tmp_path / "int.mcap", tmp_path / "int.json"
-    child = subprocess.Popen([sys.executable, "-m", "mobmanip_planner.run", "--case", "sim2", "--bag", str(bag),
-                              "--summary-json", str(js), "--quiet"], cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    child = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "mobmanip_planner.run",
+            "--case",
+            "sim2",
+            "--bag",
+            str(bag),
+            "--summary-json",
+            str(js),
+            "--quiet",
+        ],
+        cwd=ROOT,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 60
     while (not bag.exists() or bag.stat().st_size < 20_000) and time.monotonic() < deadline:
-        time.sleep(0.1)                # the run is under way: its first chunks are on disk
+        time.sleep(0.1)  # the run is under way: its first chunks are on disk
     child.send_signal(sig)
     _, err = child.communicate(timeout=30)
     assert child.returncode == 130

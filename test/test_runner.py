@@ -1,4 +1,5 @@
 """core/runner.py: the offline loop planner -> hold -> plant -> measurement, and its verdicts."""
+
 import json
 from dataclasses import replace
 from types import SimpleNamespace
@@ -11,8 +12,14 @@ from test_paper_robot import paper_f
 from mobmanip_planner.core import runner
 from mobmanip_planner.core.io.scenario import ObstacleSpec, load_scenario
 from mobmanip_planner.core.planning.command import State
-from mobmanip_planner.core.runner import (JOINT_LIMIT_TOLERANCE, REACHED_TOLERANCE_M, KinematicPlant, RunObserver,
-                                          _judge_reached, run_case)
+from mobmanip_planner.core.runner import (
+    JOINT_LIMIT_TOLERANCE,
+    REACHED_TOLERANCE_M,
+    KinematicPlant,
+    RunObserver,
+    _judge_reached,
+    run_case,
+)
 from mobmanip_planner.core.sim.plant import PlantDiverged, PlantFault, PlantInputFault
 
 
@@ -56,7 +63,9 @@ def test_kinematic_free_space_run_reaches_the_goal(kinematic_run, free_space):
     # the final error is that of the last state, by the paper's f(q)
     assert summary.final_error == pytest.approx(np.linalg.norm(paper_f(trace.q[-1]) - GOAL), abs=1e-12)
     assert summary.final_error <= 1e-3
-    assert summary.case == "sim1" and summary.scenario == free_space.source and summary.goal == [3.5, 2.0, 1.0]
+    assert (
+        summary.case == "sim1" and summary.scenario == free_space.source and summary.goal == [3.5, 2.0, 1.0]
+    )
     assert summary.max_constraint_residual <= 1e-6 and summary.min_clearance == np.inf
     assert summary.manipulability_final >= 0.98 * summary.manipulability_max_possible
 
@@ -88,7 +97,7 @@ def test_kinematic_plant_follows_the_plan_exactly(law, free_space):
         plant.step(np.zeros(5), 0.01)
         np.testing.assert_array_equal(plant.state.q, planner.reference[0])
         np.testing.assert_array_equal(plant.measure()[1], planner.reference[1])
-    assert plant.measure()[0] is not plant.q          # a copy, not the plant's own array
+    assert plant.measure()[0] is not plant.q  # a copy, not the plant's own array
     planner.close()
 
 
@@ -101,7 +110,9 @@ def test_clearances_are_refereed_even_when_the_planner_ignores_the_obstacles(fre
     case = replace(quick, collision_avoidance=False, global_layer=False)
     trace = Trace()
     summary = run_case(scene, case, observer=trace, kinematic=True)
-    distance = min(float(np.min(np.linalg.norm(law.points_and_jacobians(q)[0] - centre, axis=1))) for q in trace.q)
+    distance = min(
+        float(np.min(np.linalg.norm(law.points_and_jacobians(q)[0] - centre, axis=1))) for q in trace.q
+    )
     assert summary.min_clearance == pytest.approx(distance - 0.1, abs=1e-9)
     assert summary.min_clearance < -0.05 and summary.collided_obstacles == [0]
 
@@ -124,6 +135,7 @@ class OffsetPlant(KinematicPlant):
 @pytest.fixture
 def with_plant(monkeypatch):
     """run_case(kinematic=False) with the plant made by ``make(planner)``."""
+
     def install(make):
         built, original = {}, runner.build_planner
 
@@ -133,20 +145,33 @@ def with_plant(monkeypatch):
 
         monkeypatch.setattr(runner, "build_planner", build_planner)
         monkeypatch.setattr(runner, "build_plant", lambda case, law: make(built["planner"]))
+
     return install
 
 
-@pytest.mark.parametrize("offset, state, words", [
-    ([0.05, 0, 0, 0, 0, 0, 0, 0], "stuck", "the planner reached its plan but the measured end-effector is"),
-    ([0.005, 0, 0, 0, 0, 0, 0, 0], "reached", ""),
-    ([0, 0, 0, 0, 0, 0, -0.001, 0], "stuck", "joint-limit excess of 0.0010"),   # q2 starts on its limit 0.5
-])
+@pytest.mark.parametrize(
+    "offset, state, words",
+    [
+        (
+            [0.05, 0, 0, 0, 0, 0, 0, 0],
+            "stuck",
+            "the planner reached its plan but the measured end-effector is",
+        ),
+        ([0.005, 0, 0, 0, 0, 0, 0, 0], "reached", ""),
+        (
+            [0, 0, 0, 0, 0, 0, -0.001, 0],
+            "stuck",
+            "joint-limit excess of 0.0010",
+        ),  # q2 starts on its limit 0.5
+    ],
+)
 def test_reached_is_judged_on_the_true_end_state(free_space, quick, with_plant, offset, state, words):
     with_plant(lambda planner: OffsetPlant(planner, offset))
     summary = run_case(free_space, quick)
     assert summary.state == state and summary.reached == (state == "reached")
     assert words in summary.reason
-    # offsets in x (platform) and q2 (arm height) move the end-effector as much (plus the plan's own error, < 1 mm)
+    # offsets in x (platform) and q2 (arm height) move the end-effector as much (plus the plan's own error,
+    # < 1 mm)
     assert summary.final_error == pytest.approx(np.hypot(offset[0], offset[6]), abs=1e-3)
     if "end-effector" in words:
         assert f"{summary.final_error:.4f} m from the goal" in summary.reason
@@ -167,8 +192,14 @@ class FailingPlant(KinematicPlant):
         super().step(u, duration_s)
 
 
-@pytest.mark.parametrize("error", [PlantDiverged("plant diverged: speed of base_x 1e+04 beyond 1000"),
-                                   PlantInputFault("u must be 5 finite values"), PlantFault("end stop broken")])
+@pytest.mark.parametrize(
+    "error",
+    [
+        PlantDiverged("plant diverged: speed of base_x 1e+04 beyond 1000"),
+        PlantInputFault("u must be 5 finite values"),
+        PlantFault("end stop broken"),
+    ],
+)
 def test_a_plant_fault_mid_run_ends_the_run_in_fault_with_the_reason(free_space, with_plant, error):
     with_plant(lambda planner: FailingPlant(planner, error, after=4))
     summary = run_case(free_space, free_space.case("sim1"))
@@ -185,12 +216,14 @@ def test_a_diverging_real_plant_ends_in_fault(free_space, with_plant):
 
     def make(planner):
         plant = build_plant(free_space.case("sim1"))
-        plant.max_speed = 1e-3                  # any motion at all is "too fast"
+        plant.max_speed = 1e-3  # any motion at all is "too fast"
         return plant
 
     with_plant(make)
     summary = run_case(free_space, free_space.case("sim1"))
-    assert summary.state == "fault" and "plant diverged" in summary.reason and "beyond 0.001" in summary.reason
+    assert (
+        summary.state == "fault" and "plant diverged" in summary.reason and "beyond 0.001" in summary.reason
+    )
     assert issubclass(PlantDiverged, FloatingPointError)
 
 
@@ -232,15 +265,18 @@ def stats(joint_limit_violation=0.0):
     return SimpleNamespace(max_joint_limit_violation=joint_limit_violation)
 
 
-@pytest.mark.parametrize("final_error, excess, planned, limits, state, words", [
-    (0.0, 0.0, 0.9, True, State.REACHED, ""),
-    (REACHED_TOLERANCE_M, 0.0, 0.9, True, State.REACHED, ""),
-    (REACHED_TOLERANCE_M * 1.01, 0.0, 0.9, True, State.STUCK, "0.0101 m from the goal"),
-    (0.0, JOINT_LIMIT_TOLERANCE * 2, 0.9, True, State.STUCK, "joint-limit excess"),
-    (0.0, JOINT_LIMIT_TOLERANCE, 0.9, True, State.REACHED, ""),
-    (0.0, 0.0, 1.2, True, State.STUCK, "1.200 x a control limit"),
-    (0.0, 0.0, 1.2, False, State.REACHED, ""),        # without control limits the plan may exceed them
-])
+@pytest.mark.parametrize(
+    "final_error, excess, planned, limits, state, words",
+    [
+        (0.0, 0.0, 0.9, True, State.REACHED, ""),
+        (REACHED_TOLERANCE_M, 0.0, 0.9, True, State.REACHED, ""),
+        (REACHED_TOLERANCE_M * 1.01, 0.0, 0.9, True, State.STUCK, "0.0101 m from the goal"),
+        (0.0, JOINT_LIMIT_TOLERANCE * 2, 0.9, True, State.STUCK, "joint-limit excess"),
+        (0.0, JOINT_LIMIT_TOLERANCE, 0.9, True, State.REACHED, ""),
+        (0.0, 0.0, 1.2, True, State.STUCK, "1.200 x a control limit"),
+        (0.0, 0.0, 1.2, False, State.REACHED, ""),  # without control limits the plan may exceed them
+    ],
+)
 def test_judge_reached_never_trusts_the_planner_alone(final_error, excess, planned, limits, state, words):
     got, reason = _judge_reached(None, final_error, stats(excess), planned, limits)
     assert got == state and words in reason and (reason == "") == (state == State.REACHED)

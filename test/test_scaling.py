@@ -1,4 +1,5 @@
 """Control constraints (31): controls affine in the gains; online choice keeps them in limits."""
+
 import numpy as np
 from conftest import GOAL, Q0
 
@@ -10,7 +11,9 @@ Z3 = np.zeros(3)
 
 
 def controls_of(law, dyn, q, q_dot, gains):
-    q_ddot = law.acceleration(q, q_dot, GOAL, Z3, Z3, gains.lambda_v, gains.lambda_l, gains.lambda_ll, np.zeros(8))[0]
+    q_ddot = law.acceleration(
+        q, q_dot, GOAL, Z3, Z3, gains.lambda_v, gains.lambda_l, gains.lambda_ll, np.zeros(8)
+    )[0]
     return dyn.controls(q, q_dot, q_ddot)
 
 
@@ -30,10 +33,11 @@ def test_online_scaling_keeps_the_planned_controls_within_the_limits(law):
     dyn = dynamics_of(law)
     nominal = Gains.uniform(law.model, 3.6, 3.0)
     full = controls_of(law, dyn, Q0, np.zeros(8), nominal)
-    assert np.any(full > law.model.u_max) or np.any(full < law.model.u_min)      # sim-1 gains violate
+    assert np.any(full > law.model.u_max) or np.any(full < law.model.u_min)  # sim-1 gains violate
     scaling = OnlineScaling(nominal, margin=1.0)
-    gains = scaling.choose(law, dyn, Q0 + np.array([0, 0, 0, 0, 0, 0, 0.1, 0.2]), np.zeros(8),
-                           (GOAL, Z3, Z3), np.zeros(8), 0.01)
+    gains = scaling.choose(
+        law, dyn, Q0 + np.array([0, 0, 0, 0, 0, 0, 0.1, 0.2]), np.zeros(8), (GOAL, Z3, Z3), np.zeros(8), 0.01
+    )
     q = Q0 + np.array([0, 0, 0, 0, 0, 0, 0.1, 0.2])
     u = controls_of(law, dyn, q, np.zeros(8), gains)
     assert 0.15 <= scaling.c < 1.0
@@ -49,4 +53,3 @@ def test_online_scale_changes_at_a_bounded_rate(law):
     first = scaling.c
     scaling.choose(law, dyn, q, np.zeros(8), (q[:3] * 0 + law.kinematics(q)[0], Z3, Z3), np.zeros(8), 0.01)
     assert scaling.c - first <= scaling.rise_per_s * 0.01 + 1e-12
-

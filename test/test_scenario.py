@@ -1,5 +1,6 @@
 """Scenario files: the contract's minimal schema, the shipped files, cases, clear errors (strict YAML:
 test_yaml_reading.py; a case and its sections: test_case.py, test_case_sections.py)."""
+
 import dataclasses
 
 import pytest
@@ -25,7 +26,13 @@ def test_contract_minimal_schema_is_accepted():
     assert s.goal == (3.5, 2.0, 1.0) and len(s.obstacles) == 2
     assert s.obstacles[0].type == "cylinder" and s.obstacles[0].height == 0.2
     c = s.case("sim1")
-    assert (c.lambda_v, c.lambda_l, c.lambda_ll, c.control_limits, c.disturbance) == (3.6, 3.0, 1.0, False, False)
+    assert (c.lambda_v, c.lambda_l, c.lambda_ll, c.control_limits, c.disturbance) == (
+        3.6,
+        3.0,
+        1.0,
+        False,
+        False,
+    )
     assert c.collision_avoidance and c.controller == "pajak"
 
 
@@ -45,28 +52,40 @@ def test_shipped_paper_scenario_has_the_contract_cases(config_dir):
     assert not s.case("sim1_no_avoidance").collision_avoidance
 
 
-@pytest.mark.parametrize("mutate, message", [
-    (lambda d: d.update(colour="red"), "unknown key(s) colour"),
-    (lambda d: d["cases"]["sim1"].update(lambda_x=1), "unknown key(s) lambda_x"),
-    (lambda d: d.update(goal=[1, 2]), "goal must be a list of 3"),
-    (lambda d: d.update(goal=[1, 2, float("nan")]), "finite number"),
-    (lambda d: d["cases"]["sim1"].update(lambda_v=-1.0), "lambda_v must be positive"),
-    (lambda d: d["cases"]["sim1"].update(control_limits="yes"), "control_limits must be true or false"),
-    (lambda d: d["cases"]["sim1"].update(controller="pid"), "controller must be"),
-    (lambda d: d["obstacles"].append({"type": "cube", "center": [0, 0, 0]}), "unknown type 'cube'"),
-    (lambda d: d["obstacles"].append({"type": "sphere", "center": [0, 0, 0]}), "missing key(s) radius"),
-    (lambda d: d["obstacles"].append({"type": "sphere", "center": [0, 0, 0], "radius": -1}), "radius must be positive"),
-    (lambda d: d.update(safety_zone=0.2), "does not exceed the size"),
-    (lambda d: d.pop("goal"), "missing required key 'goal'"),
-    (lambda d: d["cases"]["sim1"].update(stop={"dwell": 1.0}), "stop: unknown key(s) dwell"),
-    (lambda d: d["cases"]["sim1"].update(tracking={"kp": "high"}), "tracking.kp must be a finite number"),
-    (lambda d: d["cases"]["sim1"].update(route={"enabled": 1}), "route.enabled must be true or false"),
-    (lambda d: d["cases"]["sim1"].update(route={"max_routes": 2.5}), "route.max_routes must be an integer"),
-    (lambda d: d["cases"]["sim1"].update(stop=[1, 2]), "stop must be a mapping of StopCriterion fields"),
-    (lambda d: d["cases"]["sim1"].update(plant={"step": 0.001}), "plant: unknown key(s) step"),
-    (lambda d: d["cases"]["sim1"].update(plant={"disturbance": True}), "plant.disturbance and disturbance disagree"),
-    (lambda d: d.update(robot="ur5"), "robot 'ur5' is neither"),
-])
+@pytest.mark.parametrize(
+    "mutate, message",
+    [
+        (lambda d: d.update(colour="red"), "unknown key(s) colour"),
+        (lambda d: d["cases"]["sim1"].update(lambda_x=1), "unknown key(s) lambda_x"),
+        (lambda d: d.update(goal=[1, 2]), "goal must be a list of 3"),
+        (lambda d: d.update(goal=[1, 2, float("nan")]), "finite number"),
+        (lambda d: d["cases"]["sim1"].update(lambda_v=-1.0), "lambda_v must be positive"),
+        (lambda d: d["cases"]["sim1"].update(control_limits="yes"), "control_limits must be true or false"),
+        (lambda d: d["cases"]["sim1"].update(controller="pid"), "controller must be"),
+        (lambda d: d["obstacles"].append({"type": "cube", "center": [0, 0, 0]}), "unknown type 'cube'"),
+        (lambda d: d["obstacles"].append({"type": "sphere", "center": [0, 0, 0]}), "missing key(s) radius"),
+        (
+            lambda d: d["obstacles"].append({"type": "sphere", "center": [0, 0, 0], "radius": -1}),
+            "radius must be positive",
+        ),
+        (lambda d: d.update(safety_zone=0.2), "does not exceed the size"),
+        (lambda d: d.pop("goal"), "missing required key 'goal'"),
+        (lambda d: d["cases"]["sim1"].update(stop={"dwell": 1.0}), "stop: unknown key(s) dwell"),
+        (lambda d: d["cases"]["sim1"].update(tracking={"kp": "high"}), "tracking.kp must be a finite number"),
+        (lambda d: d["cases"]["sim1"].update(route={"enabled": 1}), "route.enabled must be true or false"),
+        (
+            lambda d: d["cases"]["sim1"].update(route={"max_routes": 2.5}),
+            "route.max_routes must be an integer",
+        ),
+        (lambda d: d["cases"]["sim1"].update(stop=[1, 2]), "stop must be a mapping of StopCriterion fields"),
+        (lambda d: d["cases"]["sim1"].update(plant={"step": 0.001}), "plant: unknown key(s) step"),
+        (
+            lambda d: d["cases"]["sim1"].update(plant={"disturbance": True}),
+            "plant.disturbance and disturbance disagree",
+        ),
+        (lambda d: d.update(robot="ur5"), "robot 'ur5' is neither"),
+    ],
+)
 def test_bad_scenarios_are_rejected_with_a_clear_message(mutate, message):
     data = yaml.safe_load(MINIMAL)
     mutate(data)
@@ -104,7 +123,7 @@ def test_robot_is_paper_tiago_or_an_existing_file(tmp_path):
     robot_file.write_text("urdf: x.urdf\n")
     scenario_file = tmp_path / "scene.yaml"
     scenario_file.write_text(yaml.safe_dump({**data, "robot": "my_robot.yaml"}))
-    assert load_scenario(scenario_file).robot == str(robot_file.resolve())   # relative to the scenario
+    assert load_scenario(scenario_file).robot == str(robot_file.resolve())  # relative to the scenario
 
 
 def test_flat_global_layer_and_route_enabled_agree():

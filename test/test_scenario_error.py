@@ -1,7 +1,13 @@
 """The messages of a ScenarioError: one line, the bad value quoted but cut."""
+
 from mobmanip_planner.core.base.errors import InputError
-from mobmanip_planner.core.io.scenario_error import (MAX_MESSAGE_CHARS, MAX_MESSAGE_VALUE_CHARS, ScenarioError,
-                                                     one_line, short)
+from mobmanip_planner.core.io.scenario_error import (
+    MAX_MESSAGE_CHARS,
+    MAX_MESSAGE_VALUE_CHARS,
+    ScenarioError,
+    one_line,
+    short,
+)
 
 
 def test_a_scenario_error_is_an_input_error():

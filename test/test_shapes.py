@@ -1,4 +1,5 @@
 """Signed distance S(P) (19) of spheres and cylinders: analytic values, brute force, finite differences."""
+
 from __future__ import annotations
 
 import math
@@ -7,8 +8,14 @@ import numpy as np
 import pytest
 from obstacle_helpers import RNG_SEED, fd_grad
 
-from mobmanip_planner.core.obstacles.shapes import (SHAPE_TYPES, Cylinder, RevolutionSolid, Sphere,
-                                                    rounded_cylinder_distance, shape_from_spec)
+from mobmanip_planner.core.obstacles.shapes import (
+    SHAPE_TYPES,
+    Cylinder,
+    RevolutionSolid,
+    Sphere,
+    rounded_cylinder_distance,
+    shape_from_spec,
+)
 from mobmanip_planner.core.io.scenario import ObstacleSpec
 
 
@@ -60,8 +67,13 @@ def test_cylinder_distance_matches_a_dense_sampling_of_its_surface():
     side = np.column_stack([0.3 * np.cos(side[:, 0]), 0.3 * np.sin(side[:, 0]), side[:, 1]])
     cap = np.stack(np.meshgrid(th, rr), -1).reshape(-1, 2)
     cap = np.column_stack([cap[:, 1] * np.cos(cap[:, 0]), cap[:, 1] * np.sin(cap[:, 0])])
-    surf = np.vstack([side, np.column_stack([cap, np.full(len(cap), 0.2)]),
-                      np.column_stack([cap, np.full(len(cap), -0.2)])])
+    surf = np.vstack(
+        [
+            side,
+            np.column_stack([cap, np.full(len(cap), 0.2)]),
+            np.column_stack([cap, np.full(len(cap), -0.2)]),
+        ]
+    )
     P = rng.uniform(-0.6, 0.6, (60, 3))
     S, _ = c.signed_distance(P)
     d = np.sqrt(((P[:, None, :] - surf[None]) ** 2).sum(-1)).min(1)
@@ -115,9 +127,13 @@ def test_on_the_axis_the_gradient_is_a_unit_vector():
 def test_shape_types_map_the_scenario_type_to_its_class():
     assert SHAPE_TYPES == {"sphere": Sphere, "cylinder": Cylinder, "revolution": RevolutionSolid}
     assert shape_from_spec(ObstacleSpec("sphere", (1, 2, 3), 0.25)) == Sphere((1, 2, 3), 0.25)
-    assert shape_from_spec(ObstacleSpec("cylinder", (1, 2, 0.1), 0.25, 0.2)) == Cylinder((1, 2, 0.1), 0.25, 0.2)
+    assert shape_from_spec(ObstacleSpec("cylinder", (1, 2, 0.1), 0.25, 0.2)) == Cylinder(
+        (1, 2, 0.1), 0.25, 0.2
+    )
     profile = ((0.0, 0.2), (0.5, 0.1))
-    assert shape_from_spec(ObstacleSpec("revolution", (1, 2, 0), profile=profile)) == RevolutionSolid((1, 2, 0), profile)
+    assert shape_from_spec(ObstacleSpec("revolution", (1, 2, 0), profile=profile)) == RevolutionSolid(
+        (1, 2, 0), profile
+    )
     with pytest.raises(ValueError, match="unknown obstacle type 'cube'"):
         shape_from_spec(ObstacleSpec("cube", (0, 0, 0), 0.2))
 

@@ -1,5 +1,6 @@
 """What every shape knows of itself: safety zone (Sec. 4, eps of (22)), containment, floor footprint,
 axis, markers and the zone's bounding ellipsoid."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -54,7 +55,9 @@ def test_bounding_sphere_encloses_the_obstacle_and_touches_it(shape, tightness):
     distance = np.linalg.norm(P - shape.reference_point, axis=1)
     assert np.all(distance[inside] <= shape.bounding_radius_m)
     assert distance[inside].max() > tightness * shape.bounding_radius_m  # the vase is widest off its ends
-    assert SPHERE.bounding_radius_m == 0.25 and CYLINDER.bounding_radius_m == pytest.approx(np.hypot(0.25, 0.1))
+    assert SPHERE.bounding_radius_m == 0.25 and CYLINDER.bounding_radius_m == pytest.approx(
+        np.hypot(0.25, 0.1)
+    )
 
 
 def test_marker_geometries_follow_msg_docs_markers():

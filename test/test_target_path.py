@@ -1,7 +1,13 @@
 """The route's moving target: C^2, at rest at both ends, time law within its bounds."""
+
 import numpy as np
 
-from mobmanip_planner.core.planning.target_path import PathTarget, quintic_to_rest, smooth_below, thin_waypoints
+from mobmanip_planner.core.planning.target_path import (
+    PathTarget,
+    quintic_to_rest,
+    smooth_below,
+    thin_waypoints,
+)
 
 WAYPOINTS = np.array([[0, 0, 0.4], [1, 0.5, 0.6], [2, 0.2, 0.8], [3, 1.0, 1.0]], dtype=float)
 
@@ -36,7 +42,7 @@ def test_time_law_keeps_its_speed_acceleration_and_jerk_bounds():
     assert np.max(s_dot) <= 0.5 + 1e-12 and np.min(s_dot) >= 0.0
     assert np.max(np.abs(s_ddot)) <= 0.4 + 1e-12
     assert np.max(np.abs(np.diff(s_ddot[:-1]))) <= target.jerk * 0.01 + 1e-12
-    assert abs(s_ddot[-2]) < 0.1           # the hand-over at the end: nearly at rest already
+    assert abs(s_ddot[-2]) < 0.1  # the hand-over at the end: nearly at rest already
 
 
 def test_target_is_c2_no_jump_in_its_acceleration():
@@ -87,17 +93,17 @@ def test_final_stop_reaches_the_goal_in_finite_time_at_rest():
         if target.finished:
             break
     assert target.finished and started is not None
-    assert (i - started + 1) * h <= 1.3 * 2 * d / v      # the shortest duration within the bounds
+    assert (i - started + 1) * h <= 1.3 * 2 * d / v  # the shortest duration within the bounds
     # the stop's peak deceleration stays within the bound it was planned for
     assert d >= target.STOP_SHAPE * v**2 / target.max_accel - 0.01
 
 
 def test_smoothed_speed_profile_stays_below_the_limit_and_changes_gradually():
     rng = np.random.default_rng(0)
-    limit = 0.3 + np.repeat(rng.uniform(0.0, 1.0, 40), 10)           # steps: the worst case
+    limit = 0.3 + np.repeat(rng.uniform(0.0, 1.0, 40), 10)  # steps: the worst case
     smooth = smooth_below(limit, 20)
     assert np.all(smooth <= limit + 1e-12)
     assert np.max(np.abs(np.diff(smooth))) < 0.5 * np.max(np.abs(np.diff(limit)))
     target = PathTarget(WAYPOINTS, max_speed_m_s=0.5, max_accel_m_s2=0.4)
     curvature = np.linalg.norm(target._d2(target._grid), axis=1)
-    assert np.all(curvature * target._speed_limit**2 <= 0.4 + 1e-9)   # |P''| s_dot^2 within the bound
+    assert np.all(curvature * target._speed_limit**2 <= 0.4 + 1e-9)  # |P''| s_dot^2 within the bound

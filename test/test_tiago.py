@@ -7,6 +7,7 @@ The first run on a machine generates and compiles TIAGo's law and dynamics (meas
 15 s on 2 shared cores; cached on disk, ``core/base/codegen.py``); later runs of this file take
 about 8 s.
 """
+
 from dataclasses import replace
 
 import casadi as ca
@@ -26,8 +27,18 @@ except InputError:
 from mobmanip_planner.core.model.robots import home_configuration, robot_model, robot_urdf  # noqa: E402
 from frames import planar  # noqa: E402
 
-TIAGO_JOINTS = ("base_x", "base_y", "base_theta", "wheel_right_joint", "wheel_left_joint", "torso_lift_joint",
-                "arm_1_joint", "arm_2_joint", "arm_3_joint", "arm_4_joint")
+TIAGO_JOINTS = (
+    "base_x",
+    "base_y",
+    "base_theta",
+    "wheel_right_joint",
+    "wheel_left_joint",
+    "torso_lift_joint",
+    "arm_1_joint",
+    "arm_2_joint",
+    "arm_3_joint",
+    "arm_4_joint",
+)
 
 
 @pytest.fixture
@@ -52,7 +63,9 @@ def _load(text, tmp_path_factory):
 
     path = tmp_path_factory.mktemp("tiago") / "tiago.urdf"
     path.write_text(urdf_with_absolute_meshes(text))
-    return yourdfpy.URDF.load(str(path), load_meshes=False, build_scene_graph=True, build_collision_scene_graph=False)
+    return yourdfpy.URDF.load(
+        str(path), load_meshes=False, build_scene_graph=True, build_collision_scene_graph=False
+    )
 
 
 @pytest.fixture(scope="module")
@@ -90,7 +103,10 @@ def test_tiago_platform_and_limits_come_from_the_urdf(tiago, urdf):
     assert tiago.half_track_m == pytest.approx(0.2022, abs=1e-12)
     for i, name in enumerate(TIAGO_JOINTS[3:], start=3):
         joint = urdf.joint_map[name]
-        assert tiago.u_max[i - 3] == pytest.approx(joint.limit.effort) and tiago.u_min[i - 3] == -tiago.u_max[i - 3]
+        assert (
+            tiago.u_max[i - 3] == pytest.approx(joint.limit.effort)
+            and tiago.u_min[i - 3] == -tiago.u_max[i - 3]
+        )
         if joint.type != "continuous":
             assert (tiago.q_min[i], tiago.q_max[i]) == pytest.approx((joint.limit.lower, joint.limit.upper))
 
@@ -101,8 +117,13 @@ def configuration(tiago, q):
 
 
 def test_tiago_holds_the_wrist_and_the_head(tiago):
-    assert tiago.held_joint_positions() == {"head_1_joint": 0.0, "head_2_joint": 0.0, "arm_5_joint": -1.57,
-                                            "arm_6_joint": 1.0, "arm_7_joint": 0.0}
+    assert tiago.held_joint_positions() == {
+        "head_1_joint": 0.0,
+        "head_2_joint": 0.0,
+        "arm_5_joint": -1.57,
+        "arm_6_joint": 1.0,
+        "arm_7_joint": 0.0,
+    }
 
 
 def test_tiago_forward_kinematics_equal_yourdfpy(tiago, urdf, rng):
@@ -118,8 +139,12 @@ def test_tiago_forward_kinematics_equal_yourdfpy(tiago, urdf, rng):
         urdf.update_cfg(configuration(tiago, q))
         X = planar(q)
         f, points = (np.array(v) for v in fn(q))
-        worst = max(worst, float(np.max(np.abs((X @ urdf.get_transform("arm_tool_link", "base_footprint"))[:3, 3]
-                                                - f.ravel()))))
+        worst = max(
+            worst,
+            float(
+                np.max(np.abs((X @ urdf.get_transform("arm_tool_link", "base_footprint"))[:3, 3] - f.ravel()))
+            ),
+        )
         for k in range(0, len(spheres), 7):
             T = X @ urdf.get_transform(spheres[k].link, "base_footprint")
             worst = max(worst, float(np.max(np.abs(T[:3, :3] @ spheres[k].center + T[:3, 3] - points[k]))))
@@ -145,11 +170,11 @@ def test_tiago_dynamics_8_equal_mujoco(tiago, tmp_path):
     from mobmanip_planner.description.mujoco_model import consistent_inertias
 
     text, changed = consistent_inertias(tiago.dynamics_urdf_text)
-    assert "arm_1_link" in changed        # the URDF's own inconsistency, reported in msg_docs/robots.md
+    assert "arm_1_link" in changed  # the URDF's own inconsistency, reported in msg_docs/robots.md
     (tmp_path / "tiago.urdf").write_text(text)
     data = yaml.safe_load(tiago.robot_file.path.read_text())
     data["urdf"] = str(tmp_path / "tiago.urdf")
-    data.pop("held_joints")               # already fixed in dynamics_urdf_text
+    data.pop("held_joints")  # already fixed in dynamics_urdf_text
     (tmp_path / "tiago.yaml").write_text(yaml.safe_dump(data))
     model = UrdfRobot(tmp_path / "tiago.yaml")
     assert model.joint_names == tiago.joint_names
@@ -200,7 +225,7 @@ def _check_run(scenario, summary, states, published, model):
             c = np.array(o.center)
             if o.type == "sphere":
                 d = np.linalg.norm(centres - c, axis=1) - o.radius
-            else:   # upright cylinder: distance to the solid
+            else:  # upright cylinder: distance to the solid
                 radial = np.maximum(np.linalg.norm(centres[:, :2] - c[:2], axis=1) - o.radius, 0.0)
                 axial = np.maximum(np.abs(centres[:, 2] - c[2]) - o.height / 2, 0.0)
                 d = np.hypot(radial, axial)
@@ -225,7 +250,9 @@ def test_tiago_reaches_a_hand_written_scenario(tiago_law, published, tmp_path):
         "  - {type: sphere, center: [-1.4, 1.2, 1.1], radius: 0.15}\n"
         "safety_zone: 0.5\n"
         "cases:\n"
-        "  run: {lambda_v: 1.62, lambda_l: 0.6075, lambda_ll: 1.0, control_limits: true, time_limit_s: 60.0}\n")
+        "  run: {lambda_v: 1.62, lambda_l: 0.6075, lambda_ll: 1.0, control_limits: true, time_limit_s: "
+        "60.0}\n"
+    )
     scenario, summary, states = _run(tiago_law, path, "run")
     _check_run(scenario, summary, states, published, tiago_law.model)
 
@@ -268,4 +295,6 @@ def test_robot_file_spheres_are_the_fitters_output(name):
     model = UrdfRobot(robot_file_path(f"config/robots/{name}.yaml"))
     stored = [(s.link, list(s.center), s.radius) for s in model.robot_file.spheres]
     fitted = [(s["link"], s["center"], s["radius"]) for s in fit_spheres(model)]
-    assert stored == fitted, f"regenerate: python -m mobmanip_planner.description.spheres config/robots/{name}.yaml"
+    assert stored == fitted, (
+        f"regenerate: python -m mobmanip_planner.description.spheres config/robots/{name}.yaml"
+    )

@@ -1,5 +1,6 @@
 """core/planning/tracking.py: the divergence monitor's verdicts, and the braking hold checked
 against the simulated plant (an independent integration of the dynamics (8))."""
+
 import numpy as np
 import pytest
 
@@ -79,13 +80,15 @@ def test_the_brake_stops_a_moving_robot_within_the_limits(law, dynamics):
     plant.reset(Q0, eta)
     speed0 = np.abs(plant.state.q_dot[rows]).max()
     controls = []
-    for _ in range(60):                                  # 0.6 s = 3 time constants
+    for _ in range(60):  # 0.6 s = 3 time constants
         u = brake_controls(law, dynamics, rows, plant.state.q, plant.state.q_dot)
         controls.append(u)
         plant.step(u, 0.01)
     speed = np.abs(plant.state.q_dot[rows]).max()
     expected = speed0 * np.exp(-BRAKE_RATE * 0.6)
-    assert speed < 2.0 * expected, f"speed {speed:.4f} after 0.6 s (exp decay: {expected:.4f}) from {speed0:.3f}"
+    assert speed < 2.0 * expected, (
+        f"speed {speed:.4f} after 0.6 s (exp decay: {expected:.4f}) from {speed0:.3f}"
+    )
     u = np.array(controls)
     assert np.all(u >= model.u_min - 1e-9) and np.all(u <= model.u_max + 1e-9)
 

@@ -1,5 +1,6 @@
 """The paper robot's URDF (generated from config/paper_robot.yaml) against the model, read by
 an independent URDF library (yourdfpy): forward kinematics equal f(q) of Sec. 4."""
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -52,4 +53,6 @@ def test_urdf_forward_kinematics_equals_f_of_q(urdf, rng):
 def test_urdf_wheels_sit_on_the_floor_at_the_model_track(urdf):
     p = PaperRobot().params
     for name, side in (("wheel_right_link", -1), ("wheel_left_link", 1)):
-        np.testing.assert_allclose(urdf.get_transform(name, "base_link")[:3, 3], [0.0, side * p.a, p.r], atol=1e-15)
+        np.testing.assert_allclose(
+            urdf.get_transform(name, "base_link")[:3, 3], [0.0, side * p.a, p.r], atol=1e-15
+        )

@@ -1,5 +1,6 @@
 """The paper robot through the URDF path (config/robots/paper.yaml: the generated URDF read by
 adam) against the hand-written model of Sec. 4: f, A, N, M and F of (8) to 1e-9."""
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -29,8 +30,20 @@ def functions(pair):
     for model in pair:
         dyn = Dynamics(model, include_friction=False, compile_c=False)
         q, qd = dyn.q, dyn.q_dot
-        out.append(ca.Function("all", [q, qd], [model.end_effector(q), model.pfaffian(q), model.null_space(q),
-                                                dyn.M_sx, dyn.F_sx, model.manipulability(q)]))
+        out.append(
+            ca.Function(
+                "all",
+                [q, qd],
+                [
+                    model.end_effector(q),
+                    model.pfaffian(q),
+                    model.null_space(q),
+                    dyn.M_sx,
+                    dyn.F_sx,
+                    model.manipulability(q),
+                ],
+            )
+        )
     return out
 
 
@@ -87,7 +100,7 @@ def test_fitted_collision_spheres_cover_the_urdf_collision_geometry(pair, rng):
     for link in ET.fromstring(urdf.urdf_text).findall("link"):
         mine = [s for s in spheres if s.link == link.get("name")]
         for collision in link.findall("collision"):
-            if not mine:   # the wheels: not planned, not covered
+            if not mine:  # the wheels: not planned, not covered
                 assert link.get("name").startswith("wheel")
                 continue
             shape = collision.find("geometry")[0]
@@ -97,9 +110,13 @@ def test_fitted_collision_spheres_cover_the_urdf_collision_geometry(pair, rng):
             else:
                 r, h = float(shape.get("radius")), float(shape.get("length"))
                 angle, rho = rng.uniform(0, 2 * np.pi, 500), r * np.sqrt(rng.uniform(0, 1, 500))
-                local = np.column_stack([rho * np.cos(angle), rho * np.sin(angle), rng.uniform(-h / 2, h / 2, 500)])
+                local = np.column_stack(
+                    [rho * np.cos(angle), rho * np.sin(angle), rng.uniform(-h / 2, h / 2, 500)]
+                )
             origin = collision.find("origin")
-            points = local @ rpy_matrix(floats(origin.get("rpy"), (0, 0, 0))).T + floats(origin.get("xyz"), (0, 0, 0))
+            points = local @ rpy_matrix(floats(origin.get("rpy"), (0, 0, 0))).T + floats(
+                origin.get("xyz"), (0, 0, 0)
+            )
             centres = np.array([s.center for s in mine])
             radii = np.array([s.radius for s in mine])
             distance = np.linalg.norm(points[:, None, :] - centres[None], axis=2) - radii[None]

@@ -1,10 +1,10 @@
 """Strict bounded YAML reading: YAML 1.2 numbers, duplicate keys, no aliases, size and node caps."""
+
 import pytest
 import yaml
 
 from mobmanip_planner.core.io.scenario_error import ScenarioError
-from mobmanip_planner.core.io.yaml_reading import (MAX_YAML_NODES, StrictLoader, load_yaml_text,
-                                                   read_text_file)
+from mobmanip_planner.core.io.yaml_reading import MAX_YAML_NODES, StrictLoader, load_yaml_text, read_text_file
 
 
 def test_yaml_12_numbers_and_strict_mappings():

@@ -1,4 +1,5 @@
 """The prefilter of (21) never drops a pair inside a safety zone and drops most others."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -3,6 +3,7 @@
 It runs whole offline plans (``runner.run_case``) at trial time scales c of the gains
 (``planning.scaling.scaled_gains``), so it sits above the runner.
 """
+
 from __future__ import annotations
 
 from dataclasses import replace
@@ -21,11 +22,17 @@ def largest_constant_scale(scenario, case, tolerance: float = 0.01, law=None) ->
     limits (in the paper's scene the obstacle push of (21) alone exceeds them, whatever the
     gains). Each trial is a full offline run of the plan.
     """
+
     def peak(c):
         try:
-            trial = replace(case, lambda_v=case.lambda_v * c, lambda_l=case.lambda_l * c * c,
-                            control_limits=False, online_scaling=False)
-        except InputError:          # gains below the allowed range: no usable time scale
+            trial = replace(
+                case,
+                lambda_v=case.lambda_v * c,
+                lambda_l=case.lambda_l * c * c,
+                control_limits=False,
+                online_scaling=False,
+            )
+        except InputError:  # gains below the allowed range: no usable time scale
             return np.inf
         summary = run_case(scenario, trial, law=law, kinematic=True)
         return summary.max_control_ratio if summary.reached else np.inf

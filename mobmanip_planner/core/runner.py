@@ -3,6 +3,7 @@
 The ROS nodes wire the same :class:`~.planner.Planner` and plant over DDS in wall time; this
 module wires them in one process, so an offline run needs no DDS and is reproducible.
 """
+
 from __future__ import annotations
 
 import time
@@ -49,8 +50,13 @@ class RunObserver:
     on_end: Callable[[RunSummary], None] = lambda summary: None
 
 
-def run_case(scenario: Scenario, case: Case, observer: RunObserver | None = None,
-             law: PlanningLaw | None = None, kinematic: bool = False) -> RunSummary:
+def run_case(
+    scenario: Scenario,
+    case: Case,
+    observer: RunObserver | None = None,
+    law: PlanningLaw | None = None,
+    kinematic: bool = False,
+) -> RunSummary:
     """Run one case of a scenario to its end (reached, stuck, fault) or its time limit.
 
     ``kinematic=True`` replaces the plant by perfect tracking of the plan (no dynamics).
@@ -60,10 +66,13 @@ def run_case(scenario: Scenario, case: Case, observer: RunObserver | None = None
     model = law.model
     q0 = np.array(scenario.start_configuration(model), dtype=float)
     goal = np.array(scenario.goal)
-    obstacles = obstacle_set(scenario.obstacles, scenario.safety_zone, scenario.delta, case.rho) \
-        if scenario.obstacles else None
+    obstacles = (
+        obstacle_set(scenario.obstacles, scenario.safety_zone, scenario.delta, case.rho)
+        if scenario.obstacles
+        else None
+    )
     rejection = check_task(law, q0, goal, obstacles)
-    if rejection:                   # impossible before any motion: no step, no plant
+    if rejection:  # impossible before any motion: no step, no plant
         return _rejected(scenario, case, law, q0, rejection)
     planner = build_planner(scenario, case, law)
     if kinematic:
@@ -88,7 +97,9 @@ def run_case(scenario: Scenario, case: Case, observer: RunObserver | None = None
     for _ in range(max_steps):
         q_meas, q_dot_meas = plant.measure()
         command = planner.step(t, q_meas, q_dot_meas)
-        planned_ratio = max(planned_ratio, float(np.max(control_ratio(command.u_planned, model.u_min, model.u_max))))
+        planned_ratio = max(
+            planned_ratio, float(np.max(control_ratio(command.u_planned, model.u_min, model.u_max)))
+        )
         clipped_steps += bool(np.any(command.u != command.u_requested))
         controls.append(command.u)
         q_true, q_dot_true = plant.state.q, plant.state.q_dot
@@ -119,20 +130,37 @@ def run_case(scenario: Scenario, case: Case, observer: RunObserver | None = None
     elif state == State.REACHED:
         state, reason = _judge_reached(planner, final_error, stats, planned_ratio, case.control_limits)
     summary = RunSummary(
-        reached=state == State.REACHED, state=str(state), reason=reason,
-        case=case.name, scenario=scenario.source, goal=list(scenario.goal),
-        final_time=t, final_error=final_error, min_clearance=stats.min_clearance,
+        reached=state == State.REACHED,
+        state=str(state),
+        reason=reason,
+        case=case.name,
+        scenario=scenario.source,
+        goal=list(scenario.goal),
+        final_time=t,
+        final_error=final_error,
+        min_clearance=stats.min_clearance,
         max_constraint_residual=stats.max_constraint_residual,
         max_control_ratio=float(np.max(stats.peak_control_ratio)),
-        peak_control_ratio=stats.peak_control_ratio.tolist(), peak_abs_control=stats.peak_abs_control.tolist(),
-        manipulability_initial=stats.manipulability_initial, manipulability_final=stats.manipulability_final,
-        manipulability_max=stats.manipulability_max, manipulability_max_possible=model.manipulability_max(),
+        peak_control_ratio=stats.peak_control_ratio.tolist(),
+        peak_abs_control=stats.peak_abs_control.tolist(),
+        manipulability_initial=stats.manipulability_initial,
+        manipulability_final=stats.manipulability_final,
+        manipulability_max=stats.manipulability_max,
+        manipulability_max_possible=model.manipulability_max(),
         max_joint_limit_violation=stats.max_joint_limit_violation,
-        collided_obstacles=sorted(stats.collided_obstacles), steps=stats.steps, wall_time_s=wall,
+        collided_obstacles=sorted(stats.collided_obstacles),
+        steps=stats.steps,
+        wall_time_s=wall,
         real_time_factor=t / wall if wall > 0 else float("inf"),
-        max_planned_control_ratio=planned_ratio, clipped_steps=clipped_steps, events=list(planner.events),
-        **dict(zip(("max_control_jump", "control_ripple_rms"),
-                   control_smoothness(np.array(controls), model.u_min, model.u_max, period))),
+        max_planned_control_ratio=planned_ratio,
+        clipped_steps=clipped_steps,
+        events=list(planner.events),
+        **dict(
+            zip(
+                ("max_control_jump", "control_ripple_rms"),
+                control_smoothness(np.array(controls), model.u_min, model.u_max, period),
+            )
+        ),
     )
     observer.on_end(summary)
     return summary
@@ -146,13 +174,18 @@ JOINT_LIMIT_TOLERANCE = 1e-6
 REACHED_TOLERANCE_M = 0.01
 
 
-def _judge_reached(planner: Planner, final_error_m: float, stats: RunStatistics, planned_ratio: float,
-                   control_limits: bool) -> tuple[State, str]:
+def _judge_reached(
+    planner: Planner, final_error_m: float, stats: RunStatistics, planned_ratio: float, control_limits: bool
+) -> tuple[State, str]:
     """``reached`` only when the measured end state is at the goal and the whole run kept the
     joint limits (and, with control limits, planned controls within them): never the planner's
     own claim alone."""
     if final_error_m > REACHED_TOLERANCE_M:
-        return State.STUCK, f"the planner reached its plan but the measured end-effector is {final_error_m:.4f} m from the goal"
+        return (
+            State.STUCK,
+            f"the planner reached its plan but the measured end-effector is {final_error_m:.4f} m from "
+            "the goal",
+        )
     if stats.max_joint_limit_violation > JOINT_LIMIT_TOLERANCE:
         return State.STUCK, f"goal reached with a joint-limit excess of {stats.max_joint_limit_violation:.4f}"
     if control_limits and planned_ratio > 1.0 + 1e-9:
@@ -163,13 +196,33 @@ def _judge_reached(planner: Planner, final_error_m: float, stats: RunStatistics,
 def _rejected(scenario: Scenario, case: Case, law: PlanningLaw, q0: np.ndarray, reason: str) -> RunSummary:
     """The summary of a task refused before any motion (``feasibility.check_task``)."""
     model = law.model
-    error = float(np.linalg.norm(law.kinematics(q0)[0] - np.array(scenario.goal))) if np.all(np.isfinite(q0)) \
+    error = (
+        float(np.linalg.norm(law.kinematics(q0)[0] - np.array(scenario.goal)))
+        if np.all(np.isfinite(q0))
         else float("nan")
+    )
     nan = float("nan")
     return RunSummary(
-        reached=False, state=str(State.REJECTED), reason=reason, case=case.name, scenario=scenario.source,
-        goal=list(scenario.goal), final_time=0.0, final_error=error, min_clearance=nan, max_constraint_residual=0.0,
-        max_control_ratio=0.0, peak_control_ratio=[0.0] * (model.n - model.k),
-        peak_abs_control=[0.0] * (model.n - model.k), manipulability_initial=nan, manipulability_final=nan,
-        manipulability_max=nan, manipulability_max_possible=model.manipulability_max(),
-        max_joint_limit_violation=0.0, collided_obstacles=[], steps=0, wall_time_s=0.0, real_time_factor=nan)
+        reached=False,
+        state=str(State.REJECTED),
+        reason=reason,
+        case=case.name,
+        scenario=scenario.source,
+        goal=list(scenario.goal),
+        final_time=0.0,
+        final_error=error,
+        min_clearance=nan,
+        max_constraint_residual=0.0,
+        max_control_ratio=0.0,
+        peak_control_ratio=[0.0] * (model.n - model.k),
+        peak_abs_control=[0.0] * (model.n - model.k),
+        manipulability_initial=nan,
+        manipulability_final=nan,
+        manipulability_max=nan,
+        manipulability_max_possible=model.manipulability_max(),
+        max_joint_limit_violation=0.0,
+        collided_obstacles=[],
+        steps=0,
+        wall_time_s=0.0,
+        real_time_factor=nan,
+    )

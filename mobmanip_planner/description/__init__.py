@@ -6,6 +6,7 @@
 * :func:`resolve_uri` (``resolve.py``): ``package://`` URIs of robot files and URDFs;
 * ``mujoco_model.py``: the same URDF as a MuJoCo model (tests and benchmark only).
 """
+
 from __future__ import annotations
 
 __all__ = ["paper_robot_urdf", "write_paper_robot_urdf", "resolve_uri"]

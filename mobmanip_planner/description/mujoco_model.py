@@ -19,6 +19,7 @@ MuJoCo requires the mass and inertia of every moving body to exceed mjMINVAL (1e
 link (the paper robot's column) gets 1e-12 kg and 1e-12 kg m^2, and a slender rod's zero axial
 inertia is raised to ``MIN_INERTIA`` (1e-12 kg m^2), far below the tolerance of the comparison.
 """
+
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
@@ -55,8 +56,8 @@ class MujocoRobot:
 
     model: object
     data: object
-    qpos_index: np.ndarray   # qpos address of each coordinate of q (planner order)
-    dof_index: np.ndarray    # qvel address of each coordinate of q
+    qpos_index: np.ndarray  # qpos address of each coordinate of q (planner order)
+    dof_index: np.ndarray  # qvel address of each coordinate of q
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """M(q) in the planner's coordinate order (``mj_fullM``)."""
@@ -101,8 +102,13 @@ def _link_inertia(link: ET.Element, X: np.ndarray) -> tuple[float, np.ndarray, n
     Xi = X @ _origin(element.find("origin"))
     i = element.find("inertia")
     get = lambda key: float(i.get(key, 0)) if i is not None else 0.0  # noqa: E731
-    I_local = np.array([[get("ixx"), get("ixy"), get("ixz")], [get("ixy"), get("iyy"), get("iyz")],
-                        [get("ixz"), get("iyz"), get("izz")]])
+    I_local = np.array(
+        [
+            [get("ixx"), get("ixy"), get("ixz")],
+            [get("ixy"), get("iyy"), get("iyz")],
+            [get("ixz"), get("iyz"), get("izz")],
+        ]
+    )
     return mass, Xi[:3, 3], Xi[:3, :3] @ I_local @ Xi[:3, :3].T
 
 
@@ -157,13 +163,16 @@ def mjcf_from_urdf(urdf_text: str, movable: set[str], gravity_m_s2: float = 9.81
     def inertial(parts, indent: str) -> str:
         mass, centre, I = _composite(parts)
         if mass <= 0:  # massless group: MuJoCo rejects a massless moving body
-            return f'{indent}<inertial pos="0 0 0" mass="{MIN_INERTIA!r}" diaginertia="{_fmt([MIN_INERTIA] * 3)}"/>\n'
+            inertia = _fmt([MIN_INERTIA] * 3)
+            return f'{indent}<inertial pos="0 0 0" mass="{MIN_INERTIA!r}" diaginertia="{inertia}"/>\n'
         values, vectors = np.linalg.eigh(I)
         if np.linalg.det(vectors) < 0:
             vectors[:, 0] *= -1
         values = np.maximum(values, MIN_INERTIA)
-        return (f'{indent}<inertial pos="{_fmt(centre)}" quat="{_fmt(_quat(vectors))}" '
-                f'mass="{mass!r}" diaginertia="{_fmt(values)}"/>\n')
+        return (
+            f'{indent}<inertial pos="{_fmt(centre)}" quat="{_fmt(_quat(vectors))}" '
+            f'mass="{mass!r}" diaginertia="{_fmt(values)}"/>\n'
+        )
 
     def body(link_name: str, joint: ET.Element | None, X: np.ndarray, indent: str) -> str:
         out = [f'{indent}<body name="{link_name}" pos="{_fmt(X[:3, 3])}" quat="{_fmt(_quat(X[:3, :3]))}">\n']
@@ -186,11 +195,13 @@ def mjcf_from_urdf(urdf_text: str, movable: set[str], gravity_m_s2: float = 9.81
         out.append(f"{indent}</body>\n")
         return "".join(out)
 
-    return ('<mujoco model="planar_base_robot">\n'
-            '  <compiler angle="radian" inertiafromgeom="false" boundmass="0" boundinertia="0"/>\n'
-            f'  <option gravity="0 0 {-gravity_m_s2!r}" integrator="RK4">\n'
-            '    <flag contact="disable"/>\n  </option>\n'
-            '  <worldbody>\n' + body(roots[0], None, np.eye(4), "    ") + '  </worldbody>\n</mujoco>\n')
+    return (
+        '<mujoco model="planar_base_robot">\n'
+        '  <compiler angle="radian" inertiafromgeom="false" boundmass="0" boundinertia="0"/>\n'
+        f'  <option gravity="0 0 {-gravity_m_s2!r}" integrator="RK4">\n'
+        '    <flag contact="disable"/>\n  </option>\n'
+        '  <worldbody>\n' + body(roots[0], None, np.eye(4), "    ") + '  </worldbody>\n</mujoco>\n'
+    )
 
 
 def mujoco_robot(urdf_text: str, joint_names: tuple[str, ...], gravity_m_s2: float = 9.81) -> MujocoRobot:

@@ -15,6 +15,7 @@ row of spheres, the flat platform a grid.
 
 Development tool only: the robot file stores the spheres; the planner never reads meshes.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -57,8 +58,9 @@ def _geometry_points(collision: ET.Element, base_dir: Path) -> tuple[np.ndarray,
     return local @ R.T + xyz, mesh
 
 
-def fit_link_spheres(points: np.ndarray, all_cells: bool, min_cell_m: float = 0.06,
-                     max_cell_m: float = 0.25) -> list[tuple[np.ndarray, float]]:
+def fit_link_spheres(
+    points: np.ndarray, all_cells: bool, min_cell_m: float = 0.06, max_cell_m: float = 0.25
+) -> list[tuple[np.ndarray, float]]:
     """Spheres covering ``points`` (see the module docstring)."""
     lo, hi = points.min(axis=0), points.max(axis=0)
     extent = np.maximum(hi - lo, 1e-9)
@@ -92,7 +94,9 @@ def fit_spheres(model, min_cell_m: float = 0.06, max_cell_m: float = 0.25) -> li
         if np.max(points.max(axis=0) - points.min(axis=0)) < 0.02:
             continue  # a marker-sized geometry (antennas, tool flanges): covered by its neighbours
         for centre, radius in fit_link_spheres(points, all_cells, min_cell_m, max_cell_m):
-            out.append({"link": name, "center": [round(float(c), 4) for c in centre], "radius": round(radius, 4)})
+            out.append(
+                {"link": name, "center": [round(float(c), 4) for c in centre], "radius": round(radius, 4)}
+            )
     return _prune_platform(model, out)
 
 
@@ -109,7 +113,8 @@ def _prune_platform(model, spheres: list[dict]) -> list[dict]:
     for i, s in enumerate(spheres):
         covered = i in world and any(
             j != i and np.linalg.norm(world[i] - world[j]) + s["radius"] <= spheres[j]["radius"] + 1e-9
-            for j in world)
+            for j in world
+        )
         if not covered:
             keep.append(s)
     return keep

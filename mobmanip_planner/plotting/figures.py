@@ -12,6 +12,7 @@ draws the platform box ``model.platform_box_m()``; the manipulability figure dra
 Matplotlib is imported inside the functions and draws on the Agg canvas directly (no pyplot,
 no global backend change).
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -63,13 +64,22 @@ def _distances_figure(runs, derived):
     radii, zones = set(), set()
     for r, (run, d) in enumerate(zip(runs, derived)):
         for j, spec in enumerate(run.obstacles):
-            ax.plot(run.t, d.distances[:, j], color=colors[j % 10], ls=_run_style(r), lw=1.4,
-                    label=_label(run, f"obstacle {j} ({spec.type})", multi), gid=f"{run.name}/distance/{j}")
+            ax.plot(
+                run.t,
+                d.distances[:, j],
+                color=colors[j % 10],
+                ls=_run_style(r),
+                lw=1.4,
+                label=_label(run, f"obstacle {j} ({spec.type})", multi),
+                gid=f"{run.name}/distance/{j}",
+            )
             radii.add(round(float(d.radii[j]), 9))
         if run.safety_zone_m is not None and run.obstacles:
             zones.add(round(float(run.safety_zone_m), 9))
     for value in sorted(radii):
-        ax.axhline(value, color="0.4", ls="--", lw=1.2, label=f"obstacle radius {value:g} m", gid="obstacle_radius")
+        ax.axhline(
+            value, color="0.4", ls="--", lw=1.2, label=f"obstacle radius {value:g} m", gid="obstacle_radius"
+        )
     for value in sorted(zones):
         ax.axhline(value, color="0.4", ls=":", lw=1.5, label=f"safety zone {value:g} m", gid="safety_zone")
     if not any(run.obstacles for run in runs):
@@ -91,10 +101,19 @@ def _limit_lines(ax, low, high, color, ls, label, gid):
 _UNITS = {"prismatic": "N", "revolute": "N m", "continuous": "N m"}
 _UNKNOWN_UNIT = "N or N m"
 #: y label of a controls axes by unit, in the order of the axes (torques on top, as the paper)
-_AXES_LABELS = {"N m": "joint torque [N m]", "N": "prismatic force [N]",
-                _UNKNOWN_UNIT: "joint torque or force [N or N m]"}
-_LIMIT_STYLES = (("tab:red", "--"), ("tab:purple", ":"), ("tab:brown", "-."), ("tab:olive", "--"),
-                 ("tab:cyan", ":"), ("tab:pink", "-."))
+_AXES_LABELS = {
+    "N m": "joint torque [N m]",
+    "N": "prismatic force [N]",
+    _UNKNOWN_UNIT: "joint torque or force [N or N m]",
+}
+_LIMIT_STYLES = (
+    ("tab:red", "--"),
+    ("tab:purple", ":"),
+    ("tab:brown", "-."),
+    ("tab:olive", "--"),
+    ("tab:cyan", ":"),
+    ("tab:pink", "-."),
+)
 _SERIES_STYLES = ("-", "-.", "--", ":")
 
 
@@ -110,7 +129,9 @@ def control_units(model) -> tuple[str, ...]:
     if joints is None and isinstance(model, PaperRobot):
         joints = parse_urdf_joints(robot_urdf(model))
     joints = joints or {}
-    return tuple(_UNITS.get(getattr(joints.get(name), "kind", None), _UNKNOWN_UNIT) for name in model.actuator_names)
+    return tuple(
+        _UNITS.get(getattr(joints.get(name), "kind", None), _UNKNOWN_UNIT) for name in model.actuator_names
+    )
 
 
 def _u(k: int) -> str:
@@ -130,16 +151,37 @@ def _controls_wheels_figure(runs, model):
     for r, run in enumerate(runs):
         for k in (0, 1):
             color, ls = (colors[r % 10], ("-", "--")[k]) if multi else (colors[k], "-")
-            ax.plot(run.t_u, run.u[:, k], color=color, ls=ls, lw=1.3,
-                    label=_control_label(run, k, names[k], multi), gid=f"{run.name}/u/{k}")
+            ax.plot(
+                run.t_u,
+                run.u[:, k],
+                color=color,
+                ls=ls,
+                lw=1.3,
+                label=_control_label(run, k, names[k], multi),
+                gid=f"{run.name}/u/{k}",
+            )
     if np.allclose([u_min[0], u_max[0]], [u_min[1], u_max[1]]):
         ax.axhspan(u_min[0], u_max[0], color="tab:green", alpha=0.06, lw=0)
-        _limit_lines(ax, u_min[0], u_max[0], "tab:red", "--", f"limits {u_min[0]:g} .. {u_max[0]:g} {units[0]}",
-                     "limit/0")
+        _limit_lines(
+            ax,
+            u_min[0],
+            u_max[0],
+            "tab:red",
+            "--",
+            f"limits {u_min[0]:g} .. {u_max[0]:g} {units[0]}",
+            "limit/0",
+        )
     else:
         for k in (0, 1):
-            _limit_lines(ax, u_min[k], u_max[k], ("tab:red", "tab:purple")[k], ("--", ":")[k],
-                         f"{_u(k)} limits {u_min[k]:g} .. {u_max[k]:g} {units[k]}", f"limit/{k}")
+            _limit_lines(
+                ax,
+                u_min[k],
+                u_max[k],
+                ("tab:red", "tab:purple")[k],
+                ("--", ":")[k],
+                f"{_u(k)} limits {u_min[k]:g} .. {u_max[k]:g} {units[k]}",
+                f"limit/{k}",
+            )
     unit = units[0] if units[0] == units[1] else _UNKNOWN_UNIT
     ax.set_ylabel("wheel torque [N m]" if unit == "N m" else f"wheel control [{unit}]")
     ax.set_xlabel("time t [s]")
@@ -153,7 +195,11 @@ def _arm_groups(model) -> list[tuple[str, list[int]]]:
     [(unit, [actuator index, ...]), ...], torques first."""
     units = control_units(model)
     arm = range(2, len(model.actuator_names))
-    return [(unit, [k for k in arm if units[k] == unit]) for unit in _AXES_LABELS if any(units[k] == unit for k in arm)]
+    return [
+        (unit, [k for k in arm if units[k] == unit])
+        for unit in _AXES_LABELS
+        if any(units[k] == unit for k in arm)
+    ]
 
 
 def _controls_arm_figure(runs, model):
@@ -168,16 +214,30 @@ def _controls_arm_figure(runs, model):
         for r, run in enumerate(runs):
             for pos, k in enumerate(members):
                 color, ls = (colors[r % 10], _SERIES_STYLES[pos % 4]) if multi else (colors[k % 10], "-")
-                ax.plot(run.t_u, run.u[:, k], color=color, ls=ls, lw=1.3,
-                        label=_control_label(run, k, names[k], multi), gid=f"{run.name}/u/{k}")
+                ax.plot(
+                    run.t_u,
+                    run.u[:, k],
+                    color=color,
+                    ls=ls,
+                    lw=1.3,
+                    label=_control_label(run, k, names[k], multi),
+                    gid=f"{run.name}/u/{k}",
+                )
         limits: dict[tuple[float, float], list[int]] = {}
         for k in members:
             limits.setdefault((float(u_min[k]), float(u_max[k])), []).append(k)
         for i, ((low, high), ks) in enumerate(limits.items()):
             color, ls = _LIMIT_STYLES[i % len(_LIMIT_STYLES)]
             symbols = ", ".join(_u(k) for k in ks)
-            _limit_lines(ax, low, high, color, ls, f"{symbols} limits {low:g} .. {high:g} {unit}",
-                         "limit/" + ",".join(str(k) for k in ks))
+            _limit_lines(
+                ax,
+                low,
+                high,
+                color,
+                ls,
+                f"{symbols} limits {low:g} .. {high:g} {unit}",
+                "limit/" + ",".join(str(k) for k in ks),
+            )
         ax.set_ylabel(_AXES_LABELS[unit])
         ax.legend(fontsize=8, loc="best")
     if not groups:
@@ -194,11 +254,19 @@ def _manipulability_figure(runs, derived, model):
     fig, (ax,) = _new_figure()
     colors = _colors()
     for r, (run, d) in enumerate(zip(runs, derived)):
-        ax.plot(run.t, d.manipulability, color=colors[r % 10], lw=1.5, label=f"$w^r$ {run.name}" if len(runs) > 1
-                else "$w^r(q(t))$", gid=f"{run.name}/manipulability")
+        ax.plot(
+            run.t,
+            d.manipulability,
+            color=colors[r % 10],
+            lw=1.5,
+            label=f"$w^r$ {run.name}" if len(runs) > 1 else "$w^r(q(t))$",
+            gid=f"{run.name}/manipulability",
+        )
     w_max = float(model.manipulability_max())
     if np.isfinite(w_max):  # NaN: the model does not know its maximum (a URDF robot)
-        ax.axhline(w_max, color="0.3", ls="--", lw=1.2, label=f"$w^r_{{max}}$ = {w_max:.4f} m$^2$", gid="w_max")
+        ax.axhline(
+            w_max, color="0.3", ls="--", lw=1.2, label=f"$w^r_{{max}}$ = {w_max:.4f} m$^2$", gid="w_max"
+        )
     ax.set_xlabel("time t [s]")
     if isinstance(model, PaperRobot):
         ax.set_ylabel("manipulability $w^r$ [m$^2$]")
@@ -253,17 +321,49 @@ def _top_view_figure(runs, derived, model, outline_every_s):
                 drawn.append((spec, run.safety_zone_m))
     for i, (spec, zone) in enumerate(drawn):
         xy, _, _, radius = axis_segment(spec)
-        ax.add_patch(Circle(tuple(xy), radius, facecolor="0.55", edgecolor="0.25", alpha=0.6, gid=f"obstacle/{i}",
-                            label="obstacle" if i == 0 else None))
+        ax.add_patch(
+            Circle(
+                tuple(xy),
+                radius,
+                facecolor="0.55",
+                edgecolor="0.25",
+                alpha=0.6,
+                gid=f"obstacle/{i}",
+                label="obstacle" if i == 0 else None,
+            )
+        )
         if zone is not None:
-            ax.add_patch(Circle(tuple(xy), zone, fill=False, edgecolor="0.35", ls="--", lw=1.0, gid=f"zone/{i}",
-                                label="safety zone" if i == 0 else None))
+            ax.add_patch(
+                Circle(
+                    tuple(xy),
+                    zone,
+                    fill=False,
+                    edgecolor="0.35",
+                    ls="--",
+                    lw=1.0,
+                    gid=f"zone/{i}",
+                    label="safety zone" if i == 0 else None,
+                )
+            )
     for r, (run, d) in enumerate(zip(runs, derived)):
         c_path, c_ee = (colors[r % 10], colors[r % 10]) if multi else (colors[0], colors[3])
-        ax.plot(run.q[:, 0], run.q[:, 1], color=c_path, lw=1.6, label=_label(run, "platform $(x_c, y_c)$", multi),
-                gid=f"{run.name}/platform_path")
-        ax.plot(d.end_effector[:, 0], d.end_effector[:, 1], color=c_ee, ls="--", lw=1.4,
-                label=_label(run, "end-effector $f_{x,y}(q)$", multi), gid=f"{run.name}/ee_path")
+        ax.plot(
+            run.q[:, 0],
+            run.q[:, 1],
+            color=c_path,
+            lw=1.6,
+            label=_label(run, "platform $(x_c, y_c)$", multi),
+            gid=f"{run.name}/platform_path",
+        )
+        ax.plot(
+            d.end_effector[:, 0],
+            d.end_effector[:, 1],
+            color=c_ee,
+            ls="--",
+            lw=1.4,
+            label=_label(run, "end-effector $f_{x,y}(q)$", multi),
+            gid=f"{run.name}/ee_path",
+        )
         every = _outline_every(float(run.t[-1]) if len(run.t) else 0.0, outline_every_s)
         times = np.arange(0.0, float(run.t[-1]) + 1e-9, every) if len(run.t) else np.zeros(0)
         times = np.append(times, run.t[-1]) if len(run.t) and run.t[-1] - times[-1] > 0.25 * every else times
@@ -272,19 +372,42 @@ def _top_view_figure(runs, derived, model, outline_every_s):
             x, y, th = run.q[i, :3]
             c, s = np.cos(th), np.sin(th)
             corners = body @ np.array([[c, s], [-s, c]]) + [x, y]
-            ax.plot(corners[:, 0], corners[:, 1], color=c_path, lw=0.9, alpha=0.8, gid=f"{run.name}/outline",
-                    label=_label(run, f"platform every {every:g} s", multi) if n_out == 0 else None)
+            ax.plot(
+                corners[:, 0],
+                corners[:, 1],
+                color=c_path,
+                lw=0.9,
+                alpha=0.8,
+                gid=f"{run.name}/outline",
+                label=_label(run, f"platform every {every:g} s", multi) if n_out == 0 else None,
+            )
             if mount is None:
                 continue
             x_r, y_r = mount(run.q[i])
             base = np.array([x + c * x_r - s * y_r, y + s * x_r + c * y_r])
             ee = d.end_effector[i, :2]
-            ax.plot([base[0], ee[0]], [base[1], ee[1]], color=c_ee, lw=1.8, alpha=0.8, solid_capstyle="round",
-                    gid=f"{run.name}/arm")
+            ax.plot(
+                [base[0], ee[0]],
+                [base[1], ee[1]],
+                color=c_ee,
+                lw=1.8,
+                alpha=0.8,
+                solid_capstyle="round",
+                gid=f"{run.name}/arm",
+            )
     goals = {tuple(np.round(run.goal, 9)) for run in runs if run.goal is not None}
     for k, g in enumerate(sorted(goals)):
-        ax.plot([g[0]], [g[1]], marker="*", ms=14, ls="none", color="tab:green", markeredgecolor="k",
-                label="goal $P_f$" if k == 0 else None, gid="goal")
+        ax.plot(
+            [g[0]],
+            [g[1]],
+            marker="*",
+            ms=14,
+            ls="none",
+            color="tab:green",
+            markeredgecolor="k",
+            label="goal $P_f$" if k == 0 else None,
+            gid="goal",
+        )
     ax.set_aspect("equal", adjustable="datalim")
     ax.autoscale_view()
     ax.set_xlabel("x [m]")
@@ -304,14 +427,28 @@ def _errors_figure(runs, derived):
     colors = _colors()
     for r, (run, d) in enumerate(zip(runs, derived)):
         label = run.name if len(runs) > 1 else None
-        ax_e.plot(run.t, _positive_or_nan(d.error), color=colors[r % 10], lw=1.4,
-                  label=label or "$|f(q) - P_f|$", gid=f"{run.name}/error")
-        ax_r.plot(run.t, _positive_or_nan(d.residual), color=colors[r % 10], lw=1.2,
-                  label=label or r"$|A(q)\,\dot q|$", gid=f"{run.name}/residual")
+        ax_e.plot(
+            run.t,
+            _positive_or_nan(d.error),
+            color=colors[r % 10],
+            lw=1.4,
+            label=label or "$|f(q) - P_f|$",
+            gid=f"{run.name}/error",
+        )
+        ax_r.plot(
+            run.t,
+            _positive_or_nan(d.residual),
+            color=colors[r % 10],
+            lw=1.2,
+            label=label or r"$|A(q)\,\dot q|$",
+            gid=f"{run.name}/residual",
+        )
     has_error = any(np.any(np.isfinite(_positive_or_nan(d.error))) for d in derived)
     has_residual = any(np.any(np.isfinite(_positive_or_nan(d.residual))) for d in derived)
-    for ax, drawn, why in ((ax_e, has_error, "no /goal recorded: no end-effector error"),
-                           (ax_r, has_residual, "the constraint residual is exactly 0")):
+    for ax, drawn, why in (
+        (ax_e, has_error, "no /goal recorded: no end-effector error"),
+        (ax_r, has_residual, "the constraint residual is exactly 0"),
+    ):
         if drawn:
             ax.set_yscale("log")
         else:
@@ -324,8 +461,12 @@ def _errors_figure(runs, derived):
     return fig
 
 
-def make_figures(runs: Iterable[RunData | str | Path], out_dir: str | Path | None = None, law: Any = None,
-                 outline_every_s: float | None = None) -> dict[str, Any]:
+def make_figures(
+    runs: Iterable[RunData | str | Path],
+    out_dir: str | Path | None = None,
+    law: Any = None,
+    outline_every_s: float | None = None,
+) -> dict[str, Any]:
     """The figures of :data:`FIGURE_NAMES` for one or more runs; saved as ``out_dir/<name>.png`` when given.
 
     ``runs`` are :class:`RunData` (or paths, read with :func:`load_run`), all of one robot;
@@ -378,8 +519,10 @@ def _common_model(runs: Sequence[RunData], law: Any):
     model = law.model if law is not None else (runs[0].model or law_of_model(None).model)
     for run in runs:
         if run.model is not None and tuple(run.model.joint_names) != tuple(model.joint_names):
-            raise ValueError(f"{run.path}: the run recorded robot {robot_label(run.model)}, the figures are drawn "
-                             f"for {robot_label(model)}; draw each robot's runs apart")
+            raise ValueError(
+                f"{run.path}: the run recorded robot {robot_label(run.model)}, the figures are drawn "
+                f"for {robot_label(model)}; draw each robot's runs apart"
+            )
     return model
 
 
@@ -389,4 +532,3 @@ def _unique_names(runs: list[RunData]) -> None:
     for run in runs:
         if stems.count(run.name) > 1:
             run.name = f"{run.path.parent.name}/{run.name}"
-

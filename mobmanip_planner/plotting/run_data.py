@@ -19,6 +19,7 @@ min over the collision points P_l of
   (dashed line) therefore means inside the cylinder's side for points within its height;
 * solid of revolution: the same with its axis segment and its largest radius.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -41,17 +42,17 @@ class RunData:
 
     name: str
     path: Path
-    t0_s: float                    # absolute time of the first /joint_states message
-    t: np.ndarray                  # (N,)
-    q: np.ndarray                  # (N, n), the order of model.joint_names
-    q_dot: np.ndarray              # (N, n)
-    t_u: np.ndarray                # (M,)
-    u: np.ndarray                  # (M, n - k), the order of model.actuator_names
-    goal_t: np.ndarray             # (K,) times of the /goal messages
-    goals: np.ndarray              # (K, 3)
+    t0_s: float  # absolute time of the first /joint_states message
+    t: np.ndarray  # (N,)
+    q: np.ndarray  # (N, n), the order of model.joint_names
+    q_dot: np.ndarray  # (N, n)
+    t_u: np.ndarray  # (M,)
+    u: np.ndarray  # (M, n - k), the order of model.actuator_names
+    goal_t: np.ndarray  # (K,) times of the /goal messages
+    goals: np.ndarray  # (K, 3)
     obstacles: list[ObstacleSpec] = field(default_factory=list)  # the last set on /obstacles
     safety_zone_m: float | None = None
-    lost: str = ""                 # what an incomplete recording lost ('' when complete)
+    lost: str = ""  # what an incomplete recording lost ('' when complete)
     model: RobotModel | None = None  # the recorded robot (None: the paper robot)
 
     @property
@@ -72,12 +73,12 @@ class RunData:
 class Derived:
     """Quantities recomputed from q with the robot's law (one row per /joint_states sample)."""
 
-    end_effector: np.ndarray       # (N, 3) f(q)
-    manipulability: np.ndarray     # (N,) w^r(q)
-    error: np.ndarray              # (N,) |f(q) - P_f|
-    residual: np.ndarray           # (N,) |A(q) q_dot|
-    distances: np.ndarray          # (N, J) Fig. 3 distance to obstacle j
-    radii: np.ndarray              # (J,) obstacle radius (largest radius of a revolution solid)
+    end_effector: np.ndarray  # (N, 3) f(q)
+    manipulability: np.ndarray  # (N,) w^r(q)
+    error: np.ndarray  # (N,) |f(q) - P_f|
+    residual: np.ndarray  # (N,) |A(q) q_dot|
+    distances: np.ndarray  # (N, J) Fig. 3 distance to obstacle j
+    radii: np.ndarray  # (J,) obstacle radius (largest radius of a revolution solid)
 
 
 def _joint_order(names: Sequence[str], wanted: Sequence[str], where: str) -> np.ndarray:
@@ -122,8 +123,10 @@ def robot_of_joint_names(names: Sequence[str], where: str = "/joint_states") -> 
     if best is None:
         raise ValueError(f"{where}: no robot model can be built to read it")
     _, model, missing = best
-    raise ValueError(f"{where}: missing joint(s) {', '.join(missing)} of robot {robot_label(model)} "
-                     f"(has {', '.join(names)}); no known robot has all its joints")
+    raise ValueError(
+        f"{where}: missing joint(s) {', '.join(missing)} of robot {robot_label(model)} "
+        f"(has {', '.join(names)}); no known robot has all its joints"
+    )
 
 
 def robot_label(model: RobotModel) -> str:
@@ -181,8 +184,9 @@ def load_run(path: str | Path, name: str | None = None, model: RobotModel | None
     order = _joint_order(js[0][1].name, model.joint_names, f"{path}: /joint_states")
     t = np.array([ts for ts, _ in js])
     q = np.array([np.asarray(m.position, dtype=float)[order] for _, m in js])
-    q_dot = np.array([np.asarray(m.velocity, dtype=float)[order] if len(m.velocity) else np.zeros(n)
-                      for _, m in js])
+    q_dot = np.array(
+        [np.asarray(m.velocity, dtype=float)[order] if len(m.velocity) else np.zeros(n) for _, m in js]
+    )
     t0 = float(t[0])
 
     cmds = data.get("/effort_controller/commands", [])
@@ -207,9 +211,22 @@ def load_run(path: str | Path, name: str | None = None, model: RobotModel | None
         current = apply_marker_array(current, msg)
     obstacles, zone = obstacles_from_markers(current) if current else ([], None)
 
-    return RunData(name=name or path.stem, path=path, t0_s=t0, t=t - t0, q=q, q_dot=q_dot, t_u=t_u - t0,
-                   u=u.reshape(-1, n_u), goal_t=goal_t, goals=goal_xyz, obstacles=obstacles, safety_zone_m=zone,
-                   lost=lost, model=model)
+    return RunData(
+        name=name or path.stem,
+        path=path,
+        t0_s=t0,
+        t=t - t0,
+        q=q,
+        q_dot=q_dot,
+        t_u=t_u - t0,
+        u=u.reshape(-1, n_u),
+        goal_t=goal_t,
+        goals=goal_xyz,
+        obstacles=obstacles,
+        safety_zone_m=zone,
+        lost=lost,
+        model=model,
+    )
 
 
 def _controls(data: Sequence[float], n_u: int, where: str) -> np.ndarray:
@@ -258,6 +275,11 @@ def derive(run: RunData, law: Any = None) -> Derived:
         points[i] = np.asarray(law.collision_points(run.q[i])[0]).reshape(-1, 3)
     error = np.linalg.norm(ee - goals, axis=1)
     radii = np.array([axis_segment(s)[3] for s in run.obstacles])
-    return Derived(end_effector=ee, manipulability=w, error=error, residual=residual,
-                   distances=obstacle_distances(points, run.obstacles), radii=radii)
-
+    return Derived(
+        end_effector=ee,
+        manipulability=w,
+        error=error,
+        residual=residual,
+        distances=obstacle_distances(points, run.obstacles),
+        radii=radii,
+    )

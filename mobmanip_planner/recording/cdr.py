@@ -7,6 +7,7 @@ messages built from them byte for byte against rosbags' serialize_cdr. Layout: e
 ``00 01 00 00``, every primitive aligned to its size measured from the end of the encapsulation
 header; a sequence is a uint32 count, then its elements (no alignment when it is empty).
 """
+
 from __future__ import annotations
 
 import math

@@ -1,5 +1,6 @@
 """A marker of the recordings (RViz/Foxglove ``visualization_msgs/msg/Marker``) in plain Python
 values: :class:`MarkerSpec`, the type and action names, and their integer constants."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -74,7 +75,8 @@ def marker_type(m: MarkerSpec) -> tuple[int, int]:
             action = _MARKER_ACTIONS[m.action.lower()]
         except KeyError:
             raise ValueError(
-                f"marker {m.ns!r}/{m.id}: unknown action {m.action!r}; expected one of {sorted(_MARKER_ACTIONS)}"
+                f"marker {m.ns!r}/{m.id}: unknown action {m.action!r}; expected one of "
+                f"{sorted(_MARKER_ACTIONS)}"
             ) from None
     else:
         action = int(m.action)

@@ -32,9 +32,26 @@ import time
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
-from .cdr import (ENCAP, F32X4, F64X3, F64X4, F64X7, I32X3, U32, ZEROS, as_f64, pad, put_f64_seq, put_stamp,
-                  put_str, put_str_cached, to_ns, typestore)
+from .cdr import (
+    ENCAP,
+    F32X4,
+    F64X3,
+    F64X4,
+    F64X7,
+    I32X3,
+    U32,
+    ZEROS,
+    as_f64,
+    pad,
+    put_f64_seq,
+    put_stamp,
+    put_str,
+    put_str_cached,
+    to_ns,
+    typestore,
+)
 from .marker_spec import MARKER_TYPES, MarkerSpec, marker_type
+
 # the reader's names, importable from here as before (the ROS nodes import them so)
 from .mcap_reading import McapScan, RecordingError, check_mcap_file, read_run, read_run_report, scan_mcap
 
@@ -85,7 +102,9 @@ def _status_level(level: int | str) -> int:
         try:
             return _STATUS_LEVELS[level.lower()]
         except KeyError:
-            raise ValueError(f"status level {level!r}: expected 0..3 or one of {sorted(_STATUS_LEVELS)}") from None
+            raise ValueError(
+                f"status level {level!r}: expected 0..3 or one of {sorted(_STATUS_LEVELS)}"
+            ) from None
     lvl = int(level)
     if not 0 <= lvl <= 3:
         raise ValueError(f"status level {level!r}: expected 0 (OK), 1 (WARN), 2 (ERROR) or 3 (STALE)")
@@ -176,7 +195,9 @@ class RunRecorder:
         if schema_id is None:
             if msgdef is None:
                 if not known:
-                    raise ValueError(f"message type {typename!r} is not in the ROS 2 Jazzy typestore; pass msgdef")
+                    raise ValueError(
+                        f"message type {typename!r} is not in the ROS 2 Jazzy typestore; pass msgdef"
+                    )
                 msgdef, _ = self._ts.generate_msgdef(typename, ros_version=2)
             schema_id = self._writer.register_schema(name=typename, encoding="ros2msg", data=msgdef.encode())
             self._schemas[typename] = schema_id
@@ -220,7 +241,12 @@ class RunRecorder:
             self._next_flush = time.monotonic() + self.flush_period_s
 
     def write_raw(
-        self, topic: str, typename: str, t_s: float, data: bytes | bytearray | memoryview, msgdef: str | None = None
+        self,
+        topic: str,
+        typename: str,
+        t_s: float,
+        data: bytes | bytearray | memoryview,
+        msgdef: str | None = None,
     ) -> None:
         """Write an already CDR-serialised message (e.g. from an rclpy ``raw=True`` subscription).
 
@@ -380,8 +406,9 @@ class RunRecorder:
         put_str(b, str(text))
         self._put(topic, "std_msgs/msg/String", ns, b)
 
-    def tf(self, topic: str, t_s: float,
-           transforms: Iterable[tuple[str, str, Sequence[float], Sequence[float]]]) -> None:
+    def tf(
+        self, topic: str, t_s: float, transforms: Iterable[tuple[str, str, Sequence[float], Sequence[float]]]
+    ) -> None:
         """tf2_msgs/msg/TFMessage: ``(parent, child, (x, y, z), (qx, qy, qz, qw))`` per transform,
         each stamped ``t_s`` (``parent`` None: the world frame)."""
         ns = to_ns(t_s)

@@ -1,6 +1,7 @@
 """Read a recorded run back (:func:`read_run`), also a file without its summary: a writer that
 crashed or was killed, a truncated or damaged file is read with ``mcap``'s stream reader up to
 the damage (:func:`scan_mcap`), and one line says what was lost (:func:`read_run_report`)."""
+
 from __future__ import annotations
 
 import os
@@ -17,7 +18,9 @@ class RecordingError(ValueError):
     """A file that is not a readable recording (empty, not MCAP, nothing recoverable)."""
 
 
-def read_run(path: str | os.PathLike, topics: Iterable[str] | None = None) -> dict[str, list[tuple[float, object]]]:
+def read_run(
+    path: str | os.PathLike, topics: Iterable[str] | None = None
+) -> dict[str, list[tuple[float, object]]]:
     """Read a recorded run: ``{topic: [(t_s, msg), ...]}`` in log-time order.
 
     Messages are decoded with the definitions embedded in the file (``rosbags``
@@ -36,15 +39,15 @@ class McapScan:
     """What a stream scan of an MCAP file recovered (:func:`scan_mcap`)."""
 
     path: Path
-    complete: bool                       # summary and footer present: nothing lost
-    schemas: dict = field(default_factory=dict)      # id -> mcap Schema record
-    channels: dict = field(default_factory=dict)     # id -> mcap Channel record
-    messages: list = field(default_factory=list)     # mcap Message records, log-time order
+    complete: bool  # summary and footer present: nothing lost
+    schemas: dict = field(default_factory=dict)  # id -> mcap Schema record
+    channels: dict = field(default_factory=dict)  # id -> mcap Channel record
+    messages: list = field(default_factory=list)  # mcap Message records, log-time order
     size_bytes: int = 0
-    readable_bytes: int = 0              # bytes up to the end of the last complete record
-    problem: str = ""                    # why the scan stopped early
-    damaged_chunks: int = 0              # chunks that could not be decompressed (skipped)
-    footer: bool = False                 # the file ends with its footer (the writer finished)
+    readable_bytes: int = 0  # bytes up to the end of the last complete record
+    problem: str = ""  # why the scan stopped early
+    damaged_chunks: int = 0  # chunks that could not be decompressed (skipped)
+    footer: bool = False  # the file ends with its footer (the writer finished)
 
     @property
     def lost(self) -> str:
@@ -55,11 +58,16 @@ class McapScan:
         if self.messages:
             span = f" up to t = {self.messages[-1].log_time / NS_PER_S:.3f} s"
         damaged = f", {self.damaged_chunks} damaged chunk(s) skipped" if self.damaged_chunks else ""
-        what = ("damaged recording" if self.footer else
-                "incomplete recording (no summary: the writer did not finish; " + self.problem + ")")
-        return (f"{self.path}: {what}; "
-                f"recovered {len(self.messages)} messages{span}{damaged}, "
-                f"{self.size_bytes - self.readable_bytes} trailing bytes unreadable")
+        what = (
+            "damaged recording"
+            if self.footer
+            else "incomplete recording (no summary: the writer did not finish; " + self.problem + ")"
+        )
+        return (
+            f"{self.path}: {what}; "
+            f"recovered {len(self.messages)} messages{span}{damaged}, "
+            f"{self.size_bytes - self.readable_bytes} trailing bytes unreadable"
+        )
 
 
 def _check_magic(path: Path) -> int:
@@ -72,8 +80,8 @@ def _check_magic(path: Path) -> int:
         raise RecordingError(f"{path}: cannot read: {exc.strerror or exc}") from None
     if size == 0:
         raise RecordingError(f"{path}: empty file, not an MCAP recording")
-    if head != MCAP_MAGIC[:len(head)] or len(head) < len(MCAP_MAGIC):
-        if head == MCAP_MAGIC[:len(head)]:
+    if head != MCAP_MAGIC[: len(head)] or len(head) < len(MCAP_MAGIC):
+        if head == MCAP_MAGIC[: len(head)]:
             raise RecordingError(f"{path}: only {size} bytes, nothing recorded")
         raise RecordingError(f"{path}: not an MCAP file (starts with {head[:8]!r})")
     return size
@@ -106,7 +114,7 @@ def scan_mcap(path: str | os.PathLike) -> McapScan:
         try:
             for record in reader.records:
                 if isinstance(record, Chunk):
-                    try:             # a damaged chunk (bad compression, CRC) is skipped, not the rest
+                    try:  # a damaged chunk (bad compression, CRC) is skipped, not the rest
                         inner = breakup_chunk(record, validate_crc=True)
                     except Exception:  # noqa: BLE001
                         scan.damaged_chunks += 1
@@ -123,14 +131,17 @@ def scan_mcap(path: str | os.PathLike) -> McapScan:
     if scan.complete and not scan.damaged_chunks:
         scan.readable_bytes = size
     elif not scan.problem:
-        scan.problem = f"{scan.damaged_chunks} damaged chunk(s) skipped" if scan.damaged_chunks else "no footer"
+        scan.problem = (
+            f"{scan.damaged_chunks} damaged chunk(s) skipped" if scan.damaged_chunks else "no footer"
+        )
     scan.complete = scan.complete and not scan.damaged_chunks
     scan.messages.sort(key=lambda m: m.log_time)
     return scan
 
 
-def read_run_report(path: str | os.PathLike, topics: Iterable[str] | None = None
-                    ) -> tuple[dict[str, list[tuple[float, object]]], str]:
+def read_run_report(
+    path: str | os.PathLike, topics: Iterable[str] | None = None
+) -> tuple[dict[str, list[tuple[float, object]]], str]:
     """:func:`read_run` and one line on what was lost ('' when the file is complete)."""
     path = Path(path)
     wanted = None if topics is None else set(topics)

@@ -2,7 +2,8 @@
 
 Nodes (one class per module, each with ``main()``; console scripts in ``setup.py``):
 
-* :mod:`.planner_node` (``mobmanip-planner``): the planner of ``core/planning/planner.py`` at the control rate.
+* :mod:`.planner_node` (``mobmanip-planner``): the planner of ``core/planning/planner.py`` at the
+  control rate.
 * :mod:`.plant_node` (``mobmanip-plant``): the simulated robot of ``core/sim/plant.py`` in wall time.
 * :mod:`.scenario_node` (``mobmanip-scenario``): a scenario's obstacles (transient-local) and goal.
 * :mod:`.record_node` (``mobmanip-record``): serialized messages of the contract topics to MCAP.
@@ -19,7 +20,13 @@ import signal as _signal
 import sys as _sys
 
 #: console scripts of the nodes (setup.py)
-_NODE_COMMANDS = ("mobmanip-planner", "mobmanip-plant", "mobmanip-scenario", "mobmanip-record", "mobmanip-replay")
+_NODE_COMMANDS = (
+    "mobmanip-planner",
+    "mobmanip-plant",
+    "mobmanip-scenario",
+    "mobmanip-record",
+    "mobmanip-replay",
+)
 
 
 def _started_as_node() -> bool:
@@ -31,7 +38,9 @@ def _started_as_node() -> bool:
     if argv0 == "-m" or _os.path.basename(argv0) in _NODE_COMMANDS:
         return True
     try:
-        return bool(argv0) and _os.path.dirname(_os.path.abspath(argv0)) == _os.path.dirname(_os.path.abspath(__file__))
+        return bool(argv0) and _os.path.dirname(_os.path.abspath(argv0)) == _os.path.dirname(
+            _os.path.abspath(__file__)
+        )
     except (OSError, ValueError):
         return False
 

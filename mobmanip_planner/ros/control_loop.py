@@ -7,6 +7,7 @@ control loop runs, so that other processes on a busy machine cannot delay a peri
 :class:`signals_ignored` starts processes with SIGINT/SIGTERM ignored; :class:`LoopStats`
 keeps the loop's timing for the status.
 """
+
 from __future__ import annotations
 
 import math
@@ -32,7 +33,7 @@ def realtime_thread(priority: int, inherited: bool = False) -> str:
         return "ordinary"
     policy = os.SCHED_FIFO | (0 if inherited else getattr(os, "SCHED_RESET_ON_FORK", 0))
     try:
-        os.sched_setscheduler(0, policy, os.sched_param(priority))          # 0: the calling thread
+        os.sched_setscheduler(0, policy, os.sched_param(priority))  # 0: the calling thread
         return f"SCHED_FIFO {priority}"
     except (PermissionError, OSError) as exc:
         return f"ordinary ({exc.strerror or exc})"
@@ -51,8 +52,9 @@ def realtime_python_threads(priority: int) -> int:
         try:
             if tid is None or os.sched_getscheduler(tid) != os.SCHED_OTHER:
                 continue
-            os.sched_setscheduler(tid, os.SCHED_FIFO | getattr(os, "SCHED_RESET_ON_FORK", 0),
-                                  os.sched_param(priority))
+            os.sched_setscheduler(
+                tid, os.SCHED_FIFO | getattr(os, "SCHED_RESET_ON_FORK", 0), os.sched_param(priority)
+            )
             raised += 1
         except OSError:
             pass
@@ -117,7 +119,7 @@ class ControlLoop:
             deadline += self.period_s
             delay = deadline - time.monotonic()
             if delay < -self.period_s:
-                deadline = time.monotonic()          # far behind: start afresh, no burst
+                deadline = time.monotonic()  # far behind: start afresh, no burst
             # never less than MIN_SLEEP_S: a real-time thread that overruns still leaves the CPU
             if self._stop.wait(max(delay, self.MIN_SLEEP_S)):
                 return
@@ -177,5 +179,9 @@ class LoopStats:
     def values(self) -> dict[str, str]:
         if not self._n:
             return {}
-        return {"period_ms_mean": f"{1e3 * self._sum / self._n:.3f}", "period_ms_min": f"{1e3 * self._min:.3f}",
-                "period_ms_max": f"{1e3 * self._max:.3f}", "step_ms_max": f"{1e3 * self._step_max:.3f}"}
+        return {
+            "period_ms_mean": f"{1e3 * self._sum / self._n:.3f}",
+            "period_ms_min": f"{1e3 * self._min:.3f}",
+            "period_ms_max": f"{1e3 * self._max:.3f}",
+            "step_ms_max": f"{1e3 * self._step_max:.3f}",
+        }

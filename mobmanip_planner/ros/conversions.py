@@ -9,6 +9,7 @@ Checking: :func:`measurement_from_joint_state`, :func:`goal_from_point_stamped` 
 message names the offending field, so a node can log it and report it on ``/planner/status``
 instead of crashing.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -25,13 +26,26 @@ from visualization_msgs.msg import Marker, MarkerArray
 from ..recording.mcap_io import MARKER_TYPES, MarkerSpec
 
 #: contract joint order of every JointState that lists all coordinates (shared/CONTRACT.md)
-JOINT_NAMES = ("base_x", "base_y", "base_theta", "wheel_right", "wheel_left",
-               "arm_joint1", "arm_joint2", "arm_joint3")
+JOINT_NAMES = (
+    "base_x",
+    "base_y",
+    "base_theta",
+    "wheel_right",
+    "wheel_left",
+    "arm_joint1",
+    "arm_joint2",
+    "arm_joint3",
+)
 #: contract order of the controls u on /effort_controller/commands
 ACTUATOR_NAMES = ("wheel_right", "wheel_left", "arm_joint1", "arm_joint2", "arm_joint3")
 
-_ACTIONS = {"add": Marker.ADD, "modify": Marker.MODIFY, "delete": Marker.DELETE,
-            "delete_all": Marker.DELETEALL, "deleteall": Marker.DELETEALL}
+_ACTIONS = {
+    "add": Marker.ADD,
+    "modify": Marker.MODIFY,
+    "delete": Marker.DELETE,
+    "delete_all": Marker.DELETEALL,
+    "deleteall": Marker.DELETEALL,
+}
 
 
 class InputError(ValueError):
@@ -51,7 +65,7 @@ def _stamp(stamp) -> Time:
         return Time()
     if isinstance(stamp, Time):
         return stamp
-    if hasattr(stamp, "to_msg"):          # rclpy.time.Time
+    if hasattr(stamp, "to_msg"):  # rclpy.time.Time
         return stamp.to_msg()
     return time_msg(stamp)
 
@@ -64,14 +78,18 @@ def _marker_type_action(spec: MarkerSpec) -> tuple[int, int]:
     if isinstance(kind, str):
         key = kind.lower()
         if key not in MARKER_TYPES:
-            raise ValueError(f"marker {spec.ns}/{spec.id}: unknown type {kind!r}; expected one of {sorted(MARKER_TYPES)}")
+            raise ValueError(
+                f"marker {spec.ns}/{spec.id}: unknown type {kind!r}; expected one of {sorted(MARKER_TYPES)}"
+            )
         if key in ("delete", "delete_all"):
             forced = _ACTIONS[key]
         kind = MARKER_TYPES[key]
     action = spec.action
     if isinstance(action, str):
         if action.lower() not in _ACTIONS:
-            raise ValueError(f"marker {spec.ns}/{spec.id}: unknown action {action!r}; expected one of {sorted(_ACTIONS)}")
+            raise ValueError(
+                f"marker {spec.ns}/{spec.id}: unknown action {action!r}; expected one of {sorted(_ACTIONS)}"
+            )
         action = _ACTIONS[action.lower()]
     return int(kind), int(forced if forced is not None else action)
 
@@ -115,8 +133,14 @@ def marker_array_msg(specs: Iterable[MarkerSpec], stamp=None, default_frame: str
     return MarkerArray(markers=[marker_msg(s, stamp, default_frame) for s in specs])
 
 
-def joint_state_msg(names: Sequence[str], position: Sequence[float], velocity: Sequence[float] = (),
-                    effort: Sequence[float] = (), stamp=None, frame_id: str = "") -> JointState:
+def joint_state_msg(
+    names: Sequence[str],
+    position: Sequence[float],
+    velocity: Sequence[float] = (),
+    effort: Sequence[float] = (),
+    stamp=None,
+    frame_id: str = "",
+) -> JointState:
     """sensor_msgs/JointState; empty ``velocity`` / ``effort`` stay empty as ROS allows."""
     msg = JointState()
     msg.header.stamp = _stamp(stamp)
@@ -143,8 +167,13 @@ def point_stamped_msg(xyz: Sequence[float], frame_id: str, stamp=None) -> PointS
 
 def status_msg(level: int, name: str, message: str, values: dict, hardware_id: str = "") -> DiagnosticStatus:
     """diagnostic_msgs/DiagnosticStatus; ``level`` 0 OK, 1 WARN, 2 ERROR, 3 STALE."""
-    return DiagnosticStatus(level=bytes([int(level)]), name=name, message=message, hardware_id=hardware_id,
-                            values=[KeyValue(key=str(k), value=str(v)) for k, v in values.items()])
+    return DiagnosticStatus(
+        level=bytes([int(level)]),
+        name=name,
+        message=message,
+        hardware_id=hardware_id,
+        values=[KeyValue(key=str(k), value=str(v)) for k, v in values.items()],
+    )
 
 
 # ---------------------------------------------------------------------------------------
@@ -157,7 +186,9 @@ def _finite_vector(values, what: str) -> np.ndarray:
     return arr
 
 
-def measurement_from_joint_state(msg: JointState, names: Sequence[str] = JOINT_NAMES) -> tuple[np.ndarray, np.ndarray]:
+def measurement_from_joint_state(
+    msg: JointState, names: Sequence[str] = JOINT_NAMES
+) -> tuple[np.ndarray, np.ndarray]:
     """(q, q_dot) in the order of ``names`` from a JointState that lists them in any order.
 
     Extra joints are ignored. Raises :class:`InputError` when a name is missing or repeated,
@@ -176,7 +207,9 @@ def measurement_from_joint_state(msg: JointState, names: Sequence[str] = JOINT_N
     if len(msg.position) != n:
         raise InputError(f"/joint_states: {len(msg.position)} positions for {n} names")
     if len(msg.velocity) != n:
-        raise InputError(f"/joint_states: {len(msg.velocity)} velocities for {n} names (velocity is required)")
+        raise InputError(
+            f"/joint_states: {len(msg.velocity)} velocities for {n} names (velocity is required)"
+        )
     order = [index[name] for name in names]
     position = np.asarray(msg.position, dtype=float)[order]
     velocity = np.asarray(msg.velocity, dtype=float)[order]
@@ -198,8 +231,10 @@ def goal_from_point_stamped(msg: PointStamped, world_frame: str) -> np.ndarray:
     p = msg.point
     goal = np.array([p.x, p.y, p.z], dtype=float)
     if frame not in ("", world_frame):
-        raise InputError(f"goal frame '{frame}' is not the world frame '{world_frame}' "
-                         f"(the planner does no TF lookup; publish the goal in '{world_frame}')")
+        raise InputError(
+            f"goal frame '{frame}' is not the world frame '{world_frame}' "
+            f"(the planner does no TF lookup; publish the goal in '{world_frame}')"
+        )
     if not np.all(np.isfinite(goal)):
         raise InputError(f"goal ({p.x}, {p.y}, {p.z}) is not finite")
     return goal
@@ -231,14 +266,15 @@ def message_class(typename: str):
         module = importlib.import_module(f"{pkg}.{kind}")
         return getattr(module, name)
     except (ImportError, AttributeError):
-        raise ValueError(f"message type {typename!r} is not installed (no Python module {pkg}.{kind}.{name})") from None
+        raise ValueError(
+            f"message type {typename!r} is not installed (no Python module {pkg}.{kind}.{name})"
+        ) from None
 
 
 def type_name(msg_class) -> str:
     """``pkg/msg/Name`` of an rclpy message class (``sensor_msgs/msg/JointState``)."""
     module = msg_class.__module__.split(".")
     return f"{module[0]}/{module[1]}/{msg_class.__name__}"
-
 
 
 def finite_controls(u, last_u, size: int) -> tuple[np.ndarray, bool]:

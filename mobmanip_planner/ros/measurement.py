@@ -14,6 +14,7 @@
 A measurement that fails is not used for control: the planner node holds (``fault`` with the
 reason) and resumes after ``resume_after_s`` of plausible measurements.
 """
+
 from __future__ import annotations
 
 import math
@@ -27,8 +28,8 @@ import numpy as np
 class Measurement:
     q: np.ndarray
     q_dot: np.ndarray
-    t: float                 # receive time, time.monotonic()
-    stamp: float | None = None   # header stamp, s (the sender's clock); None when it is zero
+    t: float  # receive time, time.monotonic()
+    stamp: float | None = None  # header stamp, s (the sender's clock); None when it is zero
 
 
 def yaw_of(qx: float, qy: float, qz: float, qw: float) -> float:
@@ -59,8 +60,17 @@ def base_from_odometry(msg) -> tuple[np.ndarray, np.ndarray]:
 class Plausibility:
     """Checks of one robot's measurements (module docstring); ``check`` returns '' or the reason."""
 
-    def __init__(self, names, q_min, q_max, limit_margin: float = 0.1, max_speed: float = 200.0,
-                 jump_margin: float = 0.05, position_bound: float = 1e4, fresh_s: float = 0.5):
+    def __init__(
+        self,
+        names,
+        q_min,
+        q_max,
+        limit_margin: float = 0.1,
+        max_speed: float = 200.0,
+        jump_margin: float = 0.05,
+        position_bound: float = 1e4,
+        fresh_s: float = 0.5,
+    ):
         self.names = tuple(names)
         self.q_min = np.asarray(q_min, dtype=float)
         self.q_max = np.asarray(q_max, dtype=float)
@@ -79,13 +89,17 @@ class Plausibility:
         outside = np.flatnonzero((m.q < self.lo) | (m.q > self.hi))
         if outside.size:
             i = int(outside[0])
-            return (f"implausible measurement: {self.names[i]} = {m.q[i]:.6g} is beyond its limits "
-                    f"[{self.lo[i]:.6g}, {self.hi[i]:.6g}] (limits widened by the margin)")
+            return (
+                f"implausible measurement: {self.names[i]} = {m.q[i]:.6g} is beyond its limits "
+                f"[{self.lo[i]:.6g}, {self.hi[i]:.6g}] (limits widened by the margin)"
+            )
         fast = np.flatnonzero(np.abs(m.q_dot) > self.max_speed)
         if fast.size:
             i = int(fast[0])
-            return (f"implausible measurement: velocity of {self.names[i]} = {m.q_dot[i]:.6g} exceeds "
-                    f"{self.max_speed:g} (physical bound)")
+            return (
+                f"implausible measurement: velocity of {self.names[i]} = {m.q_dot[i]:.6g} exceeds "
+                f"{self.max_speed:g} (physical bound)"
+            )
         last, self._last = self._last, m
         if last is not None and 0.0 <= m.t - last.t <= self.fresh_s:
             # the time between the two measurements: their stamps when both have one (messages
@@ -97,8 +111,10 @@ class Plausibility:
             big = np.flatnonzero(jump > allowed)
             if big.size:
                 i = int(big[0])
-                return (f"implausible measurement: {self.names[i]} jumped by {jump[i]:.6g} in "
-                        f"{dt:.3f} s (at most {allowed:.3g})")
+                return (
+                    f"implausible measurement: {self.names[i]} jumped by {jump[i]:.6g} in "
+                    f"{dt:.3f} s (at most {allowed:.3g})"
+                )
         return ""
 
 
@@ -125,8 +141,11 @@ class OdometryHistory:
         if not self._items:
             return None
         if stamp is not None:
-            gap, pose, rates = min(((abs(s - stamp), p, r) for s, p, r in self._items if s is not None),
-                                   default=(math.inf, None, None), key=lambda item: item[0])
+            gap, pose, rates = min(
+                ((abs(s - stamp), p, r) for s, p, r in self._items if s is not None),
+                default=(math.inf, None, None),
+                key=lambda item: item[0],
+            )
             if gap <= self.max_gap_s:
                 return pose, rates
         return self._items[-1][1], self._items[-1][2]

@@ -19,6 +19,7 @@ order of arrival:
 
 The worker re-culls the retained set when the goal changes (``retarget``).
 """
+
 from __future__ import annotations
 
 import gc
@@ -36,15 +37,15 @@ import numpy as np
 class ObstacleUpdate:
     """One processed ``/obstacles`` state: what the planner gets, and what the status reports."""
 
-    specs: tuple                    # kept obstacles (core ObstacleSpec), nearest first
-    zone: float                     # safety-zone radius, m
-    obstacle_set: object            # core ObstacleSet of ``specs`` (None when empty)
-    received: int                   # obstacles in the marker set before culling
-    culled: int                     # dropped as out of range
-    capped: int                     # dropped by the cap
-    error: str = ""                 # why the latest array was ignored ('' when accepted)
-    seconds: float = 0.0            # processing time of the latest array
-    markers: int = 0                # markers in the latest array
+    specs: tuple  # kept obstacles (core ObstacleSpec), nearest first
+    zone: float  # safety-zone radius, m
+    obstacle_set: object  # core ObstacleSet of ``specs`` (None when empty)
+    received: int  # obstacles in the marker set before culling
+    culled: int  # dropped as out of range
+    capped: int  # dropped by the cap
+    error: str = ""  # why the latest array was ignored ('' when accepted)
+    seconds: float = 0.0  # processing time of the latest array
+    markers: int = 0  # markers in the latest array
     sequence: int = 0
     when: float = field(default_factory=time.monotonic)
 
@@ -67,8 +68,12 @@ def parse_marker_array(data: bytes) -> SimpleNamespace:
     if len(data) < 8 or data[0] != 0 or data[1] not in (0, 1):
         raise ValueError("not a CDR-encoded message")
     e = "<" if data[1] == 1 else ">"
-    u32, i32x3, f64x7, f64x3 = struct.Struct(e + "I"), struct.Struct(e + "3i"), struct.Struct(e + "7d"), \
-        struct.Struct(e + "3d")
+    u32, i32x3, f64x7, f64x3 = (
+        struct.Struct(e + "I"),
+        struct.Struct(e + "3i"),
+        struct.Struct(e + "7d"),
+        struct.Struct(e + "3d"),
+    )
     body = data[4:]
     size = len(body)
     pos = 0
@@ -91,24 +96,24 @@ def parse_marker_array(data: bytes) -> SimpleNamespace:
     def string() -> str:
         nonlocal pos
         n = count(1)
-        text = body[pos:pos + max(n - 1, 0)].decode("utf-8", "replace")
+        text = body[pos : pos + max(n - 1, 0)].decode("utf-8", "replace")
         pos += n
         return text
 
     def skip(item_size: int, align_items: int = 4) -> None:
         nonlocal pos
-        n = count(item_size, align_items)      # (pos += count(...) would add to the old pos)
+        n = count(item_size, align_items)  # (pos += count(...) would add to the old pos)
         pos += n * item_size
 
     markers = []
     total = count(1)
-    if total * 120 > size:                   # a marker takes at least 120 bytes
+    if total * 120 > size:  # a marker takes at least 120 bytes
         raise ValueError(f"MarkerArray claims {total} markers in {size} bytes")
     for k in range(total):
         if k % YIELD_EVERY == YIELD_EVERY - 1:
-            time.sleep(0)                    # let the control thread run
+            time.sleep(0)  # let the control thread run
         pos += (-pos) % 4
-        pos += 8                             # header.stamp
+        pos += 8  # header.stamp
         frame_id = string()
         ns = string()
         pos += (-pos) % 4
@@ -119,26 +124,36 @@ def parse_marker_array(data: bytes) -> SimpleNamespace:
         need(80)
         px, py, pz, ox, oy, oz, ow = f64x7.unpack_from(body, pos)
         sx, sy, sz = f64x3.unpack_from(body, pos + 56)
-        pos += 80 + 16 + 8 + 1               # pose, scale; color; lifetime; frame_locked
-        skip(24, 8)                          # points
-        skip(16)                             # colors
-        string()                             # texture_resource
+        pos += 80 + 16 + 8 + 1  # pose, scale; color; lifetime; frame_locked
+        skip(24, 8)  # points
+        skip(16)  # colors
+        string()  # texture_resource
         pos += (-pos) % 4
-        pos += 8                             # texture.header.stamp
-        string()                             # texture.header.frame_id
-        string()                             # texture.format
-        skip(1)                              # texture.data
-        skip(8)                              # uv_coordinates
+        pos += 8  # texture.header.stamp
+        string()  # texture.header.frame_id
+        string()  # texture.format
+        skip(1)  # texture.data
+        skip(8)  # uv_coordinates
         text = string()
-        string()                             # mesh_resource
-        string()                             # mesh_file.filename
-        skip(1)                              # mesh_file.data
+        string()  # mesh_resource
+        string()  # mesh_file.filename
+        skip(1)  # mesh_file.data
         need(1)
-        pos += 1                             # mesh_use_embedded_materials
-        markers.append(SimpleNamespace(
-            header=SimpleNamespace(frame_id=frame_id), ns=ns, id=mid, type=mtype, action=action,
-            pose=SimpleNamespace(position=(px, py, pz), orientation=SimpleNamespace(x=ox, y=oy, z=oz, w=ow)),
-            scale=(sx, sy, sz), text=text))
+        pos += 1  # mesh_use_embedded_materials
+        markers.append(
+            SimpleNamespace(
+                header=SimpleNamespace(frame_id=frame_id),
+                ns=ns,
+                id=mid,
+                type=mtype,
+                action=action,
+                pose=SimpleNamespace(
+                    position=(px, py, pz), orientation=SimpleNamespace(x=ox, y=oy, z=oz, w=ow)
+                ),
+                scale=(sx, sy, sz),
+                text=text,
+            )
+        )
     return SimpleNamespace(markers=markers)
 
 
@@ -186,15 +201,27 @@ class ObstacleIntake:
     """The worker of the module docstring. ``submit(data)`` from the subscription callback;
     ``latest`` (an :class:`ObstacleUpdate` or None) read by the control thread."""
 
-    def __init__(self, build_set, zone_default: float, world_frame: str, range_m: float, max_z_m: float,
-                 cap: int, where, logger, initial_markers=None, max_queue: int = 64, on_start=None):
-        self._build_set = build_set          # (specs, zone) -> ObstacleSet
+    def __init__(
+        self,
+        build_set,
+        zone_default: float,
+        world_frame: str,
+        range_m: float,
+        max_z_m: float,
+        cap: int,
+        where,
+        logger,
+        initial_markers=None,
+        max_queue: int = 64,
+        on_start=None,
+    ):
+        self._build_set = build_set  # (specs, zone) -> ObstacleSet
         self._zone_default = zone_default
         self._world_frame = world_frame
         self._range_m, self._max_z_m, self._cap = range_m, max_z_m, cap
-        self._where = where                  # () -> (platform xy, goal or None)
+        self._where = where  # () -> (platform xy, goal or None)
         self._log = logger
-        self._on_start = on_start           # called first in the worker thread (e.g. its scheduling)
+        self._on_start = on_start  # called first in the worker thread (e.g. its scheduling)
         self._queue: deque = deque(maxlen=max_queue)
         self._wake = threading.Event()
         self._stop = threading.Event()
@@ -211,7 +238,7 @@ class ObstacleIntake:
 
     def submit(self, data: bytes) -> None:
         if len(self._queue) == self._queue.maxlen:
-            self.dropped += 1                # the oldest array is lost; the status says so
+            self.dropped += 1  # the oldest array is lost; the status says so
         self._queue.append(("array", data))
         self._wake.set()
 
@@ -290,14 +317,33 @@ class ObstacleIntake:
             self._publish((), self._zone, error, 0, start)
             return
         self._sequence += 1
-        self.latest = ObstacleUpdate(previous.specs, previous.zone, previous.obstacle_set, previous.received,
-                                     previous.culled, previous.capped, error, time.monotonic() - start,
-                                     previous.markers, self._sequence)
+        self.latest = ObstacleUpdate(
+            previous.specs,
+            previous.zone,
+            previous.obstacle_set,
+            previous.received,
+            previous.culled,
+            previous.capped,
+            error,
+            time.monotonic() - start,
+            previous.markers,
+            self._sequence,
+        )
 
     def _publish(self, specs, zone: float, error: str, count: int, start: float) -> None:
         start_xy, goal = self._where()
         kept, culled, capped = cull(specs, zone, start_xy, goal, self._range_m, self._max_z_m, self._cap)
         obstacle_set = self._build_set(kept, zone) if kept else None
         self._sequence += 1
-        self.latest = ObstacleUpdate(kept, zone, obstacle_set, len(specs), culled, capped, error,
-                                     time.monotonic() - start if start else 0.0, count, self._sequence)
+        self.latest = ObstacleUpdate(
+            kept,
+            zone,
+            obstacle_set,
+            len(specs),
+            culled,
+            capped,
+            error,
+            time.monotonic() - start if start else 0.0,
+            count,
+            self._sequence,
+        )

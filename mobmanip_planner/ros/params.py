@@ -8,6 +8,7 @@ file) is accepted as well as ``50.0``; rclpy checks the range of a DOUBLE, and t
 then converted to float and checked here once more (integers, strings, NaN), so every value,
 whatever its type, meets the range.
 """
+
 from __future__ import annotations
 
 import math
@@ -19,12 +20,15 @@ class ParameterError(ValueError):
     """A parameter value the node cannot use; the message names the parameter."""
 
 
-def declare_number(node, name: str, default: float, description: str, lo: float, hi: float,
-                   unit: str = "") -> float:
+def declare_number(
+    node, name: str, default: float, description: str, lo: float, hi: float, unit: str = ""
+) -> float:
     """Declare a read-only number in [lo, hi] and return its value as float."""
     text = f"{description} [{lo:g}, {hi:g}]{(' ' + unit) if unit else ''}"
     descriptor = ParameterDescriptor(
-        description=text, read_only=True, dynamic_typing=True,
+        description=text,
+        read_only=True,
+        dynamic_typing=True,
         floating_point_range=[FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)],
     )
     value = node.declare_parameter(name, float(default), descriptor).value
@@ -39,7 +43,8 @@ def declare_number(node, name: str, default: float, description: str, lo: float,
 def declare_int(node, name: str, default: int, description: str, lo: int, hi: int) -> int:
     """Declare a read-only integer in [lo, hi]."""
     descriptor = ParameterDescriptor(
-        description=f"{description} [{lo}, {hi}]", read_only=True,
+        description=f"{description} [{lo}, {hi}]",
+        read_only=True,
         integer_range=[IntegerRange(from_value=int(lo), to_value=int(hi), step=1)],
     )
     value = node.declare_parameter(name, int(default), descriptor).value
@@ -60,7 +65,9 @@ def declare_string(node, name: str, default: str, description: str, choices=None
 
 
 def declare_bool(node, name: str, default: bool, description: str) -> bool:
-    value = node.declare_parameter(name, default, ParameterDescriptor(description=description, read_only=True)).value
+    value = node.declare_parameter(
+        name, default, ParameterDescriptor(description=description, read_only=True)
+    ).value
     if not isinstance(value, bool):
         raise ParameterError(f"parameter '{name}' must be true or false, got {value!r}")
     return value

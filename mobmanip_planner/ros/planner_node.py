@@ -18,6 +18,7 @@ coordinates; a missing, stale or implausible measurement gives ``fault`` and a s
 the active goal resumes, re-planned from the measured state, once measurements are good again.
 Every published control is finite and inside [u_min, u_max].
 """
+
 from __future__ import annotations
 
 import gc
@@ -44,11 +45,26 @@ from ..core.planning.route_worker import ProcessRouteWorker
 from ..visual.markers import apply_marker_array, obstacle_markers
 from ..visual.robot_markers import robot_markers
 from . import qos
-from .control_loop import (EXECUTOR_PRIORITY, ControlLoop, LoopStats, ordinary_process, realtime_python_threads,
-                           realtime_thread, signals_ignored)
-from .conversions import (InputError, all_finite, finite_controls, float64_array_msg,
-                          goal_from_point_stamped, joint_state_msg, marker_array_msg,
-                          measurement_from_joint_state, status_msg)
+from .control_loop import (
+    EXECUTOR_PRIORITY,
+    ControlLoop,
+    LoopStats,
+    ordinary_process,
+    realtime_python_threads,
+    realtime_thread,
+    signals_ignored,
+)
+from .conversions import (
+    InputError,
+    all_finite,
+    finite_controls,
+    float64_array_msg,
+    goal_from_point_stamped,
+    joint_state_msg,
+    marker_array_msg,
+    measurement_from_joint_state,
+    status_msg,
+)
 from .measurement import Measurement, OdometryHistory, Plausibility, base_from_odometry
 from .obstacle_intake import ObstacleIntake
 from .planner_params import StatusFields, declare_planner_parameters, goal_ack, warm_up
@@ -84,8 +100,9 @@ class PlannerNode(Node):
         case = self.scenario.case(self.case_name)
         period = 1.0 / self.control_rate_hz
         # the node's rate replaces the case's; the plant step is the plant node's business
-        self.case = replace(case, control_rate_hz=self.control_rate_hz,
-                            plant_step_s=min(case.plant_step_s, period))
+        self.case = replace(
+            case, control_rate_hz=self.control_rate_hz, plant_step_s=min(case.plant_step_s, period)
+        )
         self.law = robot_law(self.robot) if self.robot else law_of(self.scenario)
         self.model = self.law.model
         warm_up(self.scenario, self.case, self.law)
@@ -94,7 +111,7 @@ class PlannerNode(Node):
         # would print a traceback); mobmanip_planner.ros sets its quiet handler there.
         with signals_ignored():
             self.planner = build_planner(self.scenario, self.case, self.law, route_worker=ProcessRouteWorker)
-        self.names = tuple(self.model.joint_names)          # the contract's for the paper robot
+        self.names = tuple(self.model.joint_names)  # the contract's for the paper robot
         self.u_min = np.asarray(self.model.u_min, dtype=float)
         self.u_max = np.asarray(self.model.u_max, dtype=float)
         self._n, self._nu = self.model.n, self.model.n - self.model.k
@@ -104,23 +121,29 @@ class PlannerNode(Node):
 
         # measurements: written by the measurement callbacks, read by the control thread
         self._joint_names = self.names[3:] if self.base_from_odom else self.names
-        self._plausible = Plausibility(self.names, self.model.q_min, self.model.q_max, self.limit_margin,
-                                       self.max_speed, fresh_s=max(self.state_timeout_s, 0.5))
-        self._meas: Measurement | None = None      # latest plausible measurement
-        self._joints = None                         # (q[3:] or q, q_dot ..., t) of the latest joint_states
-        self._odom = None                           # (pose, rates, t) of the latest odom
-        self._odom_history = OdometryHistory()      # odom by stamp, paired with joint_states
-        self._meas_error = ""                       # why the latest message was ignored
-        self._meas_error_time = -math.inf           # when (the status shows it for ERROR_SHOWN_S)
-        self._meas_ignored = 0                      # measurements ignored (malformed or implausible)
-        self._implausible = ("", -math.inf)         # (reason, time) of the latest implausible measurement
-        self._intervals = deque(maxlen=50)          # arrival intervals of the measurement stream
+        self._plausible = Plausibility(
+            self.names,
+            self.model.q_min,
+            self.model.q_max,
+            self.limit_margin,
+            self.max_speed,
+            fresh_s=max(self.state_timeout_s, 0.5),
+        )
+        self._meas: Measurement | None = None  # latest plausible measurement
+        self._joints = None  # (q[3:] or q, q_dot ..., t) of the latest joint_states
+        self._odom = None  # (pose, rates, t) of the latest odom
+        self._odom_history = OdometryHistory()  # odom by stamp, paired with joint_states
+        self._meas_error = ""  # why the latest message was ignored
+        self._meas_error_time = -math.inf  # when (the status shows it for ERROR_SHOWN_S)
+        self._meas_ignored = 0  # measurements ignored (malformed or implausible)
+        self._implausible = ("", -math.inf)  # (reason, time) of the latest implausible measurement
+        self._intervals = deque(maxlen=50)  # arrival intervals of the measurement stream
         self._last_arrival = None
 
         # goals: queued by the goal callback, processed by the control thread
         self._goals: deque = deque()
-        self._status_goal = None                    # goal shown in the status (the last one received)
-        self._hold_reason = ""                      # why the node holds the planner in fault ('' = not)
+        self._status_goal = None  # goal shown in the status (the last one received)
+        self._hold_reason = ""  # why the node holds the planner in fault ('' = not)
         self._last_command = None
         self._last_u = None
         self._t0 = time.monotonic()
@@ -129,19 +152,30 @@ class PlannerNode(Node):
         self._last_status_key = None
         self._last_tick = None
         self._stats = LoopStats()
-        self._events_logged = 0                     # planner events already in the log
+        self._events_logged = 0  # planner events already in the log
 
         self._obstacles, self._zone, self._obstacle_update = (), self.scenario.safety_zone, None
         initial = None
         if self.use_scenario_obstacles and self.scenario.obstacles:
-            initial = apply_marker_array({}, obstacle_markers(self.scenario.obstacles, self.scenario.safety_zone,
-                                                              frame_id=self.world_frame))
+            initial = apply_marker_array(
+                {},
+                obstacle_markers(
+                    self.scenario.obstacles, self.scenario.safety_zone, frame_id=self.world_frame
+                ),
+            )
         self.planner.reset(self._start_q)
         self._intake = ObstacleIntake(
             lambda specs, zone: obstacle_set(specs, zone, self.scenario.delta, self.case.rho),
-            self.scenario.safety_zone, self.world_frame, self.obstacle_range_m, self.obstacle_max_z_m,
-            self.max_obstacles, self._where, self.get_logger(), initial_markers=initial,
-            on_start=lambda: realtime_thread(1 if self.realtime_priority else 0))
+            self.scenario.safety_zone,
+            self.world_frame,
+            self.obstacle_range_m,
+            self.obstacle_max_z_m,
+            self.max_obstacles,
+            self._where,
+            self.get_logger(),
+            initial_markers=initial,
+            on_start=lambda: realtime_thread(1 if self.realtime_priority else 0),
+        )
         self._apply_obstacles()
 
         inputs = MutuallyExclusiveCallbackGroup()
@@ -152,32 +186,66 @@ class PlannerNode(Node):
         self._pub_status = self.create_publisher(DiagnosticStatus, "planner/status", qos.STATUS)
         self._pub_diag = self.create_publisher(DiagnosticArray, "diagnostics", qos.STATUS)
         self._pub_markers = self.create_publisher(MarkerArray, "planner/robot_markers", qos.RELIABLE)
-        self._sub_goal = qos.subscribe(self, PointStamped, "goal", self._guard(self._on_goal), qos.COMMAND_INPUT,
-                                       callback_group=inputs)
-        self._sub_obstacles = qos.subscribe(self, MarkerArray, "obstacles", self._guard(self._intake.submit),
-                                            qos.COMMAND_INPUT, raw=True, callback_group=inputs)
-        self._sub_state = qos.subscribe(self, JointState, "joint_states", self._guard(self._on_joint_states),
-                                        qos.MEASUREMENT_INPUT, callback_group=measurements)
-        self._sub_odom = (qos.subscribe(self, Odometry, "odom", self._guard(self._on_odom), qos.MEASUREMENT_INPUT,
-                                        callback_group=measurements) if self.base_from_odom else None)
-        self._loop = ControlLoop(period, self._on_timer, self.context, self.realtime_priority, self.get_logger())
-        self._markers_timer = (self.create_timer(1.0 / self.markers_rate_hz, self._on_markers_timer,
-                                                 callback_group=drawing) if self.markers_rate_hz > 0 else None)
+        self._sub_goal = qos.subscribe(
+            self, PointStamped, "goal", self._guard(self._on_goal), qos.COMMAND_INPUT, callback_group=inputs
+        )
+        self._sub_obstacles = qos.subscribe(
+            self,
+            MarkerArray,
+            "obstacles",
+            self._guard(self._intake.submit),
+            qos.COMMAND_INPUT,
+            raw=True,
+            callback_group=inputs,
+        )
+        self._sub_state = qos.subscribe(
+            self,
+            JointState,
+            "joint_states",
+            self._guard(self._on_joint_states),
+            qos.MEASUREMENT_INPUT,
+            callback_group=measurements,
+        )
+        self._sub_odom = (
+            qos.subscribe(
+                self,
+                Odometry,
+                "odom",
+                self._guard(self._on_odom),
+                qos.MEASUREMENT_INPUT,
+                callback_group=measurements,
+            )
+            if self.base_from_odom
+            else None
+        )
+        self._loop = ControlLoop(
+            period, self._on_timer, self.context, self.realtime_priority, self.get_logger()
+        )
+        self._markers_timer = (
+            self.create_timer(1.0 / self.markers_rate_hz, self._on_markers_timer, callback_group=drawing)
+            if self.markers_rate_hz > 0
+            else None
+        )
         self.get_logger().info(
-            f"planner up: scenario {self.scenario.source}, case {self.case.name}, {self.control_rate_hz:g} Hz, "
-            f"world frame '{self.world_frame}', {len(self._obstacles)} obstacle(s), "
-            f"state timeout {self.state_timeout_s:g} s, base from {'odom' if self.base_from_odom else 'joint_states'}")
+            f"planner up: scenario {self.scenario.source}, case {self.case.name}, "
+            f"{self.control_rate_hz:g} Hz, world frame '{self.world_frame}', "
+            f"{len(self._obstacles)} obstacle(s), state timeout {self.state_timeout_s:g} s, "
+            f"base from {'odom' if self.base_from_odom else 'joint_states'}"
+        )
         self._loop.start()
 
     def _guard(self, callback):
         """A callback that logs instead of raising: bad input must never stop the executor."""
+
         def guarded(msg):
             try:
                 callback(msg)
             except Exception as exc:  # noqa: BLE001 - last resort; the checks raise InputError first
                 if self.context.ok():
-                    self.get_logger().error(f"{getattr(callback, '__name__', 'callback')}: input ignored after "
-                                            f"an error: {exc!r}")
+                    self.get_logger().error(
+                        f"{getattr(callback, '__name__', 'callback')}: input ignored after an error: {exc!r}"
+                    )
+
         return guarded
 
     def close(self) -> None:
@@ -232,7 +300,7 @@ class PlannerNode(Node):
             self._ignored(str(exc))
             self.get_logger().warn(f"odom ignored: {exc}", throttle_duration_sec=1.0)
             return
-        if self._odom is not None:           # odometry's yaw is wrapped to (-pi, pi]; q's theta is not
+        if self._odom is not None:  # odometry's yaw is wrapped to (-pi, pi]; q's theta is not
             previous = self._odom[0][2]
             pose[2] = previous + math.remainder(pose[2] - previous, math.tau)
         self._odom = (pose, rates, time.monotonic())
@@ -292,14 +360,16 @@ class PlannerNode(Node):
             return
         previous, self._obstacle_update = self._obstacle_update, update
         if previous is not None and previous.specs == update.specs and previous.zone == update.zone:
-            return                          # the same set again (a re-published latched array)
+            return  # the same set again (a re-published latched array)
         self._obstacles, self._zone = update.specs, update.zone
         if self.case.collision_avoidance:
             self.planner.set_obstacles(update.specs, update.obstacle_set, update.zone)
         self._last_status_key = None
-        self.get_logger().info(f"obstacles: {len(update.specs)} kept of {update.received} "
-                               f"({update.culled} out of range, {update.capped} over the cap of "
-                               f"{self.max_obstacles}; {1e3 * update.seconds:.0f} ms)")
+        self.get_logger().info(
+            f"obstacles: {len(update.specs)} kept of {update.received} "
+            f"({update.culled} out of range, {update.capped} over the cap of "
+            f"{self.max_obstacles}; {1e3 * update.seconds:.0f} ms)"
+        )
 
     def _take_goals(self) -> None:
         while self._goals:
@@ -313,12 +383,14 @@ class PlannerNode(Node):
         if error:
             planner.reject(error)
             state = State.REJECTED
-        elif planner.state == State.MOVING and planner.goal is not None and np.array_equal(goal, planner.goal):
-            state = State.MOVING                       # a repeating publisher: the plan goes on
+        elif (
+            planner.state == State.MOVING and planner.goal is not None and np.array_equal(goal, planner.goal)
+        ):
+            state = State.MOVING  # a repeating publisher: the plan goes on
         else:
             m = self._meas
             if m is not None and not self._hold_reason and planner.state != State.MOVING:
-                planner.reset(m.q)                     # plan from where the robot is, at rest
+                planner.reset(m.q)  # plan from where the robot is, at rest
             # while moving, the plan goes on from its own state (within the tracking tolerances of
             # the measured one): a restart at rest would brake the robot on the feedback (control
             # jumps of 50-97 % of the ranges were measured offline for a pre-emption at 0.6 m/s)
@@ -401,8 +473,11 @@ class PlannerNode(Node):
         self._last_u = u
         self._last_command = command
         if all_finite(command.q_ref, command.q_dot_ref):
-            self._pub_ref.publish(joint_state_msg(self.names, command.q_ref, command.q_dot_ref,
-                                                  np.concatenate([self._effort_pad, u]), stamp))
+            self._pub_ref.publish(
+                joint_state_msg(
+                    self.names, command.q_ref, command.q_dot_ref, np.concatenate([self._effort_pad, u]), stamp
+                )
+            )
         obstacle_error = self._obstacle_update.error if self._obstacle_update is not None else ""
         key = (command.state, command.reason, obstacle_error)
         if key != self._last_status_key or now >= self._next_status:
@@ -417,21 +492,25 @@ class PlannerNode(Node):
             values["reason"] = error
         m = self._meas
         age = time.monotonic() - m.t if m is not None else math.inf
-        values.update({
-            "obstacles": str(len(self._obstacles)),
-            "obstacles_received": str(update.received if update is not None else 0),
-            "obstacles_culled": str(update.culled if update is not None else 0),
-            "obstacles_capped": str(update.capped if update is not None else 0),
-            "obstacles_processing_ms": f"{1e3 * update.seconds:.1f}" if update is not None else "0",
-            "obstacle_error": error,
-            "measurement_age_s": f"{age:.3f}" if math.isfinite(age) else "inf",
-            "measurement_error": self._meas_error if time.monotonic() - self._meas_error_time < ERROR_SHOWN_S else "",
-            "measurements_ignored": str(self._meas_ignored),
-            "replans": str(self.planner.divergences),
-            "measurement_timeout_s": f"{self._timeout():.3f}",
-            "controls_clipped": "true" if self._stats.clipped else "false",
-            **self._stats.values(),
-        })
+        values.update(
+            {
+                "obstacles": str(len(self._obstacles)),
+                "obstacles_received": str(update.received if update is not None else 0),
+                "obstacles_culled": str(update.culled if update is not None else 0),
+                "obstacles_capped": str(update.capped if update is not None else 0),
+                "obstacles_processing_ms": f"{1e3 * update.seconds:.1f}" if update is not None else "0",
+                "obstacle_error": error,
+                "measurement_age_s": f"{age:.3f}" if math.isfinite(age) else "inf",
+                "measurement_error": self._meas_error
+                if time.monotonic() - self._meas_error_time < ERROR_SHOWN_S
+                else "",
+                "measurements_ignored": str(self._meas_ignored),
+                "replans": str(self.planner.divergences),
+                "measurement_timeout_s": f"{self._timeout():.3f}",
+                "controls_clipped": "true" if self._stats.clipped else "false",
+                **self._stats.values(),
+            }
+        )
         return values
 
     def _publish_status(self, command, now: float) -> None:
@@ -441,7 +520,9 @@ class PlannerNode(Node):
         level = STATE_LEVEL.get(command.state, 2)
         hardware = self.get_fully_qualified_name()
         self._pub_status.publish(status_msg(level, STATUS_NAME, command.state, values, hardware_id=hardware))
-        diag = DiagnosticArray(status=[status_msg(level, DIAGNOSTIC_NAME, command.state, values, hardware_id=hardware)])
+        diag = DiagnosticArray(
+            status=[status_msg(level, DIAGNOSTIC_NAME, command.state, values, hardware_id=hardware)]
+        )
         diag.header.stamp = self.get_clock().now().to_msg()
         self._pub_diag.publish(diag)
 
@@ -451,9 +532,12 @@ class PlannerNode(Node):
         if q is None or not np.all(np.isfinite(q)):
             return
         try:
-            specs = robot_markers(self.law, q, self.planner.goal, self._obstacles, self._zone,
-                                  frame_id=self.world_frame)
-            self._pub_markers.publish(marker_array_msg(specs, self.get_clock().now().to_msg(), self.world_frame))
+            specs = robot_markers(
+                self.law, q, self.planner.goal, self._obstacles, self._zone, frame_id=self.world_frame
+            )
+            self._pub_markers.publish(
+                marker_array_msg(specs, self.get_clock().now().to_msg(), self.world_frame)
+            )
         except Exception as exc:  # noqa: BLE001 - drawing must never stop the node
             if self.context.ok():
                 self.get_logger().warn(f"robot markers not published: {exc!r}", throttle_duration_sec=5.0)
@@ -492,7 +576,7 @@ def _make_node(**kwargs) -> PlannerNode:
 
 
 def main(args=None) -> int:
-    sys.setswitchinterval(5e-4)         # the control thread gets the interpreter within 0.5 ms
+    sys.setswitchinterval(5e-4)  # the control thread gets the interpreter within 0.5 ms
     return run_node(_make_node, "mobmanip_planner", args)
 
 

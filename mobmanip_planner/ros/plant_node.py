@@ -23,6 +23,7 @@ rest and simulated time pauses, as a robot whose brakes engage when its controll
 silent (``on_command_timeout: zero`` applies zero torques instead: the arm then falls under
 gravity and the plant has no joint limits, so use it only for short tests).
 """
+
 from __future__ import annotations
 
 import math
@@ -42,8 +43,7 @@ from ..core.assemble import build_plant, law_of, robot_law
 from ..core.model.robots import urdf_root_link
 from ..core.io.scenario import load_scenario
 from . import qos
-from .conversions import (InputError, controls_from_float64_array, joint_state_msg,
-                          status_msg)
+from .conversions import InputError, controls_from_float64_array, joint_state_msg, status_msg
 from .params import declare_bool, declare_number, declare_string
 from .runtime import guarded_setup, run_node
 
@@ -86,24 +86,63 @@ class PlantNode(Node):
 
     def _setup(self) -> None:
         scenario_path = declare_string(
-            self, "scenario", "", "scenario YAML file (start_q); empty: the paper's scenario shipped in config/")
-        robot = declare_string(self, "robot", "", "robot: paper, tiago or a robot file; empty: the scenario's")
-        case_name = declare_string(self, "case", "sim2", "case of the scenario (disturbance, noise, saturation)")
-        self.rate_hz = declare_number(self, "rate_hz", 100.0, "rate of integration ticks and /joint_states",
-                                      1.0, 1000.0, "Hz")
-        plant_step_s = declare_number(self, "plant_step_s", 0.0, "RK4 sub-step of the dynamics; 0: the case's "
-                                      "plant_step_s (0.002 s in the paper's cases)", 0.0, 0.01, "s")
+            self,
+            "scenario",
+            "",
+            "scenario YAML file (start_q); empty: the paper's scenario shipped in config/",
+        )
+        robot = declare_string(
+            self, "robot", "", "robot: paper, tiago or a robot file; empty: the scenario's"
+        )
+        case_name = declare_string(
+            self, "case", "sim2", "case of the scenario (disturbance, noise, saturation)"
+        )
+        self.rate_hz = declare_number(
+            self, "rate_hz", 100.0, "rate of integration ticks and /joint_states", 1.0, 1000.0, "Hz"
+        )
+        plant_step_s = declare_number(
+            self,
+            "plant_step_s",
+            0.0,
+            "RK4 sub-step of the dynamics; 0: the case's plant_step_s (0.002 s in the paper's cases)",
+            0.0,
+            0.01,
+            "s",
+        )
         self.command_timeout_s = declare_number(
-            self, "command_timeout_s", 0.5, "age after which the last valid command is no longer applied",
-            0.001, 60.0, "s")
+            self,
+            "command_timeout_s",
+            0.5,
+            "age after which the last valid command is no longer applied",
+            0.001,
+            60.0,
+            "s",
+        )
         self.on_command_timeout = declare_string(
-            self, "on_command_timeout", BRAKE, "what the plant does without a valid command", choices=(BRAKE, ZERO))
+            self,
+            "on_command_timeout",
+            BRAKE,
+            "what the plant does without a valid command",
+            choices=(BRAKE, ZERO),
+        )
         self.max_step_s = declare_number(
-            self, "max_step_s", 0.02, "longest simulated time a command is held for: per tick, and beyond its "
-            "arrival (a stall pauses the simulation)", 0.001, 1.0, "s")
+            self,
+            "max_step_s",
+            0.02,
+            "longest simulated time a command is held for: per tick, and beyond its "
+            "arrival (a stall pauses the simulation)",
+            0.001,
+            1.0,
+            "s",
+        )
         self.world_frame = declare_string(self, "world_frame", "world", "parent frame of odom and /tf")
-        base_frame = declare_string(self, "base_frame", "", "the platform frame; empty: the URDF's root link "
-                                    "(base_link for the paper robot, base_footprint for TIAGo)")
+        base_frame = declare_string(
+            self,
+            "base_frame",
+            "",
+            "the platform frame; empty: the URDF's root link "
+            "(base_link for the paper robot, base_footprint for TIAGo)",
+        )
         publish_tf = declare_bool(self, "publish_tf", True, "publish /tf world -> base_link (needs tf2_msgs)")
 
         self.scenario = load_scenario(scenario_path or None)
@@ -113,7 +152,7 @@ class PlantNode(Node):
         self.case = case
         self.law = robot_law(robot) if robot else law_of(self.scenario)
         model = self.law.model
-        self.names = tuple(model.joint_names)          # the contract's for the paper robot
+        self.names = tuple(model.joint_names)  # the contract's for the paper robot
         self.plant = build_plant(case, self.law)
         self.plant.reset(np.asarray(self.scenario.start_configuration(model), dtype=float))
         self._nu = model.n - model.k
@@ -121,12 +160,12 @@ class PlantNode(Node):
         self._u_max = np.asarray(model.u_max, dtype=float)
         self._effort = np.zeros(model.n)
         self._actuated = slice(model.n - self._nu, model.n)
-        self._u = None                      # latest valid command
-        self._u_time = -np.inf              # its receive time (time.monotonic)
-        self._mode = BRAKE                  # "command", BRAKE or ZERO
-        self._braked = True                 # at rest in start_q
+        self._u = None  # latest valid command
+        self._u_time = -np.inf  # its receive time (time.monotonic)
+        self._mode = BRAKE  # "command", BRAKE or ZERO
+        self._braked = True  # at rest in start_q
         self._last_tick = time.monotonic()
-        self.lag_s = 0.0                    # wall time not simulated: paused holds (max_step_s)
+        self.lag_s = 0.0  # wall time not simulated: paused holds (max_step_s)
 
         self._commands_received = 0
         self._commands_ignored = 0
@@ -147,20 +186,29 @@ class PlantNode(Node):
         tf_class = _tf_message_class() if publish_tf else None
         self._tf_class = tf_class
         self._pub_tf = self.create_publisher(tf_class, "tf", qos.RELIABLE) if tf_class is not None else None
-        self._sub = qos.subscribe(self, Float64MultiArray, "effort_controller/commands", self._on_command,
-                                  qos.STREAM_INPUT, callback_group=inputs)
+        self._sub = qos.subscribe(
+            self,
+            Float64MultiArray,
+            "effort_controller/commands",
+            self._on_command,
+            qos.STREAM_INPUT,
+            callback_group=inputs,
+        )
         self._timer = self.create_timer(1.0 / self.rate_hz, self._on_timer, callback_group=ticks)
         self.get_logger().info(
             f"plant up: case {case.name} (disturbance {case.disturbance}, noise {case.noise}, "
             f"saturation {case.control_limits}), step {case.plant_step_s:g} s, {self.rate_hz:g} Hz; "
-            f"braked until the first command; /tf {'on' if self._pub_tf else 'off (no tf2_msgs)'}")
+            f"braked until the first command; /tf {'on' if self._pub_tf else 'off (no tf2_msgs)'}"
+        )
 
     def _on_command(self, msg: Float64MultiArray) -> None:
         try:
             u = controls_from_float64_array(msg, self._nu)
         except InputError as exc:
             self._commands_ignored += 1
-            self.get_logger().warn(f"command ignored, the last valid one stays: {exc}", throttle_duration_sec=1.0)
+            self.get_logger().warn(
+                f"command ignored, the last valid one stays: {exc}", throttle_duration_sec=1.0
+            )
             return
         self._commands_received += 1
         self._u = np.clip(u, self._u_min, self._u_max)
@@ -178,9 +226,11 @@ class PlantNode(Node):
         dt = held_interval(self._last_tick, now, self._u_time, self.max_step_s)
         if elapsed - dt > 0.5 / self.rate_hz:
             self.lag_s += elapsed - dt
-            self.get_logger().warn(f"tick after {elapsed:.3f} s, command {now - self._u_time:.3f} s old: simulating "
-                                   f"{dt:.3f} s of it (simulation {self.lag_s:.2f} s behind the wall clock)",
-                                   throttle_duration_sec=5.0)
+            self.get_logger().warn(
+                f"tick after {elapsed:.3f} s, command {now - self._u_time:.3f} s old: simulating "
+                f"{dt:.3f} s of it (simulation {self.lag_s:.2f} s behind the wall clock)",
+                throttle_duration_sec=5.0,
+            )
         return dt
 
     def _on_timer(self) -> None:
@@ -194,7 +244,7 @@ class PlantNode(Node):
         if mode == BRAKE:
             if not self._braked:
                 state = self.plant.state
-                self.plant.reset(state.q, t_s=state.t_s)       # at rest where it is
+                self.plant.reset(state.q, t_s=state.t_s)  # at rest where it is
                 self._braked = True
             self._effort[self._actuated] = 0.0
         else:
@@ -220,11 +270,15 @@ class PlantNode(Node):
         x, y, theta = (float(v) for v in q[:3])
         qz, qw = math.sin(0.5 * theta), math.cos(0.5 * theta)
         odom = Odometry()
-        odom.header.stamp, odom.header.frame_id, odom.child_frame_id = stamp, self.world_frame, self.base_frame
+        odom.header.stamp, odom.header.frame_id, odom.child_frame_id = (
+            stamp,
+            self.world_frame,
+            self.base_frame,
+        )
         odom.pose.pose.position.x, odom.pose.pose.position.y = x, y
         odom.pose.pose.orientation.z, odom.pose.pose.orientation.w = qz, qw
         c, s = math.cos(theta), math.sin(theta)
-        odom.twist.twist.linear.x = float(c * q_dot[0] + s * q_dot[1])       # in base_link
+        odom.twist.twist.linear.x = float(c * q_dot[0] + s * q_dot[1])  # in base_link
         odom.twist.twist.linear.y = float(-s * q_dot[0] + c * q_dot[1])
         odom.twist.twist.angular.z = float(q_dot[2])
         self._pub_odom.publish(odom)
@@ -239,11 +293,19 @@ class PlantNode(Node):
 
     def _publish_diagnostics(self, mode: str, stamp) -> None:
         level = 0 if mode == "command" else 1
-        values = {"mode": mode, "simulated_time_s": f"{self.plant.state.t_s:.3f}", "lag_s": f"{self.lag_s:.3f}",
-                  "commands_received": str(self._commands_received),
-                  "commands_ignored": str(self._commands_ignored), "case": self.case.name}
-        diag = DiagnosticArray(status=[status_msg(level, DIAGNOSTIC_NAME, mode, values,
-                                                  hardware_id=self.get_fully_qualified_name())])
+        values = {
+            "mode": mode,
+            "simulated_time_s": f"{self.plant.state.t_s:.3f}",
+            "lag_s": f"{self.lag_s:.3f}",
+            "commands_received": str(self._commands_received),
+            "commands_ignored": str(self._commands_ignored),
+            "case": self.case.name,
+        }
+        diag = DiagnosticArray(
+            status=[
+                status_msg(level, DIAGNOSTIC_NAME, mode, values, hardware_id=self.get_fully_qualified_name())
+            ]
+        )
         diag.header.stamp = stamp
         self._pub_diag.publish(diag)
 

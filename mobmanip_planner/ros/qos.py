@@ -19,6 +19,7 @@ the weakest request that still delivers what the topic needs:
   what was written before it joined, so the project's ``/obstacles`` publishers also publish
   their set again whenever a new subscription matches (:func:`republish_on_match`).
 """
+
 from __future__ import annotations
 
 from typing import Callable
@@ -27,37 +28,73 @@ from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallba
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 #: ordinary outputs (what a default ``ros2 topic pub`` offers): reliable, volatile, keep last 10
-RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
+RELIABLE = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
 #: status outputs (``planner/status``, ``diagnostics``): reliable, volatile, keep last 100, so that
 #: a subscriber that is slow to acknowledge still gets every goal's answer
-STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                    durability=DurabilityPolicy.VOLATILE)
+STATUS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=100,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
 #: latched outputs (``/obstacles``, ``/robot_description``): reliable, transient-local, keep last 1
-LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LATCHED = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 #: best effort, volatile (matches every publisher)
-PERMISSIVE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
-                        durability=DurabilityPolicy.VOLATILE)
+PERMISSIVE = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.BEST_EFFORT,
+    durability=DurabilityPolicy.VOLATILE,
+)
 #: inputs that must not be lost: ``/goal``, ``/obstacles`` (reliable, volatile)
 COMMAND_INPUT = RELIABLE
 #: fast streams (measurements, commands): best effort, volatile, depth 10
-STREAM_INPUT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
-                          durability=DurabilityPolicy.VOLATILE)
+STREAM_INPUT = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.BEST_EFFORT,
+    durability=DurabilityPolicy.VOLATILE,
+)
 #: measurements (``joint_states``, ``odom``)
 MEASUREMENT_INPUT = STREAM_INPUT
 #: kept for older callers
 LATEST = STREAM_INPUT
 #: the recorder: reliable, volatile, deep queue (a burst is not lost)
-RECORDING = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.VOLATILE)
+RECORDING = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=200,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
 #: the recorder on latched topics
-RECORDING_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                               durability=DurabilityPolicy.TRANSIENT_LOCAL)
+RECORDING_LATCHED = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 
 
-def subscribe(node, msg_type, topic: str, callback: Callable, profile: QoSProfile, *, raw: bool = False,
-              callback_group=None):
+def subscribe(
+    node,
+    msg_type,
+    topic: str,
+    callback: Callable,
+    profile: QoSProfile,
+    *,
+    raw: bool = False,
+    callback_group=None,
+):
     """One subscription; a publisher it cannot match is reported once as a warning naming the fix."""
     logger = node.get_logger()
     warned = set()
@@ -66,11 +103,20 @@ def subscribe(node, msg_type, topic: str, callback: Callable, profile: QoSProfil
         kind = str(event.last_policy_kind)
         if kind not in warned:
             warned.add(kind)
-            logger.warn(f"{node.resolve_topic_name(_topic)}: a publisher's QoS does not match this subscription "
-                        f"({kind}); publish it reliable (the default of `ros2 topic pub`)")
+            logger.warn(
+                f"{node.resolve_topic_name(_topic)}: a publisher's QoS does not match this subscription "
+                f"({kind}); publish it reliable (the default of `ros2 topic pub`)"
+            )
 
-    return node.create_subscription(msg_type, topic, callback, profile, raw=raw, callback_group=callback_group,
-                                    event_callbacks=SubscriptionEventCallbacks(incompatible_qos=incompatible))
+    return node.create_subscription(
+        msg_type,
+        topic,
+        callback,
+        profile,
+        raw=raw,
+        callback_group=callback_group,
+        event_callbacks=SubscriptionEventCallbacks(incompatible_qos=incompatible),
+    )
 
 
 def republish_on_match(node, msg_type, topic: str, profile: QoSProfile, latest: Callable):
@@ -87,6 +133,8 @@ def republish_on_match(node, msg_type, topic: str, profile: QoSProfile, latest: 
         if grew and msg is not None and "pub" in holder:
             holder["pub"].publish(msg)
 
-    pub = node.create_publisher(msg_type, topic, profile, event_callbacks=PublisherEventCallbacks(matched=matched))
+    pub = node.create_publisher(
+        msg_type, topic, profile, event_callbacks=PublisherEventCallbacks(matched=matched)
+    )
     holder["pub"] = pub
     return pub

@@ -23,6 +23,7 @@ type must be installed). Stops on Ctrl-C, SIGTERM or after ``--duration`` second
 closes the file (summary and footer written). The file is flushed every 0.25 s, so a SIGKILL
 loses at most that much.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -90,15 +91,20 @@ class RecordNode(Node):
         wanted = list(topics) if topics else list(known)
         self.topics = [self.resolve_topic_name(t) for t in wanted]
         self.counts = {t: 0 for t in self.topics}
-        latched = {self.resolve_topic_name(t) for t in LATCHED_TOPICS} | {self.resolve_topic_name("obstacles")}
+        latched = {self.resolve_topic_name(t) for t in LATCHED_TOPICS} | {
+            self.resolve_topic_name("obstacles")
+        }
         self._latched = {self.resolve_topic_name(t) for t in LATCHED_TOPICS}
         self._tf_topic = self.resolve_topic_name("tf")
         self._joint_topic = self.resolve_topic_name("joint_states")
         # /tf written from /joint_states when it cannot be subscribed
         self._synthesize_tf = tf_class is None and not topics
-        self.recorder = RunRecorder(output, latched_topics=sorted(latched),
-                                    metadata={"time_source": "wall", "recorded_by": "mobmanip-record"})
-        self._group = MutuallyExclusiveCallbackGroup()     # RunRecorder is not thread-safe
+        self.recorder = RunRecorder(
+            output,
+            latched_topics=sorted(latched),
+            metadata={"time_source": "wall", "recorded_by": "mobmanip-record"},
+        )
+        self._group = MutuallyExclusiveCallbackGroup()  # RunRecorder is not thread-safe
         self._subs = {}
         self._pending = []
         for topic in self.topics:
@@ -109,11 +115,14 @@ class RecordNode(Node):
                 self._subscribe(topic, msg_type)
         if self._synthesize_tf:
             self.counts[self._tf_topic] = 0
-        self._discovery = (self.create_timer(1.0, self._discover, callback_group=self._group)
-                           if self._pending else None)
+        self._discovery = (
+            self.create_timer(1.0, self._discover, callback_group=self._group) if self._pending else None
+        )
         self._flush_timer = self.create_timer(0.25, self._flush, callback_group=self._group)
-        self.get_logger().info(f"recording {', '.join(self.topics)} to {output}"
-                               + ("; /tf from /joint_states (no tf2_msgs)" if self._synthesize_tf else ""))
+        self.get_logger().info(
+            f"recording {', '.join(self.topics)} to {output}"
+            + ("; /tf from /joint_states (no tf2_msgs)" if self._synthesize_tf else "")
+        )
 
     def _subscribe(self, topic: str, msg_type) -> None:
         typename = type_name(msg_type)
@@ -129,8 +138,9 @@ class RecordNode(Node):
                 self._write_tf(data, t)
 
         profile = qos.RECORDING_LATCHED if topic in self._latched else qos.RECORDING
-        self._subs[topic] = qos.subscribe(self, msg_type, topic, write, profile, raw=True,
-                                          callback_group=self._group)
+        self._subs[topic] = qos.subscribe(
+            self, msg_type, topic, write, profile, raw=True, callback_group=self._group
+        )
 
     def _write_tf(self, data: bytes, t: float) -> None:
         try:
@@ -138,11 +148,21 @@ class RecordNode(Node):
             index = {n: i for i, n in enumerate(msg.name)}
             x, y, theta = (float(msg.position[index[n]]) for n in ("base_x", "base_y", "base_theta"))
         except (KeyError, IndexError, ValueError, TypeError):
-            return                                   # no base pose in this message
+            return  # no base pose in this message
         if not all(math.isfinite(v) for v in (x, y, theta)):
             return
-        self.recorder.tf(self._tf_topic, t, [(WORLD_FRAME, BASE_FRAME, (x, y, 0.0),
-                                              (0.0, 0.0, math.sin(0.5 * theta), math.cos(0.5 * theta)))])
+        self.recorder.tf(
+            self._tf_topic,
+            t,
+            [
+                (
+                    WORLD_FRAME,
+                    BASE_FRAME,
+                    (x, y, 0.0),
+                    (0.0, 0.0, math.sin(0.5 * theta), math.cos(0.5 * theta)),
+                )
+            ],
+        )
         self.counts[self._tf_topic] += 1
 
     def _flush(self) -> None:
@@ -182,7 +202,9 @@ def _parse(argv):
     parser = argparse.ArgumentParser(prog="mobmanip-record", description=__doc__.split("\n")[0])
     parser.add_argument("--output", "-o", required=True, help="output file, must end in .mcap")
     parser.add_argument("--topics", nargs="+", help="topics to record (default: the contract topics)")
-    parser.add_argument("--duration", type=float, default=0.0, help="stop after S seconds (default: until Ctrl-C)")
+    parser.add_argument(
+        "--duration", type=float, default=0.0, help="stop after S seconds (default: until Ctrl-C)"
+    )
     return parser.parse_args(argv)
 
 
@@ -198,8 +220,13 @@ def main(args=None) -> int:
 
     record.executor_aware = True
 
-    return run_node(lambda: RecordNode(options.output, options.topics), "mobmanip_record", args,
-                    run=record, errors=(OSError, ValueError))
+    return run_node(
+        lambda: RecordNode(options.output, options.topics),
+        "mobmanip_record",
+        args,
+        run=record,
+        errors=(OSError, ValueError),
+    )
 
 
 if __name__ == "__main__":

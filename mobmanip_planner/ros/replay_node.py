@@ -20,6 +20,7 @@ what was lost. An empty or non-MCAP file ends the command with one line and exit
 ``--linger``: after the last message, keep the publishers alive S seconds (default 1) so that
 reliable and latched data is delivered; ``--linger -1`` spins until Ctrl-C.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -47,8 +48,11 @@ def _latched(metadata: dict) -> bool:
         profiles = yaml.safe_load(text) or []
     except yaml.YAMLError:
         return False
-    return any(str(p.get("durability", "")).lower() in ("transient_local", "1")
-               for p in profiles if isinstance(p, dict))
+    return any(
+        str(p.get("durability", "")).lower() in ("transient_local", "1")
+        for p in profiles
+        if isinstance(p, dict)
+    )
 
 
 class ReplayNode(Node):
@@ -68,10 +72,10 @@ class ReplayNode(Node):
         self.path = Path(path)
         self.rate = float(rate)
         wanted = None if not topics else {self.resolve_topic_name(t) for t in topics}
-        self.scan = None                   # set when the file has no summary: replay what it holds
+        self.scan = None  # set when the file has no summary: replay what it holds
         summary = _summary(self.path)
         if summary is None:
-            self.scan = scan_mcap(self.path)   # RecordingError (a ValueError) for empty / non-MCAP
+            self.scan = scan_mcap(self.path)  # RecordingError (a ValueError) for empty / non-MCAP
             if not self.scan.messages:
                 raise ValueError(f"{self.scan.lost}: nothing to replay")
             self.get_logger().warn(self.scan.lost)
@@ -116,8 +120,9 @@ class ReplayNode(Node):
             return
         from mcap.reader import make_reader
 
-        for _, channel, message in make_reader(f).iter_messages(topics=list(self.publishers_by_topic),
-                                                                log_time_order=True):
+        for _, channel, message in make_reader(f).iter_messages(
+            topics=list(self.publishers_by_topic), log_time_order=True
+        ):
             yield channel, message
 
     def _run(self) -> None:
@@ -177,9 +182,15 @@ def _parse(argv):
     parser.add_argument("input", help="MCAP file (mobmanip-run --bag or mobmanip-record --output)")
     parser.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
     parser.add_argument("--topics", nargs="+", help="replay only these topics")
-    parser.add_argument("--wait", type=float, default=2.0, help="longest wait for subscribers before starting, s")
-    parser.add_argument("--linger", type=float, default=1.0,
-                        help="keep publishing latched data S s after the end; -1: until Ctrl-C")
+    parser.add_argument(
+        "--wait", type=float, default=2.0, help="longest wait for subscribers before starting, s"
+    )
+    parser.add_argument(
+        "--linger",
+        type=float,
+        default=1.0,
+        help="keep publishing latched data S s after the end; -1: until Ctrl-C",
+    )
     return parser.parse_args(argv)
 
 
@@ -198,8 +209,13 @@ def main(args=None) -> int:
         while time.monotonic() < end:
             rclpy.spin_once(node, timeout_sec=0.1)
 
-    return run_node(lambda: ReplayNode(options.input, options.rate, options.topics), "mobmanip_replay", args,
-                    run=replay, errors=(OSError, ValueError))
+    return run_node(
+        lambda: ReplayNode(options.input, options.rate, options.topics),
+        "mobmanip_replay",
+        args,
+        run=replay,
+        errors=(OSError, ValueError),
+    )
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ On the first SIGINT or SIGTERM:
 
 A further signal during shutdown is ignored (the deadline holds).
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -64,9 +65,14 @@ def _flush() -> None:
 class _SigEvent(ctypes.Structure):
     """glibc ``struct sigevent`` (64 bytes) with the SIGEV_THREAD members."""
 
-    _fields_ = [("sigev_value", ctypes.c_void_p), ("sigev_signo", ctypes.c_int), ("sigev_notify", ctypes.c_int),
-                ("sigev_notify_function", ctypes.c_void_p), ("sigev_notify_attributes", ctypes.c_void_p),
-                ("_pad", ctypes.c_int * 8)]
+    _fields_ = [
+        ("sigev_value", ctypes.c_void_p),
+        ("sigev_signo", ctypes.c_int),
+        ("sigev_notify", ctypes.c_int),
+        ("sigev_notify_function", ctypes.c_void_p),
+        ("sigev_notify_attributes", ctypes.c_void_p),
+        ("_pad", ctypes.c_int * 8),
+    ]
 
 
 class _TimeSpec(ctypes.Structure):
@@ -85,21 +91,21 @@ def _arm_c_deadline(seconds: float) -> bool:
         libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
         try:
             timer_create, timer_settime = libc.timer_create, libc.timer_settime
-        except AttributeError:           # glibc < 2.34: in librt
+        except AttributeError:  # glibc < 2.34: in librt
             librt = ctypes.CDLL(ctypes.util.find_library("rt") or "librt.so.1", use_errno=True)
             timer_create, timer_settime = librt.timer_create, librt.timer_settime
         event = _SigEvent()
-        event.sigev_value = 0            # _exit(0)
-        event.sigev_notify = 2           # SIGEV_THREAD
+        event.sigev_value = 0  # _exit(0)
+        event.sigev_notify = 2  # SIGEV_THREAD
         event.sigev_notify_function = ctypes.cast(libc._exit, ctypes.c_void_p).value
         timer = ctypes.c_void_p()
-        if timer_create(1, ctypes.byref(event), ctypes.byref(timer)) != 0:   # CLOCK_MONOTONIC
+        if timer_create(1, ctypes.byref(event), ctypes.byref(timer)) != 0:  # CLOCK_MONOTONIC
             return False
         whole = int(seconds)
         spec = _ITimerSpec(it_value=_TimeSpec(whole, int((seconds - whole) * 1e9)))
         if timer_settime(timer, 0, ctypes.byref(spec), None) != 0:
             return False
-        _arm_c_deadline.keep = (event, timer, spec)      # keep the structures alive
+        _arm_c_deadline.keep = (event, timer, spec)  # keep the structures alive
         return True
     except (OSError, AttributeError, TypeError):
         return False
@@ -160,8 +166,15 @@ def spin_until(executor, stop: threading.Event, until=None) -> None:
         executor.spin_once(timeout_sec=0.05)
 
 
-def run_node(node_factory, logger_name: str, args=None, run=None, errors=START_ERRORS, threads: int = 1,
-             before_init=None) -> int:
+def run_node(
+    node_factory,
+    logger_name: str,
+    args=None,
+    run=None,
+    errors=START_ERRORS,
+    threads: int = 1,
+    before_init=None,
+) -> int:
     """``rclpy.init(args)``, ``node_factory()``, spin; the exit status of ``main``.
 
     ``run``: ``None`` spins the executor until a signal; a callable ``run(node)``
@@ -198,7 +211,7 @@ def run_node(node_factory, logger_name: str, args=None, run=None, errors=START_E
                 spin_until(executor, shutdown.requested)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
-    except KeyboardInterrupt:           # a signal during start-up
+    except KeyboardInterrupt:  # a signal during start-up
         pass
     finally:
         _finish(node, executor, shutdown)
@@ -206,7 +219,7 @@ def run_node(node_factory, logger_name: str, args=None, run=None, errors=START_E
 
 
 def _finish(node, executor, shutdown: ShutdownRequest) -> None:
-    shutdown._raise = False             # a signal from here on only arms the deadline
+    shutdown._raise = False  # a signal from here on only arms the deadline
     try:
         close = getattr(node, "close", None)
         if callable(close):
@@ -218,7 +231,10 @@ def _finish(node, executor, shutdown: ShutdownRequest) -> None:
     except Exception as exc:  # noqa: BLE001 - shutting down: report in one line, never a traceback
         if not shutdown.requested.is_set():
             raise
-        print(f"[{getattr(node, 'get_name', lambda: 'node')()}] error while shutting down: {exc!r}", file=sys.stderr)
+        print(
+            f"[{getattr(node, 'get_name', lambda: 'node')()}] error while shutting down: {exc!r}",
+            file=sys.stderr,
+        )
     finally:
         rclpy.try_shutdown()
         if shutdown.requested.is_set():

@@ -17,6 +17,7 @@ Usage::
 
     mobmanip-scenario [--scenario FILE] [--goal] [--once] [--timeout S] [--ros-args ...]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -46,29 +47,44 @@ class ScenarioNode(Node):
 
     def _setup(self) -> None:
         path = declare_string(self, "scenario", "", "scenario YAML file; empty: the paper's scenario")
-        self.publish_goal = declare_bool(self, "publish_goal", False, "also publish the scenario's goal on /goal "
-                                         "(once, when a subscriber is matched)")
-        frame = declare_string(self, "world_frame", "", "frame id of the messages; empty: the scenario's "
-                               "world_frame ('world' unless the file says otherwise)")
+        self.publish_goal = declare_bool(
+            self,
+            "publish_goal",
+            False,
+            "also publish the scenario's goal on /goal (once, when a subscriber is matched)",
+        )
+        frame = declare_string(
+            self,
+            "world_frame",
+            "",
+            "frame id of the messages; empty: the scenario's "
+            "world_frame ('world' unless the file says otherwise)",
+        )
         self.scenario = load_scenario(path or None)
         self.frame = frame or self.scenario.world_frame
-        markers = obstacle_markers(self.scenario.obstacles, self.scenario.safety_zone, frame_id=self.frame,
-                                   replace=True)
+        markers = obstacle_markers(
+            self.scenario.obstacles, self.scenario.safety_zone, frame_id=self.frame, replace=True
+        )
         self._obstacles_msg = marker_array_msg(markers, self.get_clock().now().to_msg(), self.frame)
-        self._pub_obstacles = qos.republish_on_match(self, MarkerArray, "obstacles", qos.LATCHED,
-                                                     lambda: self._obstacles_msg)
+        self._pub_obstacles = qos.republish_on_match(
+            self, MarkerArray, "obstacles", qos.LATCHED, lambda: self._obstacles_msg
+        )
         self._pub_goal = self.create_publisher(PointStamped, "goal", qos.RELIABLE)
         self._pub_obstacles.publish(self._obstacles_msg)
         self.goal_sent = False
         self._timer = self.create_timer(0.05, self._try_goal) if self.publish_goal else None
         self.get_logger().info(
-            f"{self.scenario.source}: {len(self.scenario.obstacles)} obstacle(s) on /obstacles (transient-local)"
-            + (f"; goal {list(self.scenario.goal)} on /goal once subscribed" if self.publish_goal else ""))
+            f"{self.scenario.source}: {len(self.scenario.obstacles)} obstacle(s) on /obstacles "
+            "(transient-local)"
+            + (f"; goal {list(self.scenario.goal)} on /goal once subscribed" if self.publish_goal else "")
+        )
 
     def _try_goal(self) -> None:
         if self.goal_sent or self._pub_goal.get_subscription_count() == 0:
             return
-        self._pub_goal.publish(point_stamped_msg(self.scenario.goal, self.frame, self.get_clock().now().to_msg()))
+        self._pub_goal.publish(
+            point_stamped_msg(self.scenario.goal, self.frame, self.get_clock().now().to_msg())
+        )
         self.goal_sent = True
         self._timer.cancel()
         self.get_logger().info(f"goal {list(self.scenario.goal)} published in '{self.frame}'")
@@ -88,10 +104,18 @@ def _parse(argv):
     parser.add_argument("--scenario", help="scenario YAML file (default: the paper's scenario)")
     parser.add_argument("--goal", action="store_true", help="also publish the scenario's goal on /goal once")
     parser.add_argument("--once", action="store_true", help="exit after publishing instead of spinning")
-    parser.add_argument("--timeout", type=float, default=10.0,
-                        help="with --once: longest wait for subscribers, s (default 10)")
-    parser.add_argument("--linger", type=float, default=1.0,
-                        help="with --once: wait after delivery so reliable/latched data arrives, s (default 1)")
+    parser.add_argument(
+        "--timeout",
+        type=float,
+        default=10.0,
+        help="with --once: longest wait for subscribers, s (default 10)",
+    )
+    parser.add_argument(
+        "--linger",
+        type=float,
+        default=1.0,
+        help="with --once: wait after delivery so reliable/latched data arrives, s (default 1)",
+    )
     return parser.parse_args(argv)
 
 
@@ -112,8 +136,14 @@ def main(args=None) -> int:
         if stop.is_set():
             return
         if not node.done:
-            missing = [what for what, ok in (("/obstacles", node.obstacles_delivered),
-                                             ("/goal", node.goal_sent or not node.publish_goal)) if not ok]
+            missing = [
+                what
+                for what, ok in (
+                    ("/obstacles", node.obstacles_delivered),
+                    ("/goal", node.goal_sent or not node.publish_goal),
+                )
+                if not ok
+            ]
             node.get_logger().error(f"no subscriber on {' and '.join(missing)} within {options.timeout:g} s")
             status = 1
         linger = time.monotonic() + options.linger
@@ -121,8 +151,15 @@ def main(args=None) -> int:
 
     run_once.executor_aware = True
 
-    return run_node(lambda: ScenarioNode(parameter_overrides=overrides), "mobmanip_scenario", args,
-                    run=run_once if options.once else None) or status
+    return (
+        run_node(
+            lambda: ScenarioNode(parameter_overrides=overrides),
+            "mobmanip_scenario",
+            args,
+            run=run_once if options.once else None,
+        )
+        or status
+    )
 
 
 if __name__ == "__main__":

@@ -18,6 +18,7 @@ Conventions (``msg_docs/markers.md``):
   optionally ``collision_points`` (id 0), plus the obstacle and zone markers above. The ids
   do not depend on q, so a viewer updates the markers in place.
 """
+
 from __future__ import annotations
 
 import json
@@ -50,8 +51,15 @@ GOAL_NS = "goal"
 COLLISION_POINTS_NS = "collision_points"
 
 #: ids of the robot's parts in namespace ``robot``
-ROBOT_IDS = {"platform": 0, "wheel_right": 1, "wheel_left": 2, "column": 3, "link2": 4, "link3": 5,
-             "end_effector": 6}
+ROBOT_IDS = {
+    "platform": 0,
+    "wheel_right": 1,
+    "wheel_left": 2,
+    "column": 3,
+    "link2": 4,
+    "link3": 5,
+    "end_effector": 6,
+}
 
 #: RGBA colours per part (alpha < 1: translucent)
 COLORS = {
@@ -78,9 +86,21 @@ REVOLUTION_SEGMENTS = 24
 # visualization_msgs/msg/Marker constants
 CUBE, SPHERE, CYLINDER, LINE_STRIP, SPHERE_LIST, TEXT_VIEW_FACING, TRIANGLE_LIST = 1, 2, 3, 4, 7, 9, 11
 ADD, DELETE, DELETEALL = 0, 2, 3
-_TYPE_NAMES = {0: "ARROW", 1: "CUBE", 2: "SPHERE", 3: "CYLINDER", 4: "LINE_STRIP", 5: "LINE_LIST",
-               6: "CUBE_LIST", 7: "SPHERE_LIST", 8: "POINTS", 9: "TEXT_VIEW_FACING", 10: "MESH_RESOURCE",
-               11: "TRIANGLE_LIST", 12: "ARROW_STRIP"}
+_TYPE_NAMES = {
+    0: "ARROW",
+    1: "CUBE",
+    2: "SPHERE",
+    3: "CYLINDER",
+    4: "LINE_STRIP",
+    5: "LINE_LIST",
+    6: "CUBE_LIST",
+    7: "SPHERE_LIST",
+    8: "POINTS",
+    9: "TEXT_VIEW_FACING",
+    10: "MESH_RESOURCE",
+    11: "TRIANGLE_LIST",
+    12: "ARROW_STRIP",
+}
 _ACTION_NAMES = {"add": ADD, "modify": ADD, "delete": DELETE, "delete_all": DELETEALL, "deleteall": DELETEALL}
 
 _IDENTITY = (0.0, 0.0, 0.0, 1.0)
@@ -97,10 +117,12 @@ def _quat_yaw(theta: float) -> tuple[float, float, float, float]:
 def _quat_mul(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, float, float]:
     ax, ay, az, aw = a
     bx, by, bz, bw = b
-    return (aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz)
+    return (
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+        aw * bw - ax * bx - ay * by - az * bz,
+    )
 
 
 def _quat_z_to(direction: np.ndarray) -> tuple[float, float, float, float]:
@@ -160,14 +182,25 @@ def _marker(ns: str, i: int, geometry: MarkerGeometry, color, frame_id: str) -> 
     """The MarkerSpec of a shape's marker geometry; a profile makes a mesh with the profile as text."""
     extra = {}
     if geometry.profile:
-        extra = dict(points=_revolution_mesh(geometry.profile),
-                     text=json.dumps({"profile": [list(p) for p in geometry.profile]}))
-    return MarkerSpec(ns=ns, id=i, type=geometry.marker_type, position=tuple(float(v) for v in geometry.position),
-                      scale=tuple(float(v) for v in geometry.scale), color_rgba=color, frame_id=frame_id, **extra)
+        extra = dict(
+            points=_revolution_mesh(geometry.profile),
+            text=json.dumps({"profile": [list(p) for p in geometry.profile]}),
+        )
+    return MarkerSpec(
+        ns=ns,
+        id=i,
+        type=geometry.marker_type,
+        position=tuple(float(v) for v in geometry.position),
+        scale=tuple(float(v) for v in geometry.scale),
+        color_rgba=color,
+        frame_id=frame_id,
+        **extra,
+    )
 
 
-def obstacle_markers(specs: Iterable[ObstacleSpec], safety_zone_m: float | None, frame_id: str = "world",
-                     replace: bool = False) -> list[MarkerSpec]:
+def obstacle_markers(
+    specs: Iterable[ObstacleSpec], safety_zone_m: float | None, frame_id: str = "world", replace: bool = False
+) -> list[MarkerSpec]:
     """Markers of obstacles (ns ``obstacles``) and their safety zones (ns ``safety_zones``).
 
     Obstacle i has id i in both namespaces; each shape gives its own marker geometry
@@ -184,8 +217,10 @@ def obstacle_markers(specs: Iterable[ObstacleSpec], safety_zone_m: float | None,
     specs = list(specs)
     out: list[MarkerSpec] = []
     if replace:
-        out += [MarkerSpec(ns=OBSTACLES_NS, id=0, type="delete_all", frame_id=frame_id),
-                MarkerSpec(ns=SAFETY_ZONES_NS, id=0, type="delete_all", frame_id=frame_id)]
+        out += [
+            MarkerSpec(ns=OBSTACLES_NS, id=0, type="delete_all", frame_id=frame_id),
+            MarkerSpec(ns=SAFETY_ZONES_NS, id=0, type="delete_all", frame_id=frame_id),
+        ]
     if safety_zone_m is not None:
         zone = float(safety_zone_m)
         if not (math.isfinite(zone) and zone > 0):
@@ -194,14 +229,17 @@ def obstacle_markers(specs: Iterable[ObstacleSpec], safety_zone_m: float | None,
         shape = spec.shape
         out.append(_marker(OBSTACLES_NS, i, shape.marker_geometry(), COLORS["obstacle"], frame_id))
         if safety_zone_m is not None:
-            out.append(_marker(SAFETY_ZONES_NS, i, shape.zone_marker_geometry(zone), COLORS["safety_zone"], frame_id))
+            out.append(
+                _marker(SAFETY_ZONES_NS, i, shape.zone_marker_geometry(zone), COLORS["safety_zone"], frame_id)
+            )
     return out
 
 
 # ---------------------------------------------------------------------------------------
 # reading (duck typing)
 def _markers_of(markers: Any) -> list:
-    """The marker list of a MarkerArray-like object, a dict from :func:`apply_marker_array`, or an iterable."""
+    """The marker list of a MarkerArray-like object, a dict from :func:`apply_marker_array`,
+    or an iterable."""
     if isinstance(markers, Mapping):
         return list(markers.values())
     inner = getattr(markers, "markers", None)
@@ -235,7 +273,8 @@ def _type_action(m: Any) -> tuple[int, int]:
 
 
 def _view(m: Any) -> dict:
-    """Plain values of a marker: ns, id, type, action, position, orientation (x, y, z, w), scale, frame, text."""
+    """Plain values of a marker: ns, id, type, action, position, orientation (x, y, z, w),
+    scale, frame, text."""
     mtype, action = _type_action(m)
     pose = getattr(m, "pose", None)
     if pose is not None:
@@ -247,11 +286,22 @@ def _view(m: Any) -> dict:
         orientation = tuple(float(v) for v in m.orientation_xyzw)
     header = getattr(m, "header", None)
     frame = header.frame_id if header is not None else getattr(m, "frame_id", None)
-    return dict(ns=str(m.ns), id=int(m.id), type=mtype, action=action, position=position,
-                orientation=orientation, scale=_xyz(m.scale), frame_id=frame, text=str(getattr(m, "text", "")))
+    return dict(
+        ns=str(m.ns),
+        id=int(m.id),
+        type=mtype,
+        action=action,
+        position=position,
+        orientation=orientation,
+        scale=_xyz(m.scale),
+        frame_id=frame,
+        text=str(getattr(m, "text", "")),
+    )
 
 
-def apply_marker_array(current: Mapping[tuple[str, int], Any] | None, markers: Any) -> dict[tuple[str, int], Any]:
+def apply_marker_array(
+    current: Mapping[tuple[str, int], Any] | None, markers: Any
+) -> dict[tuple[str, int], Any]:
     """Apply one MarkerArray (or a list of markers) to the set ``current`` keyed by (ns, id).
 
     In message order, as RViz does: ADD/MODIFY stores the marker under (ns, id), DELETE
@@ -273,7 +323,9 @@ def apply_marker_array(current: Mapping[tuple[str, int], Any] | None, markers: A
             else:
                 out = {}
         else:
-            raise ValueError(f"marker {key[0]}/{key[1]}: unknown action {action} (0 ADD, 2 DELETE, 3 DELETEALL)")
+            raise ValueError(
+                f"marker {key[0]}/{key[1]}: unknown action {action} (0 ADD, 2 DELETE, 3 DELETEALL)"
+            )
     return out
 
 
@@ -292,8 +344,10 @@ def _check_vertical(where: str, orientation: Sequence[float]) -> None:
         return
     axis = _rotate(q / n, (0.0, 0.0, 1.0))
     if abs(axis[2] - 1.0) > _ANGLE_TOL:
-        raise ValueError(f"marker {where}: cylinder orientation {tuple(orientation)} tilts its axis to "
-                         f"{tuple(np.round(axis, 6))}; obstacle cylinders must be vertical (identity orientation)")
+        raise ValueError(
+            f"marker {where}: cylinder orientation {tuple(orientation)} tilts its axis to "
+            f"{tuple(np.round(axis, 6))}; obstacle cylinders must be vertical (identity orientation)"
+        )
 
 
 def _positive(where: str, name: str, value: float) -> None:
@@ -306,8 +360,10 @@ def _parse_profile(where: str, text: str) -> tuple[tuple[float, float], ...]:
         raw = json.loads(text)["profile"]
         profile = tuple((float(h), float(r)) for h, r in raw)
     except (ValueError, KeyError, TypeError) as exc:
-        raise ValueError(f"marker {where}: a TRIANGLE_LIST obstacle needs text "
-                         f"'{{\"profile\": [[h, r], ...]}}' (solid of revolution): {exc}") from None
+        raise ValueError(
+            f"marker {where}: a TRIANGLE_LIST obstacle needs text "
+            f"'{{\"profile\": [[h, r], ...]}}' (solid of revolution): {exc}"
+        ) from None
     if len(profile) < 2 or any(not (math.isfinite(h) and math.isfinite(r)) for h, r in profile):
         raise ValueError(f"marker {where}: profile needs at least two finite [h, r] pairs")
     if any(r < 0 for _, r in profile) or any(b[0] <= a[0] for a, b in zip(profile, profile[1:])):
@@ -328,8 +384,10 @@ def _obstacle_of(v: dict) -> ObstacleSpec:
         _check_finite(where, "scale", v["scale"])
         _positive(where, "scale.x (diameter)", sx)
         if abs(sx - sy) > _SIZE_TOL * max(1.0, sx) or abs(sx - sz) > _SIZE_TOL * max(1.0, sx):
-            raise ValueError(f"marker {where}: SPHERE scale {v['scale']} must have equal x, y, z "
-                             "(an ellipsoid is not an obstacle type)")
+            raise ValueError(
+                f"marker {where}: SPHERE scale {v['scale']} must have equal x, y, z "
+                "(an ellipsoid is not an obstacle type)"
+            )
         return ObstacleSpec(type="sphere", center=v["position"], radius=0.5 * sx)
     if mtype == CYLINDER:
         _check_finite(where, "scale", v["scale"])
@@ -343,12 +401,14 @@ def _obstacle_of(v: dict) -> ObstacleSpec:
         _check_vertical(where, v["orientation"])
         profile = _parse_profile(where, v["text"])
         return ObstacleSpec(type="revolution", center=v["position"], profile=profile)
-    raise ValueError(f"marker {where}: type {_TYPE_NAMES.get(mtype, mtype)} is not an obstacle "
-                     "(use SPHERE or CYLINDER)")
+    raise ValueError(
+        f"marker {where}: type {_TYPE_NAMES.get(mtype, mtype)} is not an obstacle (use SPHERE or CYLINDER)"
+    )
 
 
-def obstacles_from_markers(markers: Any, world_frame: str | None = None,
-                           namespaces: Iterable[str] | None = None) -> tuple[list[ObstacleSpec], float | None]:
+def obstacles_from_markers(
+    markers: Any, world_frame: str | None = None, namespaces: Iterable[str] | None = None
+) -> tuple[list[ObstacleSpec], float | None]:
     """Obstacles and the safety-zone radius encoded by markers (see :func:`obstacle_markers`).
 
     ``markers``: a MarkerArray-like object (its ``markers`` are applied in order with
@@ -378,7 +438,9 @@ def obstacles_from_markers(markers: Any, world_frame: str | None = None,
         if v["type"] == TEXT_VIEW_FACING:
             continue
         if world_frame is not None and v["frame_id"] not in (None, "", world_frame):
-            raise ValueError(f"marker {where}: frame '{v['frame_id']}' is not the world frame '{world_frame}'")
+            raise ValueError(
+                f"marker {where}: frame '{v['frame_id']}' is not the world frame '{world_frame}'"
+            )
         spec = _obstacle_of(v)
         try:  # the shape's own checks (a revolution profile starts at height 0)
             radius = spec.shape.characteristic_radius_m
@@ -386,8 +448,10 @@ def obstacles_from_markers(markers: Any, world_frame: str | None = None,
             raise ValueError(f"marker {where}: {exc}") from None
         if v["ns"] == SAFETY_ZONES_NS:
             if zone is not None and abs(radius - zone) > 1e-9 * max(1.0, zone):
-                raise ValueError(f"marker {where}: safety-zone radius {radius} differs from {zone} of "
-                                 f"{zone_where}; all obstacles share one zone radius")
+                raise ValueError(
+                    f"marker {where}: safety-zone radius {radius} differs from {zone} of "
+                    f"{zone_where}; all obstacles share one zone radius"
+                )
             zone, zone_where = radius, where
             continue
         specs.append(spec)
@@ -395,6 +459,8 @@ def obstacles_from_markers(markers: Any, world_frame: str | None = None,
         for spec in specs:
             radius = spec.shape.characteristic_radius_m
             if zone <= radius:
-                raise ValueError(f"marker {zone_where}: safety-zone radius {zone} m does not exceed the radius "
-                                 f"{radius} m of an obstacle at {spec.center}")
+                raise ValueError(
+                    f"marker {zone_where}: safety-zone radius {zone} m does not exceed the radius "
+                    f"{radius} m of an obstacle at {spec.center}"
+                )
     return specs, zone

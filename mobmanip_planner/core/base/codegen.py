@@ -10,6 +10,7 @@ and calls it through ``ctypes`` with preallocated numpy buffers (about 2 us per 
 When no C compiler is available the CasADi function is called directly: slower, same
 numbers.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -49,8 +50,11 @@ def compile_c_source(name: str, source: bytes) -> Path | None:
         source_path = Path(tmp, f"{name}.c")
         source_path.write_bytes(source)
         partial = library.with_suffix(f".{os.getpid()}.tmp")
-        result = subprocess.run([compiler, "-O2", "-fPIC", "-shared", str(source_path), "-o", str(partial), "-lm"],
-                                capture_output=True, text=True)
+        result = subprocess.run(
+            [compiler, "-O2", "-fPIC", "-shared", str(source_path), "-o", str(partial), "-lm"],
+            capture_output=True,
+            text=True,
+        )
         if result.returncode != 0:
             return None
         os.replace(partial, library)  # atomic: parallel processes never load a half-written file
@@ -65,7 +69,7 @@ def generate_c(name: str, *functions: ca.Function) -> str:
             generator.add(function)
         cwd = os.getcwd()
         try:
-            os.chdir(tmp)          # CasADi writes into the working directory
+            os.chdir(tmp)  # CasADi writes into the working directory
             generator.generate()
         finally:
             os.chdir(cwd)
@@ -118,8 +122,12 @@ class CompiledFunction:
         self._in_buf = [np.zeros(max(n, 1)) for n in self._in_sizes]
         self._out_buf = [np.zeros(int(np.prod(s))) for s in self._out_shapes]
         # generated code uses arg/res beyond n_in/n_out as scratch: size them as CasADi says
-        self._argv = (_DOUBLE_P * max(f.sz_arg(), len(self._in_buf)))(*[b.ctypes.data_as(_DOUBLE_P) for b in self._in_buf])
-        self._resv = (_DOUBLE_P * max(f.sz_res(), len(self._out_buf)))(*[b.ctypes.data_as(_DOUBLE_P) for b in self._out_buf])
+        self._argv = (_DOUBLE_P * max(f.sz_arg(), len(self._in_buf)))(
+            *[b.ctypes.data_as(_DOUBLE_P) for b in self._in_buf]
+        )
+        self._resv = (_DOUBLE_P * max(f.sz_res(), len(self._out_buf)))(
+            *[b.ctypes.data_as(_DOUBLE_P) for b in self._out_buf]
+        )
         self._iw = (ctypes.c_longlong * max(f.sz_iw(), 1))()
         self._w = np.zeros(max(f.sz_w(), 1))
         self._w_ptr = self._w.ctypes.data
@@ -137,15 +145,19 @@ class CompiledFunction:
             raise TypeError(f"{self.name} takes {len(self._in_sizes)} inputs, got {len(inputs)}")
         if self._lib is None:
             shapes = [self.function.size_in(i) for i in range(len(inputs))]
-            outs = self.function.call([np.asarray(x, dtype=float).reshape(s, order="F") for x, s in zip(inputs, shapes)])
+            outs = self.function.call(
+                [np.asarray(x, dtype=float).reshape(s, order="F") for x, s in zip(inputs, shapes)]
+            )
             return tuple(np.array(o.full()).reshape(s, order="F") for o, s in zip(outs, self._out_shapes))
         for buf, x in zip(self._in_buf, inputs):
             try:
-                buf[:] = x                      # 1-D input of the right size (the hot path)
+                buf[:] = x  # 1-D input of the right size (the hot path)
             except ValueError:
                 flat = np.ravel(np.asarray(x, dtype=float), order="F")
                 if flat.size != buf.size and not (flat.size == 0 and buf.size == 1):
-                    raise ValueError(f"{self.name}: input of {flat.size} values where {buf.size} are expected") from None
+                    raise ValueError(
+                        f"{self.name}: input of {flat.size} values where {buf.size} are expected"
+                    ) from None
                 buf[: flat.size] = flat
         if self._entry(*self._call_args) != 0:
             raise FloatingPointError(f"{self.name}: generated code reported an error")

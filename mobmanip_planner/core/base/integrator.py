@@ -5,6 +5,7 @@ at h = 10 ms keeps the end-effector error within ~1e-8 m of the analytic solutio
 (2.6e-9 m with the sim-2 gains, 2e-8 m with the sim-1 gains) and |A q_dot| below 1e-8 with the
 sim-2 gains (4e-8 with sim 1) (measured in test_integrator.py / test_planning_law.py).
 """
+
 from __future__ import annotations
 
 from typing import Callable

@@ -1,4 +1,5 @@
 """The one way of finding ``config/``: the source tree, else the installed share folder."""
+
 from __future__ import annotations
 
 import sys

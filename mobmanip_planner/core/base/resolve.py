@@ -5,6 +5,7 @@ development); ``package://example-robot-data/<path>`` is the data folder of the
 ``example-robot-data`` wheel (TIAGo's URDF and meshes), found without importing the package
 (its ``__init__`` imports pinocchio, which this project does not need).
 """
+
 from __future__ import annotations
 
 import importlib.util
@@ -30,8 +31,10 @@ def example_robot_data_dir() -> Path:
     for candidate in candidates:
         if (candidate / "robots").is_dir():
             return candidate
-    raise InputError("package://example-robot-data/...: the example-robot-data package is not installed "
-                     "(pip install example-robot-data, see requirements.txt)")
+    raise InputError(
+        "package://example-robot-data/...: the example-robot-data package is not installed "
+        "(pip install example-robot-data, see requirements.txt)"
+    )
 
 
 def package_dir(package: str) -> Path:
@@ -55,7 +58,7 @@ def resolve_uri(uri: str, relative_to: Path | None = None) -> Path:
     if match:
         return package_dir(match.group(1)) / match.group(2)
     if uri.startswith("file://"):
-        uri = uri[len("file://"):]
+        uri = uri[len("file://") :]
     path = Path(uri).expanduser()
     if not path.is_absolute() and relative_to is not None:
         path = Path(relative_to) / path
@@ -65,6 +68,7 @@ def resolve_uri(uri: str, relative_to: Path | None = None) -> Path:
 def urdf_with_absolute_meshes(urdf_text: str) -> str:
     """The URDF with every ``package://`` mesh URI replaced by an absolute ``file://`` path,
     for libraries that cannot resolve ROS packages (yourdfpy, MuJoCo)."""
+
     def replace(match: re.Match) -> str:
         return f'filename="file://{resolve_uri(match.group(1))}"'
 

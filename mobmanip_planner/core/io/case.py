@@ -1,5 +1,6 @@
 """A case of a scenario: one named way of running it (gains, switches, time limits, sections),
 its keys and ranges, the paper's built-in cases, and its reading from a scenario mapping."""
+
 from __future__ import annotations
 
 import math
@@ -10,14 +11,21 @@ from ..planning.settings import RouteSettings, StopCriterion, TrackingGains
 from .case_sections import PLANT_SECTION_KEYS, SECTIONS, number, read_section, refuse_unknown_keys
 from .scenario_error import ScenarioError, short
 
-MAX_CONTROL_STEPS = 1_000_000       #: time_limit_s * control_rate_hz of one run
-MAX_PLANT_STEPS = 20_000_000        #: time_limit_s / plant_step_s of one run
+MAX_CONTROL_STEPS = 1_000_000  #: time_limit_s * control_rate_hz of one run
+MAX_PLANT_STEPS = 20_000_000  #: time_limit_s / plant_step_s of one run
 
 #: (low, high) of each numeric case key; a value outside is an error naming the range
 CASE_RANGES: dict[str, tuple[float, float]] = {
-    "lambda_v": (1e-3, 100.0), "lambda_l": (1e-3, 100.0), "lambda_ll": (1e-3, 100.0),
-    "rho": (1e-3, 1e7), "sigma": (1e-6, 100.0), "mu": (0.0, 1e4), "alpha": (0.5, 1.0),
-    "time_limit_s": (1e-3, 3600.0), "control_rate_hz": (1.0, 1000.0), "plant_step_s": (1e-5, 0.1),
+    "lambda_v": (1e-3, 100.0),
+    "lambda_l": (1e-3, 100.0),
+    "lambda_ll": (1e-3, 100.0),
+    "rho": (1e-3, 1e7),
+    "sigma": (1e-6, 100.0),
+    "mu": (0.0, 1e4),
+    "alpha": (0.5, 1.0),
+    "time_limit_s": (1e-3, 3600.0),
+    "control_rate_hz": (1.0, 1000.0),
+    "plant_step_s": (1e-5, 0.1),
 }
 
 
@@ -29,17 +37,17 @@ class Case:
     lambda_v: float = 2.2
     lambda_l: float = 1.1
     lambda_ll: float = 1.0
-    control_limits: bool = True          # saturate controls at u_min/u_max (False: record violations)
-    disturbance: bool = False            # sim 3 disturbance D(q_dot, t) in the plant
-    noise: bool = False                  # measurement noise on the plant's published state
-    collision_avoidance: bool = True     # perturbation (21) on/off
-    controller: str = "pajak"            # "pajak" (law (26)) or "galicki" (controller (32))
-    online_scaling: bool = False         # choose gains from (31) at every control step
-    global_layer: bool = True            # escape local minima with intermediate targets
-    rho: float = 3000.0                  # strength of the obstacle penalty (22)
-    sigma: float = 0.23                  # Galicki (32)
-    mu: float = 10.0                     # Galicki (32)
-    alpha: float = 1.0                   # Galicki (32)
+    control_limits: bool = True  # saturate controls at u_min/u_max (False: record violations)
+    disturbance: bool = False  # sim 3 disturbance D(q_dot, t) in the plant
+    noise: bool = False  # measurement noise on the plant's published state
+    collision_avoidance: bool = True  # perturbation (21) on/off
+    controller: str = "pajak"  # "pajak" (law (26)) or "galicki" (controller (32))
+    online_scaling: bool = False  # choose gains from (31) at every control step
+    global_layer: bool = True  # escape local minima with intermediate targets
+    rho: float = 3000.0  # strength of the obstacle penalty (22)
+    sigma: float = 0.23  # Galicki (32)
+    mu: float = 10.0  # Galicki (32)
+    alpha: float = 1.0  # Galicki (32)
     time_limit_s: float = 120.0
     control_rate_hz: float = 100.0
     plant_step_s: float = 0.002
@@ -65,21 +73,31 @@ class Case:
             if not low <= value <= high:
                 raise ScenarioError(f"{where}: {key} = {value!r} is outside the range [{low:g}, {high:g}]")
         if self.controller not in ("pajak", "galicki"):
-            raise ScenarioError(f"{where}: controller must be 'pajak' or 'galicki', got {short(self.controller)}")
+            raise ScenarioError(
+                f"{where}: controller must be 'pajak' or 'galicki', got {short(self.controller)}"
+            )
         if self.plant_step_s > 1.0 / self.control_rate_hz:
-            raise ScenarioError(f"{where}: plant_step_s = {self.plant_step_s:g} s must not exceed the control period "
-                                f"1/control_rate_hz = {1.0 / self.control_rate_hz:g} s")
+            raise ScenarioError(
+                f"{where}: plant_step_s = {self.plant_step_s:g} s must not exceed the control period "
+                f"1/control_rate_hz = {1.0 / self.control_rate_hz:g} s"
+            )
         steps = self.time_limit_s * self.control_rate_hz
         if steps > MAX_CONTROL_STEPS:
-            raise ScenarioError(f"{where}: time_limit_s * control_rate_hz = {steps:.3g} control steps exceeds the "
-                                f"cap of {MAX_CONTROL_STEPS:.0e} steps per run")
+            raise ScenarioError(
+                f"{where}: time_limit_s * control_rate_hz = {steps:.3g} control steps exceeds the "
+                f"cap of {MAX_CONTROL_STEPS:.0e} steps per run"
+            )
         plant_steps = self.time_limit_s / self.plant_step_s
         if plant_steps > MAX_PLANT_STEPS:
-            raise ScenarioError(f"{where}: time_limit_s / plant_step_s = {plant_steps:.3g} plant steps exceeds the "
-                                f"cap of {MAX_PLANT_STEPS:.0e} per run")
+            raise ScenarioError(
+                f"{where}: time_limit_s / plant_step_s = {plant_steps:.3g} plant steps exceeds the "
+                f"cap of {MAX_PLANT_STEPS:.0e} per run"
+            )
         for name, cls in SECTIONS.items():
             if not isinstance(getattr(self, name), cls):
-                raise ScenarioError(f"{where}: {name} must be a {cls.__name__}, got {short(getattr(self, name))}")
+                raise ScenarioError(
+                    f"{where}: {name} must be a {cls.__name__}, got {short(getattr(self, name))}"
+                )
         # the flat switch global_layer and the section's route.enabled: both must allow it
         if hasattr(self.route, "enabled") and self.global_layer != self.route.enabled:
             if self.route.enabled:
@@ -99,11 +117,21 @@ CASE_KEYS = tuple(f.name for f in fields(Case) if f.name != "name") + ("plant",)
 BUILTIN_CASES: dict[str, dict[str, Any]] = {
     "sim1": dict(lambda_v=3.6, lambda_l=3.0, lambda_ll=1.0, control_limits=False),
     "sim2": dict(lambda_v=1.62, lambda_l=0.6075, lambda_ll=1.0, control_limits=True),
-    "sim3": dict(lambda_v=1.62, lambda_l=0.6075, lambda_ll=1.0, control_limits=True, disturbance=True, noise=True),
-    "sim1_no_avoidance": dict(lambda_v=3.6, lambda_l=3.0, lambda_ll=1.0, control_limits=False,
-                              collision_avoidance=False, global_layer=False),
+    "sim3": dict(
+        lambda_v=1.62, lambda_l=0.6075, lambda_ll=1.0, control_limits=True, disturbance=True, noise=True
+    ),
+    "sim1_no_avoidance": dict(
+        lambda_v=3.6,
+        lambda_l=3.0,
+        lambda_ll=1.0,
+        control_limits=False,
+        collision_avoidance=False,
+        global_layer=False,
+    ),
     "galicki": dict(controller="galicki", sigma=0.23, mu=10.0, alpha=1.0, control_limits=False),
-    "online_scaling": dict(lambda_v=3.6, lambda_l=3.0, lambda_ll=1.0, control_limits=True, online_scaling=True),
+    "online_scaling": dict(
+        lambda_v=3.6, lambda_l=3.0, lambda_ll=1.0, control_limits=True, online_scaling=True
+    ),
 }
 
 
@@ -122,14 +150,17 @@ def parse_case(name: str, raw, source: str) -> Case:
     plant = values.pop("plant", None)
     if plant is not None:
         if not isinstance(plant, dict):
-            raise ScenarioError(f"{where}: plant must be a mapping of {', '.join(PLANT_SECTION_KEYS)}, "
-                                f"got {short(plant)}")
+            raise ScenarioError(
+                f"{where}: plant must be a mapping of {', '.join(PLANT_SECTION_KEYS)}, got {short(plant)}"
+            )
         refuse_unknown_keys(plant, PLANT_SECTION_KEYS, f"{where}: plant")
         for key, flat in PLANT_SECTION_KEYS.items():
             if key in plant:
                 if flat in values and values[flat] != plant[key]:
-                    raise ScenarioError(f"{where}: plant.{key} and {flat} disagree ({short(plant[key])} vs "
-                                        f"{short(values[flat])}); give one")
+                    raise ScenarioError(
+                        f"{where}: plant.{key} and {flat} disagree ({short(plant[key])} vs "
+                        f"{short(values[flat])}); give one"
+                    )
                 values[flat] = plant[key]
     try:
         return Case(name=name, **values)

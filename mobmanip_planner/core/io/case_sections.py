@@ -1,6 +1,7 @@
 """Checks of single values of a scenario (finite numbers, vectors, ranges) and the reading of a
 case's sections (``stop:``, ``tracking:``, ``route:``, ``plant:``) into their frozen settings
 dataclasses, field by field (msg_docs/scenario.md)."""
+
 from __future__ import annotations
 
 import math
@@ -32,7 +33,9 @@ def vector(value, size: int, key: str, source: str, bound: float | None = None) 
         raise ScenarioError(f"{source}: {key} must be a list of {size} numbers, got {short(value)}")
     out = tuple(number(v, f"{source}: {key}[{i}]") for i, v in enumerate(value))
     if bound is not None and max(abs(v) for v in out) > bound:
-        raise ScenarioError(f"{source}: {key} = {short(list(out))} lies beyond {bound:g} m of the world origin")
+        raise ScenarioError(
+            f"{source}: {key} = {short(list(out))} lies beyond {bound:g} m of the world origin"
+        )
     return out
 
 
@@ -40,20 +43,37 @@ def refuse_unknown_keys(raw: dict, allowed, where: str) -> None:
     """An error naming the keys of ``raw`` that are not in ``allowed`` (and listing those allowed)."""
     unknown = [str(k) for k in raw if k not in allowed]
     if unknown:
-        raise ScenarioError(f"{where}: unknown key(s) {one_line(', '.join(sorted(unknown)), 120)}; "
-                            f"allowed: {', '.join(allowed)}")
+        raise ScenarioError(
+            f"{where}: unknown key(s) {one_line(', '.join(sorted(unknown)), 120)}; "
+            f"allowed: {', '.join(allowed)}"
+        )
 
 
 #: nested sections of a case: key -> the frozen settings class its keys are the fields of
 SECTIONS: dict[str, type] = {"stop": StopCriterion, "tracking": TrackingGains, "route": RouteSettings}
 #: keys of a case's ``plant:`` section -> the flat case key they set
-PLANT_SECTION_KEYS: dict[str, str] = {"step_s": "plant_step_s", "disturbance": "disturbance", "noise": "noise"}
+PLANT_SECTION_KEYS: dict[str, str] = {
+    "step_s": "plant_step_s",
+    "disturbance": "disturbance",
+    "noise": "noise",
+}
 #: (low, high) of section fields by name (fields not listed: finite, >= 0, <= 1e6; ints 0..2^32)
 SECTION_RANGES: dict[str, tuple[float, float]] = {
-    "position_tolerance_m": (1e-6, 1.0), "speed_tolerance": (1e-6, 10.0), "tracking_tolerance_m": (1e-6, 1.0),
-    "dwell_s": (0.0, 60.0), "kp": (0.0, 1e5), "kd": (0.0, 1e4), "planning_time_s": (1e-3, 60.0),
-    "max_routes": (0, 100), "planning_checks": (1, 10_000_000), "control_headroom": (0.05, 1.0), "max_path_speed_m_s": (1e-3, 10.0),
-    "path_accel_m_s2": (1e-3, 10.0), "seed": (0, 2**32 - 1), "max_replans": (0, 100), "replan_window_s": (1e-3, 60.0),
+    "position_tolerance_m": (1e-6, 1.0),
+    "speed_tolerance": (1e-6, 10.0),
+    "tracking_tolerance_m": (1e-6, 1.0),
+    "dwell_s": (0.0, 60.0),
+    "kp": (0.0, 1e5),
+    "kd": (0.0, 1e4),
+    "planning_time_s": (1e-3, 60.0),
+    "max_routes": (0, 100),
+    "planning_checks": (1, 10_000_000),
+    "control_headroom": (0.05, 1.0),
+    "max_path_speed_m_s": (1e-3, 10.0),
+    "path_accel_m_s2": (1e-3, 10.0),
+    "seed": (0, 2**32 - 1),
+    "max_replans": (0, 100),
+    "replan_window_s": (1e-3, 60.0),
 }
 
 

@@ -7,6 +7,7 @@ and spheres at arm height (centre 0.6-1.0 m), radii 0.15-0.25 m, the paper's saf
 or the goal (its safety zone keeps off it), and a disc of ``disc_m`` diameter (a platform)
 can pass from the start to the goal between the floor obstacles (checked on a 5 cm grid).
 """
+
 from __future__ import annotations
 
 import math
@@ -49,15 +50,21 @@ def _disc_route_exists(start_xy, goal_xy, discs, clearance_m: float, cell_m: flo
     return False
 
 
-def random_scene(rng: np.random.Generator, obstacles: int = 4, gap_m: float = 0.75, disc_m: float = 0.44,
-                 safety_zone_m: float = 0.5, tries: int = 2000) -> Scenario:
+def random_scene(
+    rng: np.random.Generator,
+    obstacles: int = 4,
+    gap_m: float = 0.75,
+    disc_m: float = 0.44,
+    safety_zone_m: float = 0.5,
+    tries: int = 2000,
+) -> Scenario:
     """One scene (see the module text); ``cases`` are the built-in cases of the paper."""
     start = np.zeros(2)
     for _ in range(tries):
         distance, bearing = rng.uniform(3.0, 4.5), rng.uniform(-0.6, 1.2)
         goal = np.array([distance * math.cos(bearing), distance * math.sin(bearing), rng.uniform(0.7, 1.2)])
         specs: list[ObstacleSpec] = []
-        placed = []          # (centre (3,), radius)
+        placed = []  # (centre (3,), radius)
         for _ in range(200):
             if len(specs) == obstacles:
                 break
@@ -69,22 +76,39 @@ def random_scene(rng: np.random.Generator, obstacles: int = 4, gap_m: float = 0.
             radius = rng.uniform(0.15, 0.25)
             sphere = rng.random() < 0.4
             centre = np.array([*xy, rng.uniform(0.6, 1.0) if sphere else 0.1])
-            if np.linalg.norm(xy - start) < 1.0 + radius or np.linalg.norm(centre - goal) < safety_zone_m + 0.1:
+            if (
+                np.linalg.norm(xy - start) < 1.0 + radius
+                or np.linalg.norm(centre - goal) < safety_zone_m + 0.1
+            ):
                 continue
             if any(np.linalg.norm(centre[:2] - c[:2]) < radius + r + gap_m for c, r in placed):
                 continue
             placed.append((centre, radius))
-            specs.append(ObstacleSpec("sphere", tuple(centre), radius) if sphere
-                         else ObstacleSpec("cylinder", tuple(centre), radius, 0.2))
+            specs.append(
+                ObstacleSpec("sphere", tuple(centre), radius)
+                if sphere
+                else ObstacleSpec("cylinder", tuple(centre), radius, 0.2)
+            )
         if len(specs) < obstacles:
             continue
         floor = [(c[0], c[1], r) for (c, r), spec in zip(placed, specs) if spec.type == "cylinder"]
         if not _disc_route_exists(start, goal[:2], floor, disc_m / 2):
             continue
-        data = {"start_q": list(PAPER_START_Q), "goal": goal.tolist(), "safety_zone": safety_zone_m,
-                "description": "random cluttered scene (core/io/random_scenes.py)",
-                "obstacles": [{"type": s.type, "center": list(s.center), "radius": s.radius,
-                               **({"height": s.height} if s.type == "cylinder" else {})} for s in specs]}
+        data = {
+            "start_q": list(PAPER_START_Q),
+            "goal": goal.tolist(),
+            "safety_zone": safety_zone_m,
+            "description": "random cluttered scene (core/io/random_scenes.py)",
+            "obstacles": [
+                {
+                    "type": s.type,
+                    "center": list(s.center),
+                    "radius": s.radius,
+                    **({"height": s.height} if s.type == "cylinder" else {}),
+                }
+                for s in specs
+            ],
+        }
         return parse_scenario(data, source="<random scene>")
     raise RuntimeError(f"no random scene with {obstacles} obstacles in {tries} tries")
 

@@ -8,6 +8,7 @@ The parts: the strict bounded YAML reading is ``yaml_reading``, a case (gains, s
 ``case`` and ``case_sections``, the error and its one-line messages ``scenario_error``; this module
 reads the scenario itself (goal, start, robot, obstacles, safety zone) into :class:`Scenario`.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
@@ -26,10 +27,11 @@ from .yaml_reading import load_yaml_text, read_text_file
 
 
 # --- limits of a scenario (msg_docs/limits.md; the file's size and YAML: yaml_reading, a case's: case) ---
-MAX_OBSTACLES = 256                 #: obstacles in one scenario
-# MAX_COORDINATE_M (1000 m): |goal|, |obstacle centre|, |start x, y| at most, shared with the feasibility checks
-MAX_SAFETY_ZONE_M = 100.0           #: safety_zone at most (m)
-MAX_DELTA_M = 1.0                   #: delta at most (m)
+MAX_OBSTACLES = 256  #: obstacles in one scenario
+# MAX_COORDINATE_M (1000 m): |goal|, |obstacle centre|, |start x, y| at most, shared with the feasibility
+# checks
+MAX_SAFETY_ZONE_M = 100.0  #: safety_zone at most (m)
+MAX_DELTA_M = 1.0  #: delta at most (m)
 
 
 def default_scenario_path() -> Path:
@@ -70,7 +72,7 @@ OBSTACLE_KEYS = {name: {"type", *cls.written_keys} for name, cls in SHAPE_TYPES.
 
 @dataclass(frozen=True)
 class Scenario:
-    start_q: tuple[float, ...] | None        # None: the robot's home configuration
+    start_q: tuple[float, ...] | None  # None: the robot's home configuration
     goal: tuple[float, float, float]
     obstacles: tuple[ObstacleSpec, ...]
     safety_zone: float = 0.5
@@ -79,11 +81,13 @@ class Scenario:
     description: str = ""
     cases: dict[str, Case] = field(default_factory=dict)
     source: str = "<memory>"
-    robot: str = "paper"                     # "paper", "tiago" or the path of a robot file
+    robot: str = "paper"  # "paper", "tiago" or the path of a robot file
 
     def case(self, name: str) -> Case:
         if not isinstance(name, str) or name not in self.cases:
-            raise ScenarioError(f"{self.source}: no case {short(name)}; available: {', '.join(sorted(self.cases))}")
+            raise ScenarioError(
+                f"{self.source}: no case {short(name)}; available: {', '.join(sorted(self.cases))}"
+            )
         return self.cases[name]
 
     def with_goal(self, goal) -> "Scenario":
@@ -97,8 +101,17 @@ class Scenario:
         return tuple(float(v) for v in home_configuration(model))
 
 
-SCENARIO_KEYS = {"start_q", "goal", "obstacles", "safety_zone", "delta", "world_frame", "description", "cases",
-                 "robot"}
+SCENARIO_KEYS = {
+    "start_q",
+    "goal",
+    "obstacles",
+    "safety_zone",
+    "delta",
+    "world_frame",
+    "description",
+    "cases",
+    "robot",
+}
 #: robot names that need no file (another robot: the path of its robot file)
 ROBOT_NAMES = ("paper", "tiago")
 
@@ -115,7 +128,9 @@ def _robot_names() -> tuple[str, ...]:
 
 def _robot(value, source: str) -> str:
     if not isinstance(value, str) or not value:
-        raise ScenarioError(f"{source}: robot must be 'paper', 'tiago' or the path of a robot file, got {short(value)}")
+        raise ScenarioError(
+            f"{source}: robot must be 'paper', 'tiago' or the path of a robot file, got {short(value)}"
+        )
     if value in _robot_names():
         return value
     path = Path(value).expanduser()
@@ -123,13 +138,17 @@ def _robot(value, source: str) -> str:
     for candidate in candidates:
         if candidate.is_file():
             return str(candidate.resolve())
-    raise ScenarioError(f"{source}: robot {short(value)} is neither 'paper' nor 'tiago' nor an existing robot file")
+    raise ScenarioError(
+        f"{source}: robot {short(value)} is neither 'paper' nor 'tiago' nor an existing robot file"
+    )
 
 
 def _obstacle(raw, i: int, source: str) -> ObstacleSpec:
     where = f"{source}: obstacles[{i}]"
     if not isinstance(raw, dict) or "type" not in raw:
-        raise ScenarioError(f"{where} must be a mapping with a 'type' (sphere, cylinder, revolution), got {raw!r}")
+        raise ScenarioError(
+            f"{where} must be a mapping with a 'type' (sphere, cylinder, revolution), got {raw!r}"
+        )
     kind = raw["type"]
     if kind not in OBSTACLE_KEYS:
         raise ScenarioError(f"{where}: unknown type {kind!r}; use one of {', '.join(OBSTACLE_KEYS)}")
@@ -154,6 +173,7 @@ def _obstacle_length(key: str):
         if length <= 0:
             raise ScenarioError(f"{where}: {key} must be positive, got {length}")
         return length
+
     return parse
 
 
@@ -168,8 +188,12 @@ def _obstacle_profile(profile, i: int, source: str) -> tuple[tuple[float, ...], 
 
 
 #: how each obstacle key of a scenario is read (the keys of a type: ``written_keys`` of its shape)
-_OBSTACLE_FIELDS = {"center": _obstacle_center, "radius": _obstacle_length("radius"),
-                    "height": _obstacle_length("height"), "profile": _obstacle_profile}
+_OBSTACLE_FIELDS = {
+    "center": _obstacle_center,
+    "radius": _obstacle_length("radius"),
+    "height": _obstacle_length("height"),
+    "profile": _obstacle_profile,
+}
 
 
 def parse_scenario(data, source: str = "<memory>") -> Scenario:
@@ -181,11 +205,17 @@ def parse_scenario(data, source: str = "<memory>") -> Scenario:
         raise ScenarioError(f"{source}: missing required key 'goal'")
     robot = _robot(data.get("robot", "paper"), source)
     if "start_q" in data and data["start_q"] is not None:
-        start_q = vector(data["start_q"], len(data["start_q"]) if robot != "paper" and isinstance(
-            data["start_q"], list) else 8, "start_q", source)
+        start_q = vector(
+            data["start_q"],
+            len(data["start_q"]) if robot != "paper" and isinstance(data["start_q"], list) else 8,
+            "start_q",
+            source,
+        )
         if max(abs(start_q[0]), abs(start_q[1])) > MAX_COORDINATE_M:
-            raise ScenarioError(f"{source}: start_q places the platform at ({start_q[0]:g}, {start_q[1]:g}), "
-                                f"beyond {MAX_COORDINATE_M:g} m of the world origin")
+            raise ScenarioError(
+                f"{source}: start_q places the platform at ({start_q[0]:g}, {start_q[1]:g}), "
+                f"beyond {MAX_COORDINATE_M:g} m of the world origin"
+            )
     else:  # omitted or null: the robot's home configuration
         start_q = None
     goal = vector(data["goal"], 3, "goal", source, bound=MAX_COORDINATE_M)
@@ -201,13 +231,16 @@ def parse_scenario(data, source: str = "<memory>") -> Scenario:
         except (TypeError, ValueError, KeyError, AttributeError) as exc:
             if isinstance(exc, ScenarioError):
                 raise
-            raise ScenarioError(f"{source}: obstacles[{i}] cannot be read: {short(o, 120)} "
-                                f"({type(exc).__name__})") from None
+            raise ScenarioError(
+                f"{source}: obstacles[{i}] cannot be read: {short(o, 120)} ({type(exc).__name__})"
+            ) from None
     obstacles = tuple(obstacles)
     for i, o in enumerate(obstacles):
         if max(abs(v) for v in o.center) > MAX_COORDINATE_M:
-            raise ScenarioError(f"{source}: obstacles[{i}].center {short(list(o.center))} lies beyond "
-                                f"{MAX_COORDINATE_M:g} m of the world origin")
+            raise ScenarioError(
+                f"{source}: obstacles[{i}].center {short(list(o.center))} lies beyond "
+                f"{MAX_COORDINATE_M:g} m of the world origin"
+            )
         try:  # the shape's own checks (e.g. a profile must start at height 0) as one line
             obstacle_from_spec(o)
         except (TypeError, ValueError) as exc:
@@ -217,18 +250,24 @@ def parse_scenario(data, source: str = "<memory>") -> Scenario:
     if delta < 0 or safety_zone <= 0:
         raise ScenarioError(f"{source}: safety_zone must be positive and delta non-negative")
     if safety_zone > MAX_SAFETY_ZONE_M or delta > MAX_DELTA_M:
-        raise ScenarioError(f"{source}: safety_zone = {safety_zone:g} m and delta = {delta:g} m must not exceed "
-                            f"{MAX_SAFETY_ZONE_M:g} m and {MAX_DELTA_M:g} m")
+        raise ScenarioError(
+            f"{source}: safety_zone = {safety_zone:g} m and delta = {delta:g} m must not exceed "
+            f"{MAX_SAFETY_ZONE_M:g} m and {MAX_DELTA_M:g} m"
+        )
     for i, o in enumerate(obstacles):
-        size = obstacle_from_spec(o).characteristic_radius_m     # the shape's radius (largest of a profile)
+        size = obstacle_from_spec(o).characteristic_radius_m  # the shape's radius (largest of a profile)
         if safety_zone <= size + delta:
-            raise ScenarioError(f"{source}: safety_zone {safety_zone} m does not exceed the size of obstacles[{i}] "
-                                f"({size} m) plus delta: the zone must surround the obstacle")
+            raise ScenarioError(
+                f"{source}: safety_zone {safety_zone} m does not exceed the size of obstacles[{i}] "
+                f"({size} m) plus delta: the zone must surround the obstacle"
+            )
     cases_raw = data.get("cases")
     if cases_raw is None:
         cases = {name: Case(name=name, **values) for name, values in BUILTIN_CASES.items()}
     elif not isinstance(cases_raw, dict) or not cases_raw:
-        raise ScenarioError(f"{source}: cases must be a non-empty mapping of name -> case keys, got {short(cases_raw)}")
+        raise ScenarioError(
+            f"{source}: cases must be a non-empty mapping of name -> case keys, got {short(cases_raw)}"
+        )
     else:
         for name in cases_raw:
             if not isinstance(name, (str, int)) or isinstance(name, bool) or not str(name).strip():
@@ -236,14 +275,25 @@ def parse_scenario(data, source: str = "<memory>") -> Scenario:
         cases = {str(name): parse_case(str(name), raw, source) for name, raw in cases_raw.items()}
     world_frame = data.get("world_frame", "world")
     if not isinstance(world_frame, str) or not world_frame or len(world_frame) > 256:
-        raise ScenarioError(f"{source}: world_frame must be a non-empty string (at most 256 characters), "
-                            f"got {short(world_frame)}")
+        raise ScenarioError(
+            f"{source}: world_frame must be a non-empty string (at most 256 characters), "
+            f"got {short(world_frame)}"
+        )
     description = data.get("description", "")
     if not isinstance(description, (str, int, float)) or isinstance(description, bool):
         raise ScenarioError(f"{source}: description must be text, got {short(description)}")
-    return Scenario(start_q=start_q, goal=goal, obstacles=obstacles, safety_zone=safety_zone, delta=delta,
-                    world_frame=world_frame, description=str(description), cases=cases, source=source,
-                    robot=robot)
+    return Scenario(
+        start_q=start_q,
+        goal=goal,
+        obstacles=obstacles,
+        safety_zone=safety_zone,
+        delta=delta,
+        world_frame=world_frame,
+        description=str(description),
+        cases=cases,
+        source=source,
+        robot=robot,
+    )
 
 
 def load_scenario(path: str | Path | None = None) -> Scenario:
@@ -258,7 +308,13 @@ def load_scenario(path: str | Path | None = None) -> Scenario:
         return parse_scenario(data, source=str(path))
     except ScenarioError as exc:
         raise ScenarioError(one_line(exc)) from None
-    except (TypeError, ValueError, KeyError, AttributeError, OverflowError) as exc:  # a check missed: still one line
+    except (
+        TypeError,
+        ValueError,
+        KeyError,
+        AttributeError,
+        OverflowError,
+    ) as exc:  # a check missed: still one line
         raise ScenarioError(one_line(f"{path}: invalid value ({type(exc).__name__}: {exc})")) from None
 
 

@@ -1,4 +1,5 @@
 """Run statistics and the summary of ``--summary-json`` (contract: "Summary JSON")."""
+
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
@@ -22,8 +23,9 @@ def control_ratio(u: np.ndarray, u_min: np.ndarray, u_max: np.ndarray) -> np.nda
     return np.array(ratio)
 
 
-def control_smoothness(u: np.ndarray, u_min: np.ndarray, u_max: np.ndarray, period_s: float,
-                       window_s: float = 0.5) -> tuple[float, float]:
+def control_smoothness(
+    u: np.ndarray, u_min: np.ndarray, u_max: np.ndarray, period_s: float, window_s: float = 0.5
+) -> tuple[float, float]:
     """(largest change of a control in one period, RMS left after a ``window_s`` moving average
     is removed), both as shares of the control's range (u_max - u_min), worst actuator.
     ``u`` is (steps, n - k), one row per control period."""
@@ -37,7 +39,7 @@ def control_smoothness(u: np.ndarray, u_min: np.ndarray, u_max: np.ndarray, peri
         return jump, 0.0
     kernel = np.ones(width) / width
     smooth = np.column_stack([np.convolve(u[:, i], kernel, mode="valid") for i in range(u.shape[1])])
-    centred = u[width // 2: width // 2 + len(smooth)]
+    centred = u[width // 2 : width // 2 + len(smooth)]
     ripple = float(np.max(np.sqrt(np.mean((centred - smooth) ** 2, axis=0)) / span))
     return jump, ripple
 
@@ -60,8 +62,15 @@ class RunStatistics:
     collided_obstacles: set = field(default_factory=set)
     steps: int = 0
 
-    def add(self, t_s: float, u: np.ndarray, clearance_per_obstacle: np.ndarray | None, residual: float,
-            manipulability: float, joint_limit_violation: float) -> None:
+    def add(
+        self,
+        t_s: float,
+        u: np.ndarray,
+        clearance_per_obstacle: np.ndarray | None,
+        residual: float,
+        manipulability: float,
+        joint_limit_violation: float,
+    ) -> None:
         # once per control step: plain floats, numpy's per-call cost would dominate
         ratio = control_ratio(u, self.u_min, self.u_max).tolist()
         magnitude = [abs(x) for x in u.tolist()]
@@ -113,10 +122,10 @@ class RunSummary:
     steps: int
     wall_time_s: float
     real_time_factor: float
-    max_planned_control_ratio: float = 0.0    # of (29) of the plan alone (limits kept by plan: <= 1)
-    clipped_steps: int = 0                    # control periods in which the clip engaged
-    max_control_jump: float = 0.0             # largest change of a control in one period / its range
-    control_ripple_rms: float = 0.0           # RMS after a 0.5 s moving average is removed / range
+    max_planned_control_ratio: float = 0.0  # of (29) of the plan alone (limits kept by plan: <= 1)
+    clipped_steps: int = 0  # control periods in which the clip engaged
+    max_control_jump: float = 0.0  # largest change of a control in one period / its range
+    control_ripple_rms: float = 0.0  # RMS after a 0.5 s moving average is removed / range
     events: list = field(default_factory=list)  # (t, what the planner decided)
     bag: str | None = None
 
@@ -134,11 +143,12 @@ class RunSummary:
         verdict = "REACHED" if self.reached else self.state.upper()
         lines = [
             f"case {self.case}: {verdict}" + (f" ({self.reason})" if self.reason else ""),
-            f"  task time T          {self.final_time:9.2f} s   ({self.steps} control steps, wall {self.wall_time_s:.2f} s, "
+            f"  task time T          {self.final_time:9.2f} s   ({self.steps} control steps, wall "
+            f"{self.wall_time_s:.2f} s, "
             f"{self.real_time_factor:.0f}x real time)",
             f"  final error          {self.final_error * 1000:9.2f} mm",
-            f"  min clearance        {self.min_clearance:9.3f} m" + (
-                f"   COLLIDED with obstacles {self.collided_obstacles}" if self.collided_obstacles else ""),
+            f"  min clearance        {self.min_clearance:9.3f} m"
+            + (f"   COLLIDED with obstacles {self.collided_obstacles}" if self.collided_obstacles else ""),
             f"  max |A q_dot|        {self.max_constraint_residual:9.1e}",
             f"  max control ratio    {self.max_control_ratio:9.2f}   per actuator "
             + " ".join(f"{r:.2f}" for r in self.peak_control_ratio),

@@ -1,6 +1,7 @@
 """Strict, bounded YAML reading of input files: a size cap, a node cap, duplicate keys as errors,
 YAML 1.2 numbers, anchors and aliases refused (msg_docs/limits.md); every problem is one
 :class:`ScenarioError` line."""
+
 from __future__ import annotations
 
 import math
@@ -11,8 +12,8 @@ import yaml
 
 from .scenario_error import ScenarioError, one_line, short
 
-MAX_FILE_BYTES = 1_000_000          #: a scenario file is at most 1 MB
-MAX_YAML_NODES = 50_000             #: YAML events (scalars, collections) in one file
+MAX_FILE_BYTES = 1_000_000  #: a scenario file is at most 1 MB
+MAX_YAML_NODES = 50_000  #: YAML events (scalars, collections) in one file
 
 
 class StrictResolver(yaml.resolver.Resolver):
@@ -37,7 +38,8 @@ class StrictConstructor(yaml.constructor.SafeConstructor):
                 continue  # unhashable: SafeConstructor reports it
             if duplicate:
                 raise yaml.constructor.ConstructorError(
-                    None, None, f"duplicate key {short(key)}", key_node.start_mark)
+                    None, None, f"duplicate key {short(key)}", key_node.start_mark
+                )
         return super().construct_mapping(node, deep)
 
     def construct_yaml12_int(self, node):
@@ -46,7 +48,8 @@ class StrictConstructor(yaml.constructor.SafeConstructor):
             return int(text, 0) if text.lstrip("+-")[:2] in ("0x", "0o") else int(text, 10)
         except ValueError:
             raise yaml.constructor.ConstructorError(
-                None, None, f"integer {short(text)} cannot be read", node.start_mark) from None
+                None, None, f"integer {short(text)} cannot be read", node.start_mark
+            ) from None
 
     def construct_yaml12_float(self, node):
         text = self.construct_scalar(node).lower()
@@ -57,22 +60,34 @@ class StrictConstructor(yaml.constructor.SafeConstructor):
         return float(text)
 
 
-StrictResolver.add_implicit_resolver("tag:yaml.org,2002:null", re.compile(r"^(?:~|null|Null|NULL|)$"),
-                                     ["~", "n", "N", ""])
-StrictResolver.add_implicit_resolver("tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
-                                     list("tTfF"))
-StrictResolver.add_implicit_resolver("tag:yaml.org,2002:int",
-                                     re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$"), list("-+0123456789"))
+StrictResolver.add_implicit_resolver(
+    "tag:yaml.org,2002:null", re.compile(r"^(?:~|null|Null|NULL|)$"), ["~", "n", "N", ""]
+)
+StrictResolver.add_implicit_resolver(
+    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
+)
+StrictResolver.add_implicit_resolver(
+    "tag:yaml.org,2002:int", re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$"), list("-+0123456789")
+)
 StrictResolver.add_implicit_resolver(
     "tag:yaml.org,2002:float",
-    re.compile(r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"),
-    list("-+.0123456789"))
+    re.compile(
+        r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
+    ),
+    list("-+.0123456789"),
+)
 StrictConstructor.add_constructor("tag:yaml.org,2002:int", StrictConstructor.construct_yaml12_int)
 StrictConstructor.add_constructor("tag:yaml.org,2002:float", StrictConstructor.construct_yaml12_float)
 
 
-class StrictLoader(yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser, yaml.composer.Composer,
-                   StrictConstructor, StrictResolver):
+class StrictLoader(
+    yaml.reader.Reader,
+    yaml.scanner.Scanner,
+    yaml.parser.Parser,
+    yaml.composer.Composer,
+    StrictConstructor,
+    StrictResolver,
+):
     """The pure-Python strict loader (YAML 1.2 core schema, duplicate keys are errors, anchors
     and aliases refused, so no "billion laughs")."""
 
@@ -88,12 +103,16 @@ class StrictLoader(yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser,
         event = self.peek_event()
         if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
             raise yaml.constructor.ConstructorError(
-                None, None, f"anchors and aliases (&{event.anchor}, *{event.anchor}) are not allowed",
-                event.start_mark)
+                None,
+                None,
+                f"anchors and aliases (&{event.anchor}, *{event.anchor}) are not allowed",
+                event.start_mark,
+            )
         return super().compose_node(parent, index)
 
 
 if getattr(yaml, "__with_libyaml__", False):
+
     class StrictCLoader(yaml.cyaml.CParser, StrictConstructor, StrictResolver):
         """:class:`StrictLoader` on libyaml's parser (10x faster; aliases refused by the event scan)."""
 
@@ -112,11 +131,18 @@ def _scan_events(text: str) -> None:
     for count, event in enumerate(yaml.parse(text, Loader=_EVENT_LOADER)):
         if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
             raise yaml.constructor.ConstructorError(
-                None, None, f"anchors and aliases (&{event.anchor}, *{event.anchor}) are not allowed",
-                event.start_mark)
+                None,
+                None,
+                f"anchors and aliases (&{event.anchor}, *{event.anchor}) are not allowed",
+                event.start_mark,
+            )
         if count > MAX_YAML_NODES:
             raise yaml.constructor.ConstructorError(
-                None, None, f"more than {MAX_YAML_NODES} YAML nodes (a scenario needs far fewer)", event.start_mark)
+                None,
+                None,
+                f"more than {MAX_YAML_NODES} YAML nodes (a scenario needs far fewer)",
+                event.start_mark,
+            )
 
 
 def _yaml_message(exc: yaml.YAMLError) -> str:
@@ -151,5 +177,6 @@ def read_text_file(path: Path, what: str = "scenario", max_bytes: int = MAX_FILE
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise ScenarioError(f"{what} {path} is not UTF-8 text (byte {exc.start}: "
-                            f"{data[exc.start:exc.start + 1]!r})") from None
+        raise ScenarioError(
+            f"{what} {path} is not UTF-8 text (byte {exc.start}: {data[exc.start : exc.start + 1]!r})"
+        ) from None

@@ -26,6 +26,7 @@ Beyond the paper, the target P may move (P, dP/dt, d2P/dt2 are inputs): the firs
 use e = f(q) - P(t), and (14) holds for that error. The global layer uses this to hand over
 intermediate targets smoothly; for a fixed goal dP = d2P = 0 and the law is exactly (26).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -50,7 +51,9 @@ class Gains:
     @classmethod
     def uniform(cls, model: RobotModel, lambda_v: float, lambda_l: float, lambda_ll: float = 1.0) -> "Gains":
         nk = model.n - model.k
-        return cls(np.full(nk, float(lambda_v)), np.full(nk, float(lambda_l)), np.full(model.k, float(lambda_ll)))
+        return cls(
+            np.full(nk, float(lambda_v)), np.full(nk, float(lambda_l)), np.full(model.k, float(lambda_ll))
+        )
 
 
 class PlanningLaw:
@@ -94,18 +97,20 @@ class PlanningLaw:
         free = list(model.free_columns)
         rest = [i for i in range(n) if i not in free]
         if len(rest) != m + k:
-            raise ValueError(f"{type(model).__name__}: free_columns must leave m + k = {m + k} columns for J^R")
+            raise ValueError(
+                f"{type(model).__name__}: free_columns must leave m + k = {m + k} columns for J^R"
+            )
         index = performance_index(model, q, penalty)
         index_q = ca.gradient(index, q)
         # transversality conditions (11)
         transversality = ca.mtimes(ca.solve(J[:, rest], J[:, free]).T, index_q[rest]) - index_q[free]
         e_task = f - target
-        E = ca.vertcat(e_task, transversality)                       # E^I of (12)-(13)
+        E = ca.vertcat(e_task, transversality)  # E^I of (12)-(13)
         E_q = ca.jacobian(E, q)
         E_dot = ca.jtimes(E, q, qd) - ca.vertcat(target_d, ca.SX.zeros(nk - m))
         # (dE^I_q/dt) q_dot, plus the target's acceleration for the first m rows
         E_q_dot_qd = ca.jtimes(ca.jtimes(E, q, qd), q, qd) - ca.vertcat(target_dd, ca.SX.zeros(nk - m))
-        A_qd = ca.mtimes(A, qd)                                      # E^II
+        A_qd = ca.mtimes(A, qd)  # E^II
         A_dot_qd = ca.jtimes(A_qd, q, qd)
         K = ca.vertcat(E_q, A)
         projector = ca.SX.eye(n) - ca.mtimes(A.T, ca.solve(ca.mtimes(A, A.T), A))
@@ -123,49 +128,75 @@ class PlanningLaw:
         G = K_inv[:, :nk]
 
         args = [q, qd, target, target_d, target_dd]
-        self.acceleration = CompiledFunction(ca.Function(
-            "mm_law", args + [lam_v, lam_l, lam_ll, qdd_o], [qdd],
-            ["q", "q_dot", "P", "P_dot", "P_ddot", "lambda_v", "lambda_l", "lambda_ll", "q_ddot_o"], ["q_ddot"]))
-        self.acceleration_damped = CompiledFunction(ca.Function(
-            "mm_law_damped", args + [lam_v, lam_l, lam_ll, qdd_o], [qdd_damped, K]))
-        self.terms = CompiledFunction(ca.Function(
-            "mm_law_terms", args + [lam_ll, qdd_o], [qdd_free, G, E_dot, E]))
-        self.errors = CompiledFunction(ca.Function(
-            "mm_errors", [q, qd, target, target_d],
-            [E, E_dot, A_qd, f, model.manipulability(q), K, index]))
-        self.kinematics = CompiledFunction(ca.Function("mm_kinematics", [q], [f, j, A, model.null_space(q), projector]))
+        self.acceleration = CompiledFunction(
+            ca.Function(
+                "mm_law",
+                args + [lam_v, lam_l, lam_ll, qdd_o],
+                [qdd],
+                ["q", "q_dot", "P", "P_dot", "P_ddot", "lambda_v", "lambda_l", "lambda_ll", "q_ddot_o"],
+                ["q_ddot"],
+            )
+        )
+        self.acceleration_damped = CompiledFunction(
+            ca.Function("mm_law_damped", args + [lam_v, lam_l, lam_ll, qdd_o], [qdd_damped, K])
+        )
+        self.terms = CompiledFunction(
+            ca.Function("mm_law_terms", args + [lam_ll, qdd_o], [qdd_free, G, E_dot, E])
+        )
+        self.errors = CompiledFunction(
+            ca.Function(
+                "mm_errors", [q, qd, target, target_d], [E, E_dot, A_qd, f, model.manipulability(q), K, index]
+            )
+        )
+        self.kinematics = CompiledFunction(
+            ca.Function("mm_kinematics", [q], [f, j, A, model.null_space(q), projector])
+        )
         # N(q) N_act(q)^-1: full accelerations from accelerations of the actuated coordinates
         actuated = [i for i in range(n) if np.any(model.input_matrix()[i] != 0)]
         N_full = model.null_space(q)
-        self.actuated_lift = CompiledFunction(ca.Function(
-            "mm_actuated_lift", [q], [ca.mtimes(N_full, ca.inv(N_full[actuated, :]))]))
-        self.monitor = CompiledFunction(ca.Function("mm_monitor", [q, qd], [f, A_qd, model.manipulability(q)]))
+        self.actuated_lift = CompiledFunction(
+            ca.Function("mm_actuated_lift", [q], [ca.mtimes(N_full, ca.inv(N_full[actuated, :]))])
+        )
+        self.monitor = CompiledFunction(
+            ca.Function("mm_monitor", [q, qd], [f, A_qd, model.manipulability(q)])
+        )
         # q_ddot = N eta_dot + N_dot eta: N_dot eta (eta = N^+ q_dot held constant) is the
         # acceleration that keeps A q_dot = 0 with eta_dot = 0 (used to scale accelerations)
         N = model.null_space(q)
         eta_const = ca.SX.sym("eta", N.shape[1])
         n_dot_eta = ca.jtimes(ca.mtimes(N, eta_const), q, qd)
         eta = ca.solve(ca.mtimes(N.T, N), ca.mtimes(N.T, qd))
-        self.constraint_acceleration = CompiledFunction(ca.Function(
-            "mm_constraint_acc", [q, qd], [ca.substitute(n_dot_eta, eta_const, eta)]))
-        self.rk4 = CompiledFunction(self._rk4_function(
-            ca.Function("mm_law_f", args + [lam_v, lam_l, lam_ll, qdd_o], [qdd]),
-            self.constraint_acceleration.function, n, m, nk, k))
+        self.constraint_acceleration = CompiledFunction(
+            ca.Function("mm_constraint_acc", [q, qd], [ca.substitute(n_dot_eta, eta_const, eta)])
+        )
+        self.rk4 = CompiledFunction(
+            self._rk4_function(
+                ca.Function("mm_law_f", args + [lam_v, lam_l, lam_ll, qdd_o], [qdd]),
+                self.constraint_acceleration.function,
+                n,
+                m,
+                nk,
+                k,
+            )
+        )
         geometry = model.collision_geometry(q)
         self.collision_body = geometry.body
         points = geometry.points
-        self.collision_points = CompiledFunction(ca.Function(
-            "mm_collision_points", [q], [points, ca.jacobian(ca.vec(points.T), q)]))
+        self.collision_points = CompiledFunction(
+            ca.Function("mm_collision_points", [q], [points, ca.jacobian(ca.vec(points.T), q)])
+        )
         self.n_collision_points = points.shape[0]
         # for the compiled obstacle kernel: the points alone, and J^T g by reverse-mode AD
         forces = ca.SX.sym("g", 3, points.shape[0])
         self.collision_points_only = CompiledFunction(ca.Function("mm_points", [q], [points]))
-        self.collision_vjp = CompiledFunction(ca.Function(
-            "mm_points_vjp", [q, forces], [ca.jtimes(ca.vec(points.T), q, ca.vec(forces), True)]))
+        self.collision_vjp = CompiledFunction(
+            ca.Function("mm_points_vjp", [q, forces], [ca.jtimes(ca.vec(points.T), q, ca.vec(forces), True)])
+        )
 
     @staticmethod
-    def _rk4_function(acceleration: ca.Function, constraint_acceleration: ca.Function, n: int, m: int,
-                      nk: int, k: int) -> ca.Function:
+    def _rk4_function(
+        acceleration: ca.Function, constraint_acceleration: ca.Function, n: int, m: int, nk: int, k: int
+    ) -> ca.Function:
         """One RK4 step of (26) with the targets, gains and q_ddot_o held: the four
         evaluations of the law in one generated function (as ``integrator.rk4_step``).
 
@@ -174,19 +205,26 @@ class PlanningLaw:
         scaling to the control limits); s = 1 is the law itself."""
         q, qd = ca.MX.sym("q", n), ca.MX.sym("q_dot", n)
         P, Pd, Pdd = ca.MX.sym("P", m), ca.MX.sym("P_dot", m), ca.MX.sym("P_ddot", m)
-        lv, ll, lll, qo = ca.MX.sym("lambda_v", nk), ca.MX.sym("lambda_l", nk), ca.MX.sym("lambda_ll", k), ca.MX.sym("q_ddot_o", n)
+        lv, ll, lll, qo = (
+            ca.MX.sym("lambda_v", nk),
+            ca.MX.sym("lambda_l", nk),
+            ca.MX.sym("lambda_ll", k),
+            ca.MX.sym("q_ddot_o", n),
+        )
         h, scale = ca.MX.sym("h"), ca.MX.sym("scale")
 
         def a(qq, vv):
             base = constraint_acceleration(qq, vv)
             return base + scale * (acceleration(qq, vv, P, Pd, Pdd, lv, ll, lll, qo) - base)
 
-        q_next, qd_next, a1 = rk4_step(a, q, qd, h)     # the same scheme, on MX symbols
-        return ca.Function("mm_law_rk4", [q, qd, P, Pd, Pdd, lv, ll, lll, qo, h, scale], [q_next, qd_next, a1])
+        q_next, qd_next, a1 = rk4_step(a, q, qd, h)  # the same scheme, on MX symbols
+        return ca.Function(
+            "mm_law_rk4", [q, qd, P, Pd, Pdd, lv, ll, lll, qo, h, scale], [q_next, qd_next, a1]
+        )
 
     def points_vjp(self, q: np.ndarray, forces: np.ndarray) -> np.ndarray:
         """sum_l (dP_l/dq)^T forces_l for per-point vectors ``forces`` (L, 3): exact, no Jacobian."""
-        return self.collision_vjp(q, forces.reshape(-1))[0]   # (L, 3) C order = vec of the 3 x L input
+        return self.collision_vjp(q, forces.reshape(-1))[0]  # (L, 3) C order = vec of the 3 x L input
 
     def points_and_jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Collision points P_l(q) (L, 3) and their Jacobians dP_l/dq (L, 3, n)."""

@@ -19,6 +19,7 @@ A small convex term in another self-motion coordinate (the arm yaw q1: ``0.01 q1
 [E^I_q; A] stays well conditioned to the end. It changes the manipulability optimum not at
 all (q3* = 1.1314 still), it only fixes the remaining redundancy.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -4,6 +4,7 @@ q = (x_c, y_c, theta, phi_1, phi_2, q_1, q_2, q_3): platform pose, right and lef
 angles, arm yaw, arm height (prismatic) and the angle of the last link below horizontal.
 Parameters come from ``config/paper_robot.yaml``; their origin (paper or choice) is noted there.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -51,15 +52,30 @@ class PaperRobotParameters:
     @classmethod
     def from_yaml(cls, path: str | Path | None = None) -> "PaperRobotParameters":
         data = yaml.safe_load(Path(path or default_config_path()).read_text())
-        k, lim, mass, inertia, geo = (data[s] for s in ("kinematics", "limits", "masses", "inertias", "geometry"))
+        k, lim, mass, inertia, geo = (
+            data[s] for s in ("kinematics", "limits", "masses", "inertias", "geometry")
+        )
         return cls(
-            l2=k["l2"], l3=k["l3"], a=k["a"], r=k["r"], x_r=k["x_r"], y_r=k["y_r"],
-            q_arm_min=tuple(lim["q_min"]), q_arm_max=tuple(lim["q_max"]),
-            u_min=tuple(lim["u_min"]), u_max=tuple(lim["u_max"]),
-            platform_kg=mass["platform_kg"], link2_kg=mass["link2_kg"], link3_kg=mass["link3_kg"],
-            platform_yaw_kgm2=inertia["platform_yaw_kgm2"], wheel_spin_kgm2=inertia["wheel_spin_kgm2"],
-            body_x_m=tuple(geo["body_x_m"]), body_y_m=tuple(geo["body_y_m"]), body_z_m=tuple(geo["body_z_m"]),
-            point_spacing_m=geo["point_spacing_m"], ring_heights_m=tuple(geo["ring_heights_m"]),
+            l2=k["l2"],
+            l3=k["l3"],
+            a=k["a"],
+            r=k["r"],
+            x_r=k["x_r"],
+            y_r=k["y_r"],
+            q_arm_min=tuple(lim["q_min"]),
+            q_arm_max=tuple(lim["q_max"]),
+            u_min=tuple(lim["u_min"]),
+            u_max=tuple(lim["u_max"]),
+            platform_kg=mass["platform_kg"],
+            link2_kg=mass["link2_kg"],
+            link3_kg=mass["link3_kg"],
+            platform_yaw_kgm2=inertia["platform_yaw_kgm2"],
+            wheel_spin_kgm2=inertia["wheel_spin_kgm2"],
+            body_x_m=tuple(geo["body_x_m"]),
+            body_y_m=tuple(geo["body_y_m"]),
+            body_z_m=tuple(geo["body_z_m"]),
+            point_spacing_m=geo["point_spacing_m"],
+            ring_heights_m=tuple(geo["ring_heights_m"]),
             arm_yaw_weight=data["posture"]["arm_yaw_weight"],
         )
 
@@ -73,8 +89,16 @@ def _samples(start: float, stop: float, spacing: float) -> np.ndarray:
 class PaperRobot(RobotModel):
     """The mobile manipulator of Pajak & Pajak (2016), Sec. 4."""
 
-    joint_names = ("base_x", "base_y", "base_theta", "wheel_right", "wheel_left",
-                   "arm_joint1", "arm_joint2", "arm_joint3")
+    joint_names = (
+        "base_x",
+        "base_y",
+        "base_theta",
+        "wheel_right",
+        "wheel_left",
+        "arm_joint1",
+        "arm_joint2",
+        "arm_joint3",
+    )
     actuator_names = ("wheel_right", "wheel_left", "arm_joint1", "arm_joint2", "arm_joint3")
     m = 3
     k = 3
@@ -99,9 +123,11 @@ class PaperRobot(RobotModel):
         x_c, y_c, theta, q1 = q[0], q[1], q[2], q[5]
         px = p.x_r + reach * ca.cos(q1)
         py = p.y_r + reach * ca.sin(q1)
-        return ca.vertcat(x_c + ca.cos(theta) * px - ca.sin(theta) * py,
-                          y_c + ca.sin(theta) * px + ca.cos(theta) * py,
-                          height)
+        return ca.vertcat(
+            x_c + ca.cos(theta) * px - ca.sin(theta) * py,
+            y_c + ca.sin(theta) * px + ca.cos(theta) * py,
+            height,
+        )
 
     def end_effector(self, q):
         """f(q) of Sec. 4."""
@@ -163,8 +189,12 @@ class PaperRobot(RobotModel):
         (x0, x1), (y0, y1), (_, z_top) = p.body_x_m, p.body_y_m, p.body_z_m
         h = p.point_spacing_m
         xs, ys = _samples(x0, x1, h), _samples(y0, y1, h)
-        ring = [(x, y0) for x in xs] + [(x1, y) for y in ys[1:]] + \
-               [(x, y1) for x in xs[-2::-1]] + [(x0, y) for y in ys[-2:0:-1]]
+        ring = (
+            [(x, y0) for x in xs]
+            + [(x1, y) for y in ys[1:]]
+            + [(x, y1) for x in xs[-2::-1]]
+            + [(x0, y) for y in ys[-2:0:-1]]
+        )
         points = [(x, y, z) for z in p.ring_heights_m for (x, y) in ring]
         points += [(x, y, z_top) for x in xs[1:-1] for y in ys[1:-1]]
         return points
@@ -187,7 +217,9 @@ class PaperRobot(RobotModel):
             points.append(self._arm_point(q, t * p.l2, q[6]).T)
             body.append("link2")
         for t in _samples(0.0, 1.0, h / p.l3)[1:]:
-            points.append(self._arm_point(q, p.l2 + t * p.l3 * ca.cos(q[7]), q[6] - t * p.l3 * ca.sin(q[7])).T)
+            points.append(
+                self._arm_point(q, p.l2 + t * p.l3 * ca.cos(q[7]), q[6] - t * p.l3 * ca.sin(q[7])).T
+            )
             body.append("link3")
         return CollisionGeometry(points=ca.vertcat(*points), body=tuple(body))
 
@@ -223,7 +255,9 @@ class PaperRobot(RobotModel):
 
     def kinetic_energy(self, q, q_dot):
         p = self.params
-        platform = 0.5 * p.platform_kg * (q_dot[0] ** 2 + q_dot[1] ** 2) + 0.5 * p.platform_yaw_kgm2 * q_dot[2] ** 2
+        platform = (
+            0.5 * p.platform_kg * (q_dot[0] ** 2 + q_dot[1] ** 2) + 0.5 * p.platform_yaw_kgm2 * q_dot[2] ** 2
+        )
         wheels = 0.5 * p.wheel_spin_kgm2 * (q_dot[3] ** 2 + q_dot[4] ** 2)
         joint3 = self._arm_point(q, p.l2, q[6])
         link2 = self._rod_kinetic_energy(p.link2_kg, self._arm_point(q, 0.0, q[6]), joint3, q_dot, q)

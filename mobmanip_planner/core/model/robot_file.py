@@ -5,6 +5,7 @@
 ``hold_joints`` fixes joints at given values (their motion baked into the joint origins);
 ``urdf_for_adam`` strips what adam's URDF parser warns about.
 """
+
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
@@ -34,9 +35,25 @@ def rpy_matrix(rpy: np.ndarray) -> np.ndarray:
 
 
 #: keys a robot file may have (anything else is an error)
-ROBOT_FILE_KEYS = {"name", "description", "urdf", "end_effector_link", "wheels", "joints", "task_joints",
-                   "control_limits", "actuator_signs", "gravity_m_s2", "posture", "home", "collision",
-                   "platform", "manipulability_joints", "joint_limit_penalty", "held_joints"}
+ROBOT_FILE_KEYS = {
+    "name",
+    "description",
+    "urdf",
+    "end_effector_link",
+    "wheels",
+    "joints",
+    "task_joints",
+    "control_limits",
+    "actuator_signs",
+    "gravity_m_s2",
+    "posture",
+    "home",
+    "collision",
+    "platform",
+    "manipulability_joints",
+    "joint_limit_penalty",
+    "held_joints",
+}
 
 
 @dataclass(frozen=True)
@@ -82,40 +99,57 @@ class RobotFile:
             raise InputError(f"robot file {path}: expected a mapping of keys")
         unknown = set(data) - ROBOT_FILE_KEYS
         if unknown:
-            raise InputError(f"robot file {path}: unknown key(s) {sorted(unknown)}; "
-                             f"allowed: {sorted(ROBOT_FILE_KEYS)}")
+            raise InputError(
+                f"robot file {path}: unknown key(s) {sorted(unknown)}; allowed: {sorted(ROBOT_FILE_KEYS)}"
+            )
         for key in ("urdf", "end_effector_link", "wheels", "joints"):
             if key not in data:
                 raise InputError(f"robot file {path}: missing key '{key}'")
         wheels = data["wheels"]
         if not isinstance(wheels, dict) or set(wheels) != {"right", "left"}:
-            raise InputError(f"robot file {path}: 'wheels' must be {{right: <joint>, left: <joint>}}, got {wheels!r}")
+            raise InputError(
+                f"robot file {path}: 'wheels' must be {{right: <joint>, left: <joint>}}, got {wheels!r}"
+            )
         joints = tuple(data["joints"])
         task = tuple(data.get("task_joints", joints[:3]))
         if not set(data.get("manipulability_joints") or ()) <= set(joints):
-            raise InputError(f"robot file {path}: 'manipulability_joints' must be some of 'joints', "
-                             f"got {data['manipulability_joints']}")
+            raise InputError(
+                f"robot file {path}: 'manipulability_joints' must be some of 'joints', "
+                f"got {data['manipulability_joints']}"
+            )
         if len(task) != 3 or not set(task) <= set(joints):
             raise InputError(f"robot file {path}: 'task_joints' must be 3 of 'joints', got {list(task)}")
         spheres = []
         for i, s in enumerate((data.get("collision") or {}).get("spheres", [])):
             try:
-                spheres.append(CollisionSphere(str(s["link"]), tuple(float(c) for c in s["center"]), float(s["radius"])))
+                spheres.append(
+                    CollisionSphere(str(s["link"]), tuple(float(c) for c in s["center"]), float(s["radius"]))
+                )
             except (KeyError, TypeError, ValueError) as error:
-                raise InputError(f"robot file {path}: collision.spheres[{i}] = {s!r}: "
-                                 "expected {link, center: [x, y, z], radius}") from error
-        return cls(name=str(data.get("name", path.stem)), path=path,
-                   urdf_path=resolve_uri(str(data["urdf"]), path.parent),
-                   end_effector_link=str(data["end_effector_link"]),
-                   wheel_right=str(wheels["right"]), wheel_left=str(wheels["left"]), joints=joints,
-                   task_joints=task, control_limits=dict(data.get("control_limits") or {}),
-                   actuator_signs=dict(data.get("actuator_signs") or {}),
-                   gravity_m_s2=float(data.get("gravity_m_s2", 9.81)), posture=dict(data.get("posture") or {}),
-                   home=dict(data.get("home") or {}), spheres=tuple(spheres),
-                   platform=dict(data.get("platform") or {}),
-                   manipulability_joints=tuple(data.get("manipulability_joints") or joints),
-                   joint_limit_penalty=dict(data.get("joint_limit_penalty") or {}),
-                   held_joints={str(k): float(v) for k, v in (data.get("held_joints") or {}).items()})
+                raise InputError(
+                    f"robot file {path}: collision.spheres[{i}] = {s!r}: "
+                    "expected {link, center: [x, y, z], radius}"
+                ) from error
+        return cls(
+            name=str(data.get("name", path.stem)),
+            path=path,
+            urdf_path=resolve_uri(str(data["urdf"]), path.parent),
+            end_effector_link=str(data["end_effector_link"]),
+            wheel_right=str(wheels["right"]),
+            wheel_left=str(wheels["left"]),
+            joints=joints,
+            task_joints=task,
+            control_limits=dict(data.get("control_limits") or {}),
+            actuator_signs=dict(data.get("actuator_signs") or {}),
+            gravity_m_s2=float(data.get("gravity_m_s2", 9.81)),
+            posture=dict(data.get("posture") or {}),
+            home=dict(data.get("home") or {}),
+            spheres=tuple(spheres),
+            platform=dict(data.get("platform") or {}),
+            manipulability_joints=tuple(data.get("manipulability_joints") or joints),
+            joint_limit_penalty=dict(data.get("joint_limit_penalty") or {}),
+            held_joints={str(k): float(v) for k, v in (data.get("held_joints") or {}).items()},
+        )
 
 
 @dataclass(frozen=True)
@@ -144,8 +178,15 @@ def parse_urdf_joints(urdf_text: str) -> dict[str, UrdfJoint]:
             effort = float(limit.get("effort", "inf"))
             if kind in ("revolute", "prismatic"):
                 lower, upper = float(limit.get("lower", "-inf")), float(limit.get("upper", "inf"))
-        joints[j.get("name")] = UrdfJoint(j.get("name"), kind, j.find("parent").get("link"),
-                                          j.find("child").get("link"), lower, upper, effort)
+        joints[j.get("name")] = UrdfJoint(
+            j.get("name"),
+            kind,
+            j.find("parent").get("link"),
+            j.find("child").get("link"),
+            lower,
+            upper,
+            effort,
+        )
     return joints
 
 

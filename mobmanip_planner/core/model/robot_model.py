@@ -9,6 +9,7 @@ Notation (paper, Sec. 2): q in R^n are the generalised coordinates, m the task-s
 dimension, k the number of nonholonomic (Pfaffian) constraints, n - k the number of
 actuators.
 """
+
 from __future__ import annotations
 
 import abc
@@ -164,7 +165,7 @@ def _height_range(model: RobotModel, grid_points: int = 20000) -> tuple[float, f
     free = []
     for i in depends:
         if not np.isfinite(lo[i]) or not np.isfinite(hi[i]):
-            lo[i], hi[i] = -np.pi, np.pi   # an unlimited coordinate the height depends on: a turning joint
+            lo[i], hi[i] = -np.pi, np.pi  # an unlimited coordinate the height depends on: a turning joint
         free.append(i)
     base = np.zeros(n)
     for i in range(n):

@@ -9,6 +9,7 @@ One call for the wiring: :func:`robot_model` turns the scenario's ``robot`` valu
 * ``tiago`` (or any other name): ``config/robots/<name>.yaml``.
 * a path to a robot file (``*.yaml``), relative to the working directory.
 """
+
 from __future__ import annotations
 
 from functools import lru_cache
@@ -46,7 +47,9 @@ def robot_file_path(name_or_path: str | Path) -> Path | None:
         return candidate.resolve()
     named = robots_dir() / f"{text}.yaml"
     if not named.is_file():
-        raise InputError(f"robot: {text!r}: unknown robot; use one of {list(robot_names())} or a path to a robot file")
+        raise InputError(
+            f"robot: {text!r}: unknown robot; use one of {list(robot_names())} or a path to a robot file"
+        )
     return named
 
 
@@ -114,7 +117,7 @@ def robot_for_joint_names(names) -> RobotModel | None:
         try:
             model = robot_model(name)
         except InputError:
-            continue   # e.g. TIAGo without example-robot-data installed
+            continue  # e.g. TIAGo without example-robot-data installed
         if tuple(model.joint_names) == names:
             return model
     return None

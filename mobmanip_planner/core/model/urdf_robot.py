@@ -35,6 +35,7 @@ Dynamics (8): T = nu^T M(q) nu / 2 with adam's CRBA mass matrix in the mixed rep
 velocity) and V = m g z_com(q). ``core/sim/dynamics.py`` forms M, C and G from these as for the
 hand-written robot.
 """
+
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
@@ -50,11 +51,13 @@ from .robot_model import CollisionGeometry, RobotModel
 
 __all__ = ["UrdfRobot", "RobotFile", "planar_transform"]
 
+
 def planar_transform(q: ca.SX) -> ca.SX:
     """X_WR: the root link's pose in ``world`` for the planar pose (q[0], q[1], q[2])."""
     c, s = ca.cos(q[2]), ca.sin(q[2])
-    return ca.vertcat(ca.horzcat(c, -s, 0, q[0]), ca.horzcat(s, c, 0, q[1]),
-                      ca.horzcat(0, 0, 1, 0), ca.horzcat(0, 0, 0, 1))
+    return ca.vertcat(
+        ca.horzcat(c, -s, 0, q[0]), ca.horzcat(s, c, 0, q[1]), ca.horzcat(0, 0, 1, 0), ca.horzcat(0, 0, 0, 1)
+    )
 
 
 def _fix_prismatic_motion_subspace(kindyn) -> None:
@@ -68,9 +71,11 @@ def _fix_prismatic_motion_subspace(kindyn) -> None:
     patched = False
     for joint in rbd.model.joints.values():
         if joint.type == "prismatic":
+
             def subspace(joint=joint):
                 z = math.zeros(1)
                 return math.vertcat(joint.axis[0], joint.axis[1], joint.axis[2], z, z, z)
+
             joint.motion_subspace = subspace
             patched = True
     if patched:
@@ -92,12 +97,16 @@ class UrdfRobot(RobotModel):
         try:
             self.urdf_text = rf.urdf_path.read_text()
         except OSError as error:
-            raise InputError(f"robot file {rf.path}: urdf {rf.urdf_path} cannot be read ({error.strerror})") from error
+            raise InputError(
+                f"robot file {rf.path}: urdf {rf.urdf_path} cannot be read ({error.strerror})"
+            ) from error
         joints = parse_urdf_joints(self.urdf_text)
         moved = (rf.wheel_right, rf.wheel_left, *rf.joints)
         for name in moved:
             if name not in joints or joints[name].kind == "fixed":
-                raise InputError(f"robot file {rf.path}: '{name}' is not a movable joint of {rf.urdf_path.name}")
+                raise InputError(
+                    f"robot file {rf.path}: '{name}' is not a movable joint of {rf.urdf_path.name}"
+                )
         self.name = rf.name
         self.joint_names = ("base_x", "base_y", "base_theta", *moved)
         self.actuator_names = tuple(moved)
@@ -114,8 +123,10 @@ class UrdfRobot(RobotModel):
         for name in moved:
             lo, hi = rf.control_limits.get(name, (-joints[name].effort, joints[name].effort))
             if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-                raise InputError(f"robot file {rf.path}: control limits of '{name}' = ({lo}, {hi}): "
-                                 "give finite limits (control_limits) where the URDF has no effort")
+                raise InputError(
+                    f"robot file {rf.path}: control limits of '{name}' = ({lo}, {hi}): "
+                    "give finite limits (control_limits) where the URDF has no effort"
+                )
             u_min.append(float(lo))
             u_max.append(float(hi))
         self.u_min, self.u_max = np.array(u_min), np.array(u_max)
@@ -156,7 +167,9 @@ class UrdfRobot(RobotModel):
             try:
                 fn = self._fk_cache[link] = self.kindyn.forward_kinematics_fun(link)
             except Exception as error:  # noqa: BLE001 - adam raises KeyError/ValueError for unknown links
-                raise InputError(f"robot file {self.robot_file.path}: no link '{link}' in the URDF") from error
+                raise InputError(
+                    f"robot file {self.robot_file.path}: no link '{link}' in the URDF"
+                ) from error
         return fn
 
     def link_pose(self, link: str, q: ca.SX) -> ca.SX:
@@ -173,22 +186,30 @@ class UrdfRobot(RobotModel):
 
     def _init_platform(self) -> None:
         rf = self.robot_file
-        right, left = self._numeric_pose(self.urdf_joints[rf.wheel_right].child), \
-            self._numeric_pose(self.urdf_joints[rf.wheel_left].child)
+        right, left = (
+            self._numeric_pose(self.urdf_joints[rf.wheel_right].child),
+            self._numeric_pose(self.urdf_joints[rf.wheel_left].child),
+        )
         axis = {}
         for side, name, pose in (("right", rf.wheel_right, right), ("left", rf.wheel_left, left)):
             local = self._joint_axis(name)
             axis[side] = pose[:3, :3] @ local
             if abs(abs(axis[side][1]) - 1.0) > 1e-6:
-                raise InputError(f"robot file {rf.path}: wheel joint '{name}' must turn about the platform's y axis "
-                                 f"(its axis is {np.round(axis[side], 6).tolist()})")
+                raise InputError(
+                    f"robot file {rf.path}: wheel joint '{name}' must turn about the platform's y axis "
+                    f"(its axis is {np.round(axis[side], 6).tolist()})"
+                )
         midpoint = 0.5 * (right[:3, 3] + left[:3, 3])
         if np.hypot(midpoint[0], midpoint[1]) > 1e-6 or abs(right[0, 3] - left[0, 3]) > 1e-6:
-            raise InputError(f"robot file {rf.path}: the root link must lie on the vertical through the axle "
-                             f"midpoint (midpoint at {np.round(midpoint, 6).tolist()} in the root frame)")
+            raise InputError(
+                f"robot file {rf.path}: the root link must lie on the vertical through the axle "
+                f"midpoint (midpoint at {np.round(midpoint, 6).tolist()} in the root frame)"
+            )
         self.half_track_m = 0.5 * float(np.linalg.norm(right[:2, 3] - left[:2, 3]))
         if right[1, 3] > left[1, 3]:
-            raise InputError(f"robot file {rf.path}: wheels.right '{rf.wheel_right}' lies left of wheels.left")
+            raise InputError(
+                f"robot file {rf.path}: wheels.right '{rf.wheel_right}' lies left of wheels.left"
+            )
         radius = cylinder_radius(self.urdf_text, self.urdf_joints[rf.wheel_right].child)
         self.wheel_radius_m = float(radius if radius is not None else right[2, 3])
         self._wheel_sign = (float(np.sign(axis["right"][1])), float(np.sign(axis["left"][1])))
@@ -333,8 +354,10 @@ class UrdfRobot(RobotModel):
             return super().platform_box_m()
         xs = [(c[0] - r, c[0] + r) for c, r in spheres]
         ys = [(c[1] - r, c[1] + r) for c, r in spheres]
-        return (float(min(a for a, _ in xs)), float(max(b for _, b in xs))), \
-            (float(min(a for a, _ in ys)), float(max(b for _, b in ys)))
+        return (float(min(a for a, _ in xs)), float(max(b for _, b in xs))), (
+            float(min(a for a, _ in ys)),
+            float(max(b for _, b in ys)),
+        )
 
     def home_configuration(self) -> np.ndarray:
         """q of the robot file's ``home`` posture at the world origin, heading +x: a planned joint
@@ -342,7 +365,9 @@ class UrdfRobot(RobotModel):
         rf = self.robot_file
         unknown = set(rf.home) - set(self.planned_joints)
         if unknown:
-            raise InputError(f"robot file {rf.path}: home names joints that are not planned: {sorted(unknown)}")
+            raise InputError(
+                f"robot file {rf.path}: home names joints that are not planned: {sorted(unknown)}"
+            )
         q = np.zeros(self.n)
         for i in self._arm:
             name, lo, hi = self.joint_names[i], self.q_min[i], self.q_max[i]
@@ -350,7 +375,9 @@ class UrdfRobot(RobotModel):
             if name not in rf.home and not lo <= value <= hi:
                 value = 0.5 * (lo + hi)
             if not lo <= value <= hi:
-                raise InputError(f"robot file {rf.path}: home.{name} = {value} lies outside its limits [{lo}, {hi}]")
+                raise InputError(
+                    f"robot file {rf.path}: home.{name} = {value} lies outside its limits [{lo}, {hi}]"
+                )
             q[i] = value
         return q
 
@@ -373,7 +400,8 @@ class UrdfRobot(RobotModel):
 
     # --- dynamics (8) ------------------------------------------------------------------
     def base_velocity(self, q_dot: ca.SX) -> ca.SX:
-        """adam's mixed-representation base velocity of the planar root: (x_dot, y_dot, 0, 0, 0, theta_dot)."""
+        """adam's mixed-representation base velocity of the planar root:
+        (x_dot, y_dot, 0, 0, 0, theta_dot)."""
         return ca.vertcat(q_dot[0], q_dot[1], 0, 0, 0, q_dot[2])
 
     def mass_matrix_full(self, q: ca.SX) -> ca.SX:

@@ -9,6 +9,7 @@ limit is scaled by s = (d / margin)^2 (d the distance to the limit) and a brakin
 beyond its limit. The arm coordinates are untouched by the projection (1 - A#A) of (26)
 (A has no arm columns), so the guard survives the projection.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -37,7 +38,9 @@ class Avoidance:
     1/s deep in a zone): the planner integrates it exactly (see ``Planner.step``).
     """
 
-    def __init__(self, law: PlanningLaw, obstacles: ObstacleSet, margin: float = 0.1, braking_per_s: float = 5.0):
+    def __init__(
+        self, law: PlanningLaw, obstacles: ObstacleSet, margin: float = 0.1, braking_per_s: float = 5.0
+    ):
         self.law = law
         self.obstacles = obstacles
         self.margin = margin
@@ -45,8 +48,9 @@ class Avoidance:
         self._kernel = _fused_kernel(law)
         model = law.model
         # (joint, limit, direction towards the limit) for every finite limit
-        self._limits = [(int(i), float(model.q_min[i]), -1.0) for i in np.flatnonzero(np.isfinite(model.q_min))] + \
-                       [(int(i), float(model.q_max[i]), 1.0) for i in np.flatnonzero(np.isfinite(model.q_max))]
+        self._limits = [
+            (int(i), float(model.q_min[i]), -1.0) for i in np.flatnonzero(np.isfinite(model.q_min))
+        ] + [(int(i), float(model.q_max[i]), 1.0) for i in np.flatnonzero(np.isfinite(model.q_max))]
 
     def __call__(self, q: np.ndarray, q_dot: np.ndarray):
         dkappa_dq, kappa_sum, _, lowest = self._penalty_terms(q)
@@ -65,8 +69,15 @@ class Avoidance:
             return self._kernel(q, table)
         points, jac = self.law.points_and_jacobians(q)
         result = self.obstacles.perturbation(points, jac, np.zeros(len(q)))
-        clearance = self.obstacles.clearance_values(points).min(axis=0) if len(self.obstacles) else np.zeros(0)
-        return result.dkappa_dq, result.kappa_sum, clearance, float(clearance.min()) if clearance.size else float("inf")
+        clearance = (
+            self.obstacles.clearance_values(points).min(axis=0) if len(self.obstacles) else np.zeros(0)
+        )
+        return (
+            result.dkappa_dq,
+            result.kappa_sum,
+            clearance,
+            float(clearance.min()) if clearance.size else float("inf"),
+        )
 
     def _guard(self, q, q_dot, push):
         # a few limited joints: plain float arithmetic beats numpy's per-call overhead here

@@ -1,4 +1,5 @@
 """Argument checks shared by the obstacle modules; each message names the argument and its value."""
+
 from __future__ import annotations
 
 import math

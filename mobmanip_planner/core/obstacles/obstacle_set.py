@@ -14,6 +14,7 @@ the pairs that can be inside a safety zone; exact distances and gradients are co
 those only; the exact minimum clearance is computed lazily, on access. The compiled kernel
 (``pair_kernel.py``) does the same from :attr:`ObstacleSet.kernel_table`.
 """
+
 from __future__ import annotations
 
 import math
@@ -39,8 +40,13 @@ def perturbation_21(dkappa_dq: np.ndarray, kappa_sum: float, q_dot: np.ndarray) 
 def _rounded_clearance_of_table(offset, T, with_gradient: bool = True):
     """c = S - delta (20) (...) and dS/dP (..., 3) of offsets P - reference point (3, ...) to
     rounded cylinders whose table rows T (..., N_COLUMNS) broadcast against ``offset[0]``."""
-    return rounded_cylinder_distance(*offset, T[..., col.CORE_RADIUS], T[..., col.CORE_HALF_HEIGHT],
-                                     T[..., col.SURFACE_OFFSET], with_gradient)
+    return rounded_cylinder_distance(
+        *offset,
+        T[..., col.CORE_RADIUS],
+        T[..., col.CORE_HALF_HEIGHT],
+        T[..., col.SURFACE_OFFSET],
+        with_gradient,
+    )
 
 
 class PerturbationResult:
@@ -55,8 +61,17 @@ class PerturbationResult:
 
     __slots__ = ("qdd_o", "kappa_sum", "dkappa_dq", "_c", "_dk", "_cmin", "_owner", "_points")
 
-    def __init__(self, dkappa_dq, kappa_sum, q_dot, candidate_clearance=None, candidate_dkappa=None,
-                 owner=None, points=None, min_clearance=None):
+    def __init__(
+        self,
+        dkappa_dq,
+        kappa_sum,
+        q_dot,
+        candidate_clearance=None,
+        candidate_dkappa=None,
+        owner=None,
+        points=None,
+        min_clearance=None,
+    ):
         self.qdd_o = perturbation_21(dkappa_dq, kappa_sum, q_dot)
         self.kappa_sum = kappa_sum
         self.dkappa_dq = dkappa_dq
@@ -126,8 +141,9 @@ class ObstacleSet:
         self.safety_zone_m = per_obstacle("safety_zone_m", safety_zone_m, n_obstacles, positive=True)
         self.rho = per_obstacle("rho", rho, n_obstacles, positive=True)
         self.penalty_fn = penalty
-        self.eps = np.array([ob.zone_threshold(sz, delta) for ob, sz in zip(obstacles, self.safety_zone_m)],
-                            dtype=float).reshape(n_obstacles)
+        self.eps = np.array(
+            [ob.zone_threshold(sz, delta) for ob, sz in zip(obstacles, self.safety_zone_m)], dtype=float
+        ).reshape(n_obstacles)
         self.eps_min = float(self.eps.min()) if n_obstacles else math.inf
         self._prefilter = ZonePrefilter(obstacles, self.eps + delta)
         self._tab = col.parameter_table(obstacles, self.eps, self.rho, delta)
@@ -140,9 +156,13 @@ class ObstacleSet:
         self._other_idx = np.flatnonzero(~is_rounded)
         rounded_rows = self._tab[self._rounded_idx]
         # (3, K, 1) reference points and (K, 1) core parameters: all points against all rounded cylinders
-        self._rounded_columns = (np.ascontiguousarray(rounded_rows[:, col.REFERENCE].T[:, :, None]),
-                                 tuple(np.ascontiguousarray(rounded_rows[:, [k]]) for k in
-                                       (col.CORE_RADIUS, col.CORE_HALF_HEIGHT, col.SURFACE_OFFSET)))
+        self._rounded_columns = (
+            np.ascontiguousarray(rounded_rows[:, col.REFERENCE].T[:, :, None]),
+            tuple(
+                np.ascontiguousarray(rounded_rows[:, [k]])
+                for k in (col.CORE_RADIUS, col.CORE_HALF_HEIGHT, col.SURFACE_OFFSET)
+            ),
+        )
         self._pair_cache: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
     @property

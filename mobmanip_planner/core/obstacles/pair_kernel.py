@@ -11,6 +11,7 @@ runs in one C call, :func:`build` (collision points and the reverse-mode product
 CasADi-generated code in the same file). Without a C compiler ``build()`` returns None and
 the numpy ObstacleSet is used.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -90,8 +91,14 @@ class FusedAvoidance:
     def __init__(self, library, n: int):
         self._fn = ctypes.CDLL(str(library)).mm_avoid
         self._fn.restype = ctypes.c_int
-        self._fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p,
-                             ctypes.c_void_p]
+        self._fn.argtypes = [
+            ctypes.c_void_p,
+            ctypes.c_void_p,
+            ctypes.c_int,
+            ctypes.c_void_p,
+            ctypes.c_void_p,
+            ctypes.c_void_p,
+        ]
         self._q = np.zeros(n)
         self._dk = np.zeros(n)
         self._sums = np.zeros(3)
@@ -116,8 +123,12 @@ def build(law) -> FusedAvoidance | None:
     without a C compiler (the numpy ObstacleSet is used then)."""
     points, vjp = law.collision_points_only.function, law.collision_vjp.function
     generated = generate_c("mm_avoid", points, vjp)
-    sizes = (f"#define MM_L {law.n_collision_points}\n"
-             f"#define MM_W {max(points.sz_w(), vjp.sz_w(), 1)}\n#define MM_IW {max(points.sz_iw(), vjp.sz_iw(), 1)}\n"
-             f"#define MM_ARG {max(points.sz_arg(), vjp.sz_arg(), 2)}\n#define MM_RES {max(points.sz_res(), vjp.sz_res(), 1)}\n")
+    sizes = (
+        f"#define MM_L {law.n_collision_points}\n"
+        f"#define MM_W {max(points.sz_w(), vjp.sz_w(), 1)}\n"
+        f"#define MM_IW {max(points.sz_iw(), vjp.sz_iw(), 1)}\n"
+        f"#define MM_ARG {max(points.sz_arg(), vjp.sz_arg(), 2)}\n"
+        f"#define MM_RES {max(points.sz_res(), vjp.sz_res(), 1)}\n"
+    )
     library = compile_c_source("mm_avoid", (generated + sizes + KERNEL).encode())
     return FusedAvoidance(library, law.model.n) if library is not None else None

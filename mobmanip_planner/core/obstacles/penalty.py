@@ -28,14 +28,21 @@ The compiled pair kernel (``pair_kernel.py``) evaluates the same formula: :data:
 below, with the coefficient 2 rho / (3 eps) computed by :func:`penalty_coefficient` into its
 table (``kernel_table.py``), so both paths share one definition.
 """
+
 from __future__ import annotations
 
 from typing import Callable
 
 import numpy as np
 
-__all__ = ["PenaltyFn", "quadratic_penalty", "cubic_penalty", "penalty_coefficient", "COMPILED_PENALTY",
-           "C_SOURCE"]
+__all__ = [
+    "PenaltyFn",
+    "quadratic_penalty",
+    "cubic_penalty",
+    "penalty_coefficient",
+    "COMPILED_PENALTY",
+    "C_SOURCE",
+]
 
 PenaltyFn = Callable[[np.ndarray, np.ndarray, np.ndarray], "tuple[np.ndarray, np.ndarray]"]
 """penalty(c, eps, rho) -> (kappa, dkappa/dc), elementwise and broadcasting.

@@ -1,4 +1,5 @@
 """Solid of revolution about a vertical axis, and its signed distance S(P) (19). Pure numpy."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field

@@ -10,6 +10,7 @@ Spheres and finite vertical cylinders are both *rounded cylinders* (one formula,
 ``solid.py``. :data:`SHAPE_TYPES` maps a scenario's ``type`` to its class: the one place
 where an obstacle type name is looked up.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -35,7 +36,9 @@ __all__ = [
 ]
 
 
-def rounded_cylinder_distance(dx, dy, dz, core_radius_m, core_half_height_m, rounding_m, with_gradient: bool = True):
+def rounded_cylinder_distance(
+    dx, dy, dz, core_radius_m, core_half_height_m, rounding_m, with_gradient: bool = True
+):
     """Signed distance S (...) to a rounded cylinder, and dS/dP (..., 3) (None without gradient).
 
     (dx, dy, dz) = P - centre, arrays of one shape (...); the parameters broadcast against it. In

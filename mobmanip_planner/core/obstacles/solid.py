@@ -13,6 +13,7 @@ Safety zone: the scenario gives a zone *radius* measured from the obstacle's cen
 enlargement delta of (20), c = S - delta, the zone is c <= eps with
 eps = safety_zone_m - characteristic_radius_m - delta_m, the eps of the penalty (22).
 """
+
 from __future__ import annotations
 
 import math
@@ -115,8 +116,10 @@ class Solid:
         {S <= thickness_m}: the smallest enclosing ellipsoid of its bounding cylinder (radius
         R + t, half-height h + t), semi-axes sqrt(3/2) (R + t) and sqrt(3) (h + t)."""
         low, high = self.axis_z_range_m
-        return (math.sqrt(1.5) * (self.characteristic_radius_m + thickness_m),
-                math.sqrt(3.0) * (0.5 * (high - low) + thickness_m))
+        return (
+            math.sqrt(1.5) * (self.characteristic_radius_m + thickness_m),
+            math.sqrt(3.0) * (0.5 * (high - low) + thickness_m),
+        )
 
     def zone_marker_geometry(self, safety_zone_m: float) -> MarkerGeometry:
         """The zone as a vertical CYLINDER: diameter 2 x ``safety_zone_m``, (zone - radius) taller

@@ -7,6 +7,7 @@ E_lj = sum_k ((p_k - c_k) / s_k)^2 = (p*p) . w_j - 2 p . (w_j c_j) + w_j . c_j^2
 cost two (L, 3) @ (3, J) products. The relative slack 1e-6 on the semi-axes covers the
 round-off of the expanded form for coordinates up to ~1 km.
 """
+
 from __future__ import annotations
 
 import numpy as np

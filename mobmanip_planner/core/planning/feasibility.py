@@ -26,12 +26,19 @@ What is checked:
 ``law`` is a :class:`~..law.planning_law.PlanningLaw` (collision points are needed for the
 start's obstacle check); ``check_goal`` also accepts a bare robot model.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["MAX_COORDINATE_M", "LIMIT_TOLERANCE", "HEIGHT_TOLERANCE_M", "check_goal", "check_start",
-           "check_task"]
+__all__ = [
+    "MAX_COORDINATE_M",
+    "LIMIT_TOLERANCE",
+    "HEIGHT_TOLERANCE_M",
+    "check_goal",
+    "check_start",
+    "check_task",
+]
 
 #: |goal|, |start x, y| beyond this (m) from the world origin is not a task of a mobile manipulator
 MAX_COORDINATE_M = 1000.0
@@ -72,18 +79,24 @@ def check_goal(law, goal, obstacles=None, safety_m: float = 0.0) -> str | None:
     z_min, z_max = model.end_effector_height_range()
     z = float(goal[model.m - 1])
     if z < z_min - HEIGHT_TOLERANCE_M:
-        return (f"goal height z = {z:.4g} m is below the arm's reach: the lowest end-effector height "
-                f"within the joint limits is {z_min:.4g} m")
+        return (
+            f"goal height z = {z:.4g} m is below the arm's reach: the lowest end-effector height "
+            f"within the joint limits is {z_min:.4g} m"
+        )
     if z > z_max + HEIGHT_TOLERANCE_M:
-        return (f"goal height z = {z:.4g} m is above the arm's reach: the highest end-effector height "
-                f"within the joint limits is {z_max:.4g} m")
+        return (
+            f"goal height z = {z:.4g} m is above the arm's reach: the highest end-effector height "
+            f"within the joint limits is {z_max:.4g} m"
+        )
     if obstacles is not None and len(obstacles):
         clearance = np.asarray(obstacles.clearance_values(goal.reshape(1, 3)), dtype=float).reshape(-1)
         inside = np.flatnonzero(clearance < -float(safety_m)) if safety_m else np.flatnonzero(clearance < 0.0)
         if inside.size:
             j = int(inside[np.argmin(clearance[inside])])
-            return (f"goal {_fmt(goal)} lies inside obstacle {j} (clearance {clearance[j]:.3g} m, "
-                    f"enlargement delta {obstacles.delta_m:g} m included)")
+            return (
+                f"goal {_fmt(goal)} lies inside obstacle {j} (clearance {clearance[j]:.3g} m, "
+                f"enlargement delta {obstacles.delta_m:g} m included)"
+            )
     return None
 
 
@@ -94,27 +107,33 @@ def check_start(law, q, obstacles=None) -> str | None:
     if reason:
         return reason
     if max(abs(q[0]), abs(q[1])) > MAX_COORDINATE_M:
-        return f"start platform position ({q[0]:.4g}, {q[1]:.4g}) lies beyond {MAX_COORDINATE_M:g} m of the origin"
+        return (
+            f"start platform position ({q[0]:.4g}, {q[1]:.4g}) lies beyond "
+            f"{MAX_COORDINATE_M:g} m of the origin"
+        )
     q_min, q_max = np.asarray(model.q_min, dtype=float), np.asarray(model.q_max, dtype=float)
     below, above = q_min - q, q - q_max
     excess = np.maximum(below, above)
     i = int(np.argmax(excess))
     if excess[i] > LIMIT_TOLERANCE:
         side, limit = ("below", q_min[i]) if below[i] > above[i] else ("above", q_max[i])
-        return (f"start {model.joint_names[i]} = {q[i]:.6g} is {side} its joint limit {limit:.6g} "
-                f"by {excess[i]:.3g}")
+        return (
+            f"start {model.joint_names[i]} = {q[i]:.6g} is {side} its joint limit {limit:.6g} "
+            f"by {excess[i]:.3g}"
+        )
     if obstacles is not None and len(obstacles) and hasattr(law, "collision_points_only"):
         points = np.asarray(law.collision_points_only(q)[0], dtype=float).reshape(-1, 3)
-        clearance = np.asarray(obstacles.clearance_values(points), dtype=float)    # (L, J)
+        clearance = np.asarray(obstacles.clearance_values(points), dtype=float)  # (L, J)
         if clearance.size and float(clearance.min()) < 0.0:
             l, j = np.unravel_index(int(np.argmin(clearance)), clearance.shape)
             body = law.collision_body[l] if hasattr(law, "collision_body") else "robot"
-            return (f"start configuration is inside obstacle {int(j)}: collision point {int(l)} ({body}) at "
-                    f"{_fmt(points[l])} has clearance {clearance[l, j]:.3g} m")
+            return (
+                f"start configuration is inside obstacle {int(j)}: collision point {int(l)} ({body}) at "
+                f"{_fmt(points[l])} has clearance {clearance[l, j]:.3g} m"
+            )
     return None
 
 
 def check_task(law, q, goal, obstacles=None, safety_m: float = 0.0) -> str | None:
     """:func:`check_start` then :func:`check_goal`: the first reason, or None."""
     return check_start(law, q, obstacles) or check_goal(law, goal, obstacles, safety_m)
-

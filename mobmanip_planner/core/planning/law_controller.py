@@ -12,6 +12,7 @@ with the target (P, dP/dt, d2P/dt2), the gains and the push of (21) held over th
 
 :class:`~.galicki.GalickiController` offers the same :meth:`advance` for controller (32).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -80,8 +81,19 @@ class LawController:
             lower = np.where(du < 0, (lo - u_c) / du, np.inf)
         return float(np.clip(min(1.0, upper.min(), lower.min()), 0.0, 1.0))
 
-    def advance(self, q, q_dot, target, gains: Gains, push, damping: float, control_map, model, h: float,
-                avoidance=None) -> Advance:
+    def advance(
+        self,
+        q,
+        q_dot,
+        target,
+        gains: Gains,
+        push,
+        damping: float,
+        control_map,
+        model,
+        h: float,
+        avoidance=None,
+    ) -> Advance:
         """Integrate (26) over one period of length ``h`` from (q, q_dot) (``avoidance`` enters
         only through ``push`` and ``damping``, the two terms of (21))."""
         P, P_dot, P_ddot = target
@@ -92,10 +104,13 @@ class LawController:
         scale = 1.0
         if self.clip_controls and control_map is not None:
             damping_accel = -(1.0 - np.exp(-h * damping)) / h * q_dot
-            wanted = self.acceleration_scale(q, q_dot, q_ddot + damping_accel, control_map, model.u_min, model.u_max)
+            wanted = self.acceleration_scale(
+                q, q_dot, q_ddot + damping_accel, control_map, model.u_min, model.u_max
+            )
             scale = min(wanted, self._scale + self.SCALE_RISE_PER_STEP)
         self._scale = scale
         if self._near_singular:
+
             def accel(qq, vv):
                 base = self.law.constraint_acceleration(qq, vv)[0]
                 return base + scale * (self.law.acceleration_damped(qq, vv, *law_inputs)[0] - base)
@@ -104,4 +119,6 @@ class LawController:
         else:
             q_next, q_dot_next, q_ddot = self.law.rk4(q, q_dot, *law_inputs, h, scale)
         decay = float(np.exp(-h * scale * damping))
-        return Advance(q_next, q_dot_next * decay, q_ddot - (1.0 - decay) / h * q_dot, scale, self._near_singular)
+        return Advance(
+            q_next, q_dot_next * decay, q_ddot - (1.0 - decay) / h * q_dot, scale, self._near_singular
+        )

@@ -21,6 +21,7 @@ From outside in:
   goal gets a kick, then a new route from where the robot is, then ``stuck`` with the measured
   error in the reason. A non-finite plan is a ``fault``.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -43,11 +44,22 @@ class Planner:
     or None for constant gains), ``route_worker`` (where route searches run; None: no route
     planning), and the obstacles (:meth:`set_obstacles`)."""
 
-    def __init__(self, law: PlanningLaw, gains: Gains, dynamics=None, *, control_rate_hz: float = 100.0,
-                 time_limit_s: float = 120.0, clip_controls: bool = True,
-                 stop: StopCriterion = StopCriterion(), tracking: TrackingGains = TrackingGains(),
-                 route: RouteSettings = RouteSettings(), controller=None, scaling=None,
-                 route_worker=InlineRouteWorker):
+    def __init__(
+        self,
+        law: PlanningLaw,
+        gains: Gains,
+        dynamics=None,
+        *,
+        control_rate_hz: float = 100.0,
+        time_limit_s: float = 120.0,
+        clip_controls: bool = True,
+        stop: StopCriterion = StopCriterion(),
+        tracking: TrackingGains = TrackingGains(),
+        route: RouteSettings = RouteSettings(),
+        controller=None,
+        scaling=None,
+        route_worker=InlineRouteWorker,
+    ):
         self.law, self.model, self.dynamics = law, law.model, dynamics
         self.gains = gains
         self.period_s = 1.0 / control_rate_hz
@@ -57,14 +69,14 @@ class Planner:
         self.controller = controller if controller is not None else LawController(law, clip_controls)
         self.scaling = scaling
         self.route_worker = route_worker() if callable(route_worker) and route.enabled else None
-        self.footprint = Footprint.of(self.model)     # (computes the model's height band once)
+        self.footprint = Footprint.of(self.model)  # (computes the model's height band once)
         self._obstacles, self._avoidance, self._safety_zone_m = (), None, 0.5
         self._rng = np.random.default_rng(route.seed)
         rows = np.flatnonzero(np.any(self.model.input_matrix() != 0, axis=1))
         self._actuated_rows = rows
-        self.events: list[tuple[float, str]] = []     # what the planner decided, for reports
+        self.events: list[tuple[float, str]] = []  # what the planner decided, for reports
         self.monitor = TrackingMonitor(law, tracking)  # measured against planned state
-        self._braking = False                         # fault hold brakes on trusted measurements
+        self._braking = False  # fault hold brakes on trusted measurements
         self._state, self._reason, self._goal = State.IDLE, "", None
         self._q_ref = self._q_dot_ref = None
         self._clear_motion(0.0)
@@ -78,7 +90,9 @@ class Planner:
         if self.dynamics is not None:
             self.dynamics.control_map(zeros, zeros)
         if self.route_worker is not None:
-            PathTarget(np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 1.0, 0.0]]), 1.0, 1.0).advance(0.01, 1.0)
+            PathTarget(np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 1.0, 0.0]]), 1.0, 1.0).advance(
+                0.01, 1.0
+            )
 
     # --- public state ---------------------------------------------------------------------
     @property
@@ -115,8 +129,10 @@ class Planner:
         """Replace the obstacles at once: their shapes (route planning) and their ``ObstacleSet``
         (the push of (21)); None or empty: no avoidance. An active goal is planned again."""
         self._obstacles = tuple(obstacles)
-        self._avoidance = Avoidance(self.law, obstacle_set) if obstacle_set is not None and len(obstacle_set) else None
-        if self._avoidance is not None:          # its compiled kernel's first call (~10 ms), not in a step
+        self._avoidance = (
+            Avoidance(self.law, obstacle_set) if obstacle_set is not None and len(obstacle_set) else None
+        )
+        if self._avoidance is not None:  # its compiled kernel's first call (~10 ms), not in a step
             self._avoidance(np.zeros(self.model.n), np.zeros(self.model.n))
         if safety_zone_m is not None:
             self._safety_zone_m = float(safety_zone_m)
@@ -131,7 +147,9 @@ class Planner:
         if goal.shape != (self.model.m,) or not np.all(np.isfinite(goal)):
             self.reject(f"goal must be {self.model.m} finite numbers, got {np.asarray(goal).tolist()}")
             return self._state
-        reason = check_goal(self.law, goal, self._avoidance.obstacles if self._avoidance is not None else None)
+        reason = check_goal(
+            self.law, goal, self._avoidance.obstacles if self._avoidance is not None else None
+        )
         if reason:
             self.reject(reason)
             return self._state
@@ -152,7 +170,7 @@ class Planner:
         (``tracking.brake_controls``); the goal is kept so that :meth:`resume` can go on with it."""
         if self._state != State.FAULT:
             self._resume_goal = self._goal if self._state == State.MOVING else None
-        self._braking = brake and (self._braking or self._state != State.FAULT)   # untrusted once: no brake
+        self._braking = brake and (self._braking or self._state != State.FAULT)  # untrusted once: no brake
         self._state, self._reason = State.FAULT, reason
         self._cancel_route()
 
@@ -179,7 +197,9 @@ class Planner:
     # --- the route ------------------------------------------------------------------------
     def _clear_motion(self, t_s: float) -> None:
         self._now = self._start_t = t_s
-        self._target = None if self._q_ref is None else (self._planned_end_effector(), np.zeros(3), np.zeros(3))
+        self._target = (
+            None if self._q_ref is None else (self._planned_end_effector(), np.zeros(3), np.zeros(3))
+        )
         self._path: PathTarget | None = None
         self._route_pending = False
         self._speed_cap = 0.0
@@ -201,10 +221,18 @@ class Planner:
             self._follow_direct()
             return
         ee = self._planned_end_effector()
-        self._target = (ee, np.zeros(3), np.zeros(3))      # hold at rest until the decision arrives
+        self._target = (ee, np.zeros(3), np.zeros(3))  # hold at rest until the decision arrives
         self._path, self._route_pending = None, True
-        request = request_for(self.footprint, self._q_ref, ee, self._goal, self._obstacles, self._safety_zone_m,
-                              self.route_settings, allow_direct=allow_direct)
+        request = request_for(
+            self.footprint,
+            self._q_ref,
+            ee,
+            self._goal,
+            self._obstacles,
+            self._safety_zone_m,
+            self.route_settings,
+            allow_direct=allow_direct,
+        )
         self.route_worker.submit(request)
 
     def _cancel_route(self) -> None:
@@ -232,8 +260,13 @@ class Planner:
             self._path = PathTarget(route.end_effector_path, s.max_path_speed_m_s, s.path_accel_m_s2)
             self._speed_cap = 0.0
             self._target = self._path.target()
-            self.events.append((t_s, f"route of {self._path.length_m:.2f} m, {route.margin_m:.2f} m clear of floor "
-                                     f"obstacles (search {1e3 * route.search_s:.0f} ms)"))
+            self.events.append(
+                (
+                    t_s,
+                    f"route of {self._path.length_m:.2f} m, {route.margin_m:.2f} m clear of floor "
+                    f"obstacles (search {1e3 * route.search_s:.0f} ms)",
+                )
+            )
         else:
             self._stuck(route.reason)
 
@@ -243,7 +276,11 @@ class Planner:
         n = self.model.n
         q_meas, q_dot_meas = np.asarray(q_meas, dtype=float), np.asarray(q_dot_meas, dtype=float)
         self._now = t_s
-        if q_meas.shape != (n,) or q_dot_meas.shape != (n,) or not (np.all(np.isfinite(q_meas)) and np.all(np.isfinite(q_dot_meas))):
+        if (
+            q_meas.shape != (n,)
+            or q_dot_meas.shape != (n,)
+            or not (np.all(np.isfinite(q_meas)) and np.all(np.isfinite(q_dot_meas)))
+        ):
             self.fault("measured state is not a finite vector of the model's size")
             return self._hold_command(t_s, None, None)
         if self._q_ref is None:
@@ -263,15 +300,31 @@ class Planner:
             self._target = self._path.advance(h, self._speed_cap * self._lag_factor())
         if t_s >= self._kick_until:
             self._kick = np.zeros(n)
-        push, damping, clearance = self._avoidance(q_ref, q_dot_ref) if self._avoidance is not None else (0.0, 0.0, np.inf)
+        push, damping, clearance = (
+            self._avoidance(q_ref, q_dot_ref) if self._avoidance is not None else (0.0, 0.0, np.inf)
+        )
         push = push + self._kick
         if self.scaling is not None:
             self.gains = self.scaling.choose(self.law, self.dynamics, q_ref, q_dot_ref, self._target, push, h)
         control_map = self.dynamics.control_map(q_ref, q_dot_ref) if self.dynamics is not None else None
-        motion = self.controller.advance(q_ref, q_dot_ref, self._target, self.gains, push, damping, control_map,
-                                         self.model, h, avoidance=self._avoidance)
-        u, u_planned, u_requested = self._controls(q_ref, q_dot_ref, motion.q_ddot, q_meas, q_dot_meas, control_map)
-        command = self._command(t_s, u, u_planned, u_requested, q_ref, q_dot_ref, motion.q_ddot, q_meas, q_dot_meas, clearance)
+        motion = self.controller.advance(
+            q_ref,
+            q_dot_ref,
+            self._target,
+            self.gains,
+            push,
+            damping,
+            control_map,
+            self.model,
+            h,
+            avoidance=self._avoidance,
+        )
+        u, u_planned, u_requested = self._controls(
+            q_ref, q_dot_ref, motion.q_ddot, q_meas, q_dot_meas, control_map
+        )
+        command = self._command(
+            t_s, u, u_planned, u_requested, q_ref, q_dot_ref, motion.q_ddot, q_meas, q_dot_meas, clearance
+        )
         command.acceleration_scale = motion.acceleration_scale
         self._q_ref, self._q_dot_ref = motion.q_next, motion.q_dot_next
         if self._path is not None:
@@ -294,7 +347,7 @@ class Planner:
         s = self.route_settings
         usage = 0.0
         if self.clip_controls and control_map is not None:
-            u_hold = control_map[1]                               # (29) with q_ddot = 0
+            u_hold = control_map[1]  # (29) with q_ddot = 0
             du = u_planned - u_hold
             room = np.where(du >= 0, self.model.u_max - u_hold, u_hold - self.model.u_min)
             usage = float(np.max(np.abs(du) / np.maximum(room, 1e-9)))
@@ -317,7 +370,7 @@ class Planner:
         if verdict.action == "fault":
             self.fault(verdict.text, brake=True)
             return
-        self.reset(q_meas, q_dot_meas)            # the robot was following: its velocity is the plan's
+        self.reset(q_meas, q_dot_meas)  # the robot was following: its velocity is the plan's
         if self._path is None and not self._route_pending:
             self._follow_direct()
 
@@ -328,11 +381,13 @@ class Planner:
             return np.zeros(nu), np.zeros(nu), np.zeros(nu)
         rows = self._actuated_rows
         lift = self.law.actuated_lift(q_ref)[0]
-        q_ddot_fb = lift @ (self.tracking.kp * (q_ref[rows] - q_meas[rows])
-                            + self.tracking.kd * (q_dot_ref[rows] - q_dot_meas[rows]))
+        q_ddot_fb = lift @ (
+            self.tracking.kp * (q_ref[rows] - q_meas[rows])
+            + self.tracking.kd * (q_dot_ref[rows] - q_dot_meas[rows])
+        )
         NM, NF = control_map if control_map is not None else self.dynamics.control_map(q_ref, q_dot_ref)
         u_planned = NM @ q_ddot_ref + NF
-        u_requested = u_planned + NM @ q_ddot_fb          # (29)
+        u_requested = u_planned + NM @ q_ddot_fb  # (29)
         u = np.clip(u_requested, self.model.u_min, self.model.u_max) if self.clip_controls else u_requested
         return u, u_planned, u_requested
 
@@ -346,17 +401,26 @@ class Planner:
         # the measured error through a first-order filter of time constant dwell/3: noise of a
         # few millimetres must not restart the dwell at every sample
         weight = min(1.0, 3.0 * self.period_s / stop.dwell_s)
-        self._measured_error = command.error_norm if self._measured_error is None else \
-            self._measured_error + weight * (command.error_norm - self._measured_error)
-        inside = (command.planned_error_norm <= stop.position_tolerance_m
-                  and np.linalg.norm(command.q_dot_ref) <= stop.speed_tolerance
-                  and self._measured_error <= stop.tracking_tolerance_m)
-        self._inside_since = (self._inside_since if self._inside_since is not None else t_s) if inside else None
+        self._measured_error = (
+            command.error_norm
+            if self._measured_error is None
+            else self._measured_error + weight * (command.error_norm - self._measured_error)
+        )
+        inside = (
+            command.planned_error_norm <= stop.position_tolerance_m
+            and np.linalg.norm(command.q_dot_ref) <= stop.speed_tolerance
+            and self._measured_error <= stop.tracking_tolerance_m
+        )
+        self._inside_since = (
+            (self._inside_since if self._inside_since is not None else t_s) if inside else None
+        )
         # the plan is there, the robot is not, for a stall window: an offset the feedback cannot
         # remove (the platform's pose is not fed back, only its wheels) is planned away from there
-        settled_off = (command.planned_error_norm <= stop.position_tolerance_m
-                       and np.linalg.norm(command.q_dot_ref) <= stop.speed_tolerance
-                       and self._measured_error > stop.tracking_tolerance_m)
+        settled_off = (
+            command.planned_error_norm <= stop.position_tolerance_m
+            and np.linalg.norm(command.q_dot_ref) <= stop.speed_tolerance
+            and self._measured_error > stop.tracking_tolerance_m
+        )
         self._off_since = (self._off_since if self._off_since is not None else t_s) if settled_off else None
         if not (np.all(np.isfinite(self._q_ref)) and np.all(np.isfinite(self._q_dot_ref))):
             self._q_ref, self._q_dot_ref = command.q_ref, np.zeros(self.model.n)
@@ -364,14 +428,21 @@ class Planner:
         elif inside and t_s - self._inside_since >= stop.dwell_s:
             self._state, self._reason = State.REACHED, ""
         elif settled_off and t_s - self._off_since >= self.route_settings.stall_window_s:
-            self.events.append((t_s, f"the plan is at the goal, the measured end-effector {1e3 * command.error_norm:.1f} "
-                                     "mm from it: planning from the measured state"))
+            self.events.append(
+                (
+                    t_s,
+                    f"the plan is at the goal, the measured end-effector {1e3 * command.error_norm:.1f} "
+                    "mm from it: planning from the measured state",
+                )
+            )
             self.reset(q_meas)
             self._off_since = None
             self._follow_direct()
         elif t_s - self._start_t >= self.time_limit_s:
-            self._stuck(f"time limit of {self.time_limit_s:g} s reached, measured end-effector error "
-                        f"{command.error_norm:.3f} m")
+            self._stuck(
+                f"time limit of {self.time_limit_s:g} s reached, measured end-effector error "
+                f"{command.error_norm:.3f} m"
+            )
         elif self.route_worker is not None and not self._route_pending and self._stalled(t_s, command):
             self._escape(t_s, command)
 
@@ -407,7 +478,10 @@ class Planner:
         """A stall: kick first (saddle points, Sec. 3.2), then a route from here, then stuck."""
         s = self.route_settings
         self._stall_best, self._stall_t = np.inf, t_s
-        where = f"platform at ({self._q_ref[0]:.2f}, {self._q_ref[1]:.2f}) m, measured error {command.error_norm:.2f} m"
+        where = (
+            f"platform at ({self._q_ref[0]:.2f}, {self._q_ref[1]:.2f}) m, "
+            f"measured error {command.error_norm:.2f} m"
+        )
         if not self._kicked and self._path is None:
             self._kicked = True
             self._kick = self._rng.normal(0.0, s.kick_accel / np.sqrt(self.model.n), self.model.n)
@@ -422,40 +496,71 @@ class Planner:
         self._request_route(t_s, allow_direct=False)
 
     # --- commands -------------------------------------------------------------------------
-    def _command(self, t_s, u, u_planned, u_requested, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas, clearance) -> Command:
+    def _command(
+        self, t_s, u, u_planned, u_requested, q_ref, q_dot_ref, q_ddot_ref, q_meas, q_dot_meas, clearance
+    ) -> Command:
         target = self._goal if self._goal is not None else self._planned_end_effector()
         f_ref, A_qd, _ = self.law.monitor(q_ref, q_dot_ref)
         f_meas, _, w_meas = self.law.monitor(q_meas, q_dot_meas)
         return Command(
-            t_s=t_s, u=u, u_planned=u_planned, u_requested=u_requested, q_ref=q_ref.copy(), q_dot_ref=q_dot_ref.copy(), q_ddot_ref=q_ddot_ref,
-            state=self._state, reason=self._reason,
-            error_norm=float(np.linalg.norm(f_meas - target)), planned_error_norm=float(np.linalg.norm(f_ref - target)),
-            manipulability=float(w_meas[0]), min_clearance=float(clearance),
+            t_s=t_s,
+            u=u,
+            u_planned=u_planned,
+            u_requested=u_requested,
+            q_ref=q_ref.copy(),
+            q_dot_ref=q_dot_ref.copy(),
+            q_ddot_ref=q_ddot_ref,
+            state=self._state,
+            reason=self._reason,
+            error_norm=float(np.linalg.norm(f_meas - target)),
+            planned_error_norm=float(np.linalg.norm(f_ref - target)),
+            manipulability=float(w_meas[0]),
+            min_clearance=float(clearance),
             constraint_residual=float(np.linalg.norm(A_qd)),
             gains=(float(self.gains.lambda_v[0]), float(self.gains.lambda_l[0])),
-            following_route=self._path is not None and not self._path.finished)
+            following_route=self._path is not None and not self._path.finished,
+        )
 
     def _hold_command(self, t_s: float, q_meas, q_dot_meas) -> Command:
         """Hold the last planned configuration at rest (idle, final and fault states), or, in a
         ``fault`` on trusted measurements, brake the measured motion where the robot is."""
         n, nu = self.model.n, self.model.n - self.model.k
         if self._q_ref is None:
-            if q_meas is None:      # nothing to hold yet: no torque, and no made-up reference
+            if q_meas is None:  # nothing to hold yet: no torque, and no made-up reference
                 zero = np.zeros(n)
-                return Command(t_s=t_s, u=np.zeros(nu), u_planned=np.zeros(nu), u_requested=np.zeros(nu), q_ref=zero, q_dot_ref=zero,
-                               q_ddot_ref=zero, state=self._state, reason=self._reason, error_norm=0.0,
-                               planned_error_norm=0.0, manipulability=0.0)
+                return Command(
+                    t_s=t_s,
+                    u=np.zeros(nu),
+                    u_planned=np.zeros(nu),
+                    u_requested=np.zeros(nu),
+                    q_ref=zero,
+                    q_dot_ref=zero,
+                    q_ddot_ref=zero,
+                    state=self._state,
+                    reason=self._reason,
+                    error_norm=0.0,
+                    planned_error_norm=0.0,
+                    manipulability=0.0,
+                )
             self.reset(q_meas)
         self._q_dot_ref = np.zeros(n)
-        braking = self._state == State.FAULT and self._braking and q_meas is not None and self.dynamics is not None
-        if braking:                                   # stop where the robot is, not where the plan was
+        braking = (
+            self._state == State.FAULT and self._braking and q_meas is not None and self.dynamics is not None
+        )
+        if braking:  # stop where the robot is, not where the plan was
             self._q_ref = np.array(q_meas, dtype=float)
-            u_planned = u_requested = brake_controls(self.law, self.dynamics, self._actuated_rows, q_meas, q_dot_meas)
-            u = np.clip(u_requested, self.model.u_min, self.model.u_max)   # a guard: within them by scaling
+            u_planned = u_requested = brake_controls(
+                self.law, self.dynamics, self._actuated_rows, q_meas, q_dot_meas
+            )
+            u = np.clip(u_requested, self.model.u_min, self.model.u_max)  # a guard: within them by scaling
         elif self._state == State.FAULT or q_meas is None:
-            q_meas, q_dot_meas = self._q_ref, np.zeros(n)      # no feedback on a state we cannot trust
+            q_meas, q_dot_meas = self._q_ref, np.zeros(n)  # no feedback on a state we cannot trust
         q_ref = self._q_ref
         if not braking:
-            u, u_planned, u_requested = self._controls(q_ref, self._q_dot_ref, np.zeros(n), q_meas, q_dot_meas, None)
+            u, u_planned, u_requested = self._controls(
+                q_ref, self._q_dot_ref, np.zeros(n), q_meas, q_dot_meas, None
+            )
         clearance = self._avoidance(q_ref, self._q_dot_ref)[2] if self._avoidance is not None else np.inf
-        return self._command(t_s, u, u_planned, u_requested, q_ref, self._q_dot_ref, np.zeros(n), q_meas, q_dot_meas, clearance)
+        return self._command(
+            t_s, u, u_planned, u_requested, q_ref, self._q_dot_ref, np.zeros(n), q_meas, q_dot_meas, clearance
+        )

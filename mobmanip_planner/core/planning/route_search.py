@@ -26,6 +26,7 @@ Why OMPL and not the grid A* this package had: on the paper's scene one Dubins r
 heading (a grid over positions cannot), and its memory does not grow with the scene's size;
 the A* grid was 61 ms per query, planar, and allocated in proportion to the scene's area.
 """
+
 from __future__ import annotations
 
 import math
@@ -48,7 +49,7 @@ FINAL_ZONE_MARGIN_M = 0.1
 #: the OMPL planner: asymptotically optimal (RRT-Connect's routes were 30-170 % longer and
 #: varied as much between runs; PRM* deadlocks with a Python validity checker, its roadmap
 #: thread needs the GIL)
-PLANNER = "BITstar"   # asymptotically optimal; RRTConnect routes were 30-170 % longer here; PRM* deadlocks with a Python validity checker
+PLANNER = "BITstar"
 #: the search area: the scene's bounding box grown by this (m), capped at ``MAX_AREA_SIDE_M``
 AREA_BORDER_M = 2.0
 MAX_AREA_SIDE_M = 100.0
@@ -58,18 +59,23 @@ MAX_AREA_SIDE_M = 100.0
 class Footprint:
     """What route planning needs to know of a robot (from its ``RobotModel``)."""
 
-    box_x_m: tuple[float, float]        # platform box in its frame, x forward
+    box_x_m: tuple[float, float]  # platform box in its frame, x forward
     box_y_m: tuple[float, float]
-    platform_top_m: float               # obstacles whose bottom is above meet only the arm
-    reach_m: float                      # platform centre -> end-effector, horizontally, at rest
-    end_effector_z_m: tuple[float, float] = (-math.inf, math.inf)   # reachable height band
+    platform_top_m: float  # obstacles whose bottom is above meet only the arm
+    reach_m: float  # platform centre -> end-effector, horizontally, at rest
+    end_effector_z_m: tuple[float, float] = (-math.inf, math.inf)  # reachable height band
 
     @classmethod
     def of(cls, model) -> "Footprint":
         band = model.end_effector_height_range() if hasattr(model, "end_effector_height_range") else None
         (x0, x1), (y0, y1) = model.platform_box_m()
-        return cls((x0, x1), (y0, y1), float(model.platform_top_m()), float(model.nominal_reach_m()),
-                   tuple(float(v) for v in band) if band is not None else (-math.inf, math.inf))
+        return cls(
+            (x0, x1),
+            (y0, y1),
+            float(model.platform_top_m()),
+            float(model.nominal_reach_m()),
+            tuple(float(v) for v in band) if band is not None else (-math.inf, math.inf),
+        )
 
 
 @dataclass(frozen=True)
@@ -94,15 +100,15 @@ class ArmObstacle:
 class RouteRequest:
     """Everything a route search needs; plain data, so it can be sent to a worker process."""
 
-    platform_pose: tuple[float, float, float]      # (x, y, heading) now
-    end_effector: tuple[float, float, float]       # f(q) now
+    platform_pose: tuple[float, float, float]  # (x, y, heading) now
+    end_effector: tuple[float, float, float]  # f(q) now
     goal: tuple[float, float, float]
-    floor: tuple[Disc, ...]                        # obstacle footprints that can touch the platform
-    floor_zone_m: tuple[float, ...]                # their safety-zone radii (from the axis)
-    arm: tuple[ArmObstacle, ...]                   # obstacles the end-effector path must pass
+    floor: tuple[Disc, ...]  # obstacle footprints that can touch the platform
+    floor_zone_m: tuple[float, ...]  # their safety-zone radii (from the axis)
+    arm: tuple[ArmObstacle, ...]  # obstacles the end-effector path must pass
     footprint: Footprint
     settings: RouteSettings = field(default_factory=RouteSettings)
-    allow_direct: bool = True                      # False after the direct motion stalled
+    allow_direct: bool = True  # False after the direct motion stalled
 
 
 @dataclass(frozen=True)
@@ -111,7 +117,7 @@ class Route:
     or ``none`` (no way found; ``reason`` says why)."""
 
     kind: str
-    platform_path: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))   # (K, 3) poses
+    platform_path: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # (K, 3) poses
     end_effector_path: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # (K, 3)
     margin_m: float = float("nan")
     reason: str = ""
@@ -128,7 +134,7 @@ def box_clearance(footprint: Footprint, pose, discs: tuple[Disc, ...], radii: np
     c, s = math.cos(heading), math.sin(heading)
     centres = np.array([(d.x, d.y) for d in discs])
     dx, dy = centres[:, 0] - x, centres[:, 1] - y
-    local_x, local_y = c * dx + s * dy, -s * dx + c * dy           # disc centres in the box frame
+    local_x, local_y = c * dx + s * dy, -s * dx + c * dy  # disc centres in the box frame
     (x0, x1), (y0, y1) = footprint.box_x_m, footprint.box_y_m
     gap_x = np.maximum(np.maximum(x0 - local_x, local_x - x1), 0.0)
     gap_y = np.maximum(np.maximum(y0 - local_y, local_y - y1), 0.0)
@@ -158,7 +164,11 @@ def final_poses(request: RouteRequest, radii: np.ndarray) -> list[tuple[float, f
     zones = np.array(request.floor_zone_m)
     candidates = []
     for heading in np.linspace(-math.pi, math.pi, FINAL_POSE_CANDIDATES, endpoint=False) + straight:
-        pose = (gx - reach * math.cos(heading), gy - reach * math.sin(heading), math.remainder(heading, 2 * math.pi))
+        pose = (
+            gx - reach * math.cos(heading),
+            gy - reach * math.sin(heading),
+            math.remainder(heading, 2 * math.pi),
+        )
         if box_clearance(request.footprint, pose, request.floor, radii) <= 0:
             continue
         zone_clearance = box_clearance(request.footprint, pose, request.floor, zones)
@@ -190,11 +200,19 @@ def direct_is_free(request: RouteRequest) -> bool:
     """The direct motion of law (26) is free: the end-effector's segment outside every safety zone,
     the platform's box clear of every obstacle it can meet (see the module text)."""
     for obstacle in request.arm:
-        if segment_clearance(request.end_effector, request.goal, obstacle.center, obstacle.zone_radius_m) <= 0:
+        if (
+            segment_clearance(request.end_effector, request.goal, obstacle.center, obstacle.zone_radius_m)
+            <= 0
+        ):
             return False
     zones = np.array(request.floor_zone_m)
     for disc, zone in zip(request.floor, zones):
-        if segment_clearance((*request.end_effector[:2], 0.0), (*request.goal[:2], 0.0), (disc.x, disc.y, 0.0), zone) <= 0:
+        if (
+            segment_clearance(
+                (*request.end_effector[:2], 0.0), (*request.goal[:2], 0.0), (disc.x, disc.y, 0.0), zone
+            )
+            <= 0
+        ):
             return False
     # the platform: its box clear of the obstacles by the required margin (inside a zone the
     # push of (21) acts smoothly, which is the paper's method; only a route needs the zones kept)
@@ -223,7 +241,7 @@ def _seed_ompl(seed: int) -> None:
     from ompl import util as ou
 
     ou.setLogLevel(ou.LOG_NONE)
-    ou.RNG.setSeed(int(seed) % (2**31 - 1) + 1)                    # 0 is not a valid seed
+    ou.RNG.setSeed(int(seed) % (2**31 - 1) + 1)  # 0 is not a valid seed
     ou.setLogLevel(ou.LOG_ERROR)
 
 
@@ -240,8 +258,15 @@ def _never() -> bool:
     return False
 
 
-def _dubins_route(request: RouteRequest, radii: np.ndarray, planner: str, checks: int,
-                  time_s: float, seed: int, superseded=_never) -> np.ndarray | None:
+def _dubins_route(
+    request: RouteRequest,
+    radii: np.ndarray,
+    planner: str,
+    checks: int,
+    time_s: float,
+    seed: int,
+    superseded=_never,
+) -> np.ndarray | None:
     """A Dubins route (K, 3) of the box, valid for the disc ``radii``, by OMPL's ``planner``
     within ``checks`` validity checks (so that a search does not depend on the machine's
     load) and at most ``time_s``, its random numbers seeded with ``seed``, or None; it stops
@@ -288,13 +313,16 @@ def _dubins_route(request: RouteRequest, radii: np.ndarray, planner: str, checks
     setup.setPlanner(getattr(og, planner)(info))
     deadline = time.perf_counter() + time_s
     done = ob.PlannerTerminationCondition(
-        lambda: calls[0] >= checks or time.perf_counter() > deadline or superseded())
+        lambda: calls[0] >= checks or time.perf_counter() > deadline or superseded()
+    )
     if not setup.solve(done) or not setup.haveExactSolutionPath():
         return None
     setup.simplifySolution()
     path = setup.getSolutionPath()
     path.interpolate(max(int(path.length() / SAMPLE_SPACING_M), 2))
-    poses = np.array([(s.getX(), s.getY(), s.getYaw()) for s in (path.getState(i) for i in range(path.getStateCount()))])
+    poses = np.array(
+        [(s.getX(), s.getY(), s.getYaw()) for s in (path.getState(i) for i in range(path.getStateCount()))]
+    )
     if any(box_clearance(footprint, pose, floor, radii) <= 0 for pose in poses):
         return None
     return poses
@@ -317,8 +345,13 @@ def end_effector_path(request: RouteRequest, platform_path: np.ndarray) -> np.nd
     share = s / s[-1] if s[-1] > 0 else np.linspace(0, 1, len(s))
     points = []
     for (x, y, heading), t in zip(platform_path, share):
-        point = np.array([x + reach * math.cos(heading), y + reach * math.sin(heading),
-                          start[2] + t * (goal[2] - start[2])])
+        point = np.array(
+            [
+                x + reach * math.cos(heading),
+                y + reach * math.sin(heading),
+                start[2] + t * (goal[2] - start[2]),
+            ]
+        )
         for obstacle in request.arm:
             c = np.array(obstacle.center)
             horizontal = math.hypot(point[0] - c[0], point[1] - c[1])
@@ -355,31 +388,58 @@ def plan_route(request: RouteRequest, superseded=_never) -> Route:
         radii_of.append(hard + 0.8 * start_clearance)
     for level, radii in enumerate(radii_of):
         if superseded():
-            return Route("none", reason="superseded by a newer request", search_s=time.perf_counter() - started)
-        path = _dubins_route(request, radii, PLANNER, settings.planning_checks, settings.planning_time_s,
-                             seed=settings.seed + level, superseded=superseded)
+            return Route(
+                "none", reason="superseded by a newer request", search_s=time.perf_counter() - started
+            )
+        path = _dubins_route(
+            request,
+            radii,
+            PLANNER,
+            settings.planning_checks,
+            settings.planning_time_s,
+            seed=settings.seed + level,
+            superseded=superseded,
+        )
         if path is None:
             continue
         margin = float(np.min(radii - hard)) if len(hard) else math.inf
-        return Route("route", platform_path=path, end_effector_path=end_effector_path(request, path),
-                     margin_m=margin, search_s=time.perf_counter() - started)
+        return Route(
+            "route",
+            platform_path=path,
+            end_effector_path=end_effector_path(request, path),
+            margin_m=margin,
+            search_s=time.perf_counter() - started,
+        )
     x, y, _ = request.platform_pose
-    return Route("none", reason=(f"no route for the platform's box from ({x:.2f}, {y:.2f}) m to a pose that reaches "
-                                 f"the goal, with {settings.footprint_margin_m:.2f} m clearance to floor obstacles"),
-                 search_s=time.perf_counter() - started)
+    return Route(
+        "none",
+        reason=(
+            f"no route for the platform's box from ({x:.2f}, {y:.2f}) m to a pose that reaches "
+            f"the goal, with {settings.footprint_margin_m:.2f} m clearance to floor obstacles"
+        ),
+        search_s=time.perf_counter() - started,
+    )
 
 
-def request_for(footprint: Footprint, q, end_effector, goal, obstacles, safety_zone_m: float,
-                settings: RouteSettings, allow_direct: bool = True) -> RouteRequest:
+def request_for(
+    footprint: Footprint,
+    q,
+    end_effector,
+    goal,
+    obstacles,
+    safety_zone_m: float,
+    settings: RouteSettings,
+    allow_direct: bool = True,
+) -> RouteRequest:
     """The route request of a robot at configuration ``q`` (x, y, heading first) among
     ``obstacles`` (shapes or scenario obstacles: ``floor_footprint(platform_top_m)``,
     ``reference_point``, ``characteristic_radius_m``)."""
     floor, zones, arm = [], [], []
     top = footprint.platform_top_m
     for obstacle in obstacles:
-        obstacle = getattr(obstacle, "shape", obstacle)        # a scenario's obstacle -> its shape
+        obstacle = getattr(obstacle, "shape", obstacle)  # a scenario's obstacle -> its shape
         disc = obstacle.floor_footprint(top)
-        if disc is not None:                                    # the platform can touch it
+        if disc is not None:  # the platform can touch it
             floor.append(Disc(*(float(v) for v in disc)))
             zones.append(max(safety_zone_m, float(disc[2])))
             continue
@@ -389,8 +449,15 @@ def request_for(footprint: Footprint, q, end_effector, goal, obstacles, safety_z
         # heights, so the platform keeps the column out from under it (its zone, if it can)
         floor.append(Disc(center[0], center[1], float(obstacle.characteristic_radius_m)))
         zones.append(float(safety_zone_m))
-    heading = math.remainder(float(q[2]), 2 * math.pi)          # OMPL's SE(2) yaw is in [-pi, pi]
-    return RouteRequest(platform_pose=(float(q[0]), float(q[1]), heading),
-                        end_effector=tuple(float(v) for v in end_effector), goal=tuple(float(v) for v in goal),
-                        floor=tuple(floor), floor_zone_m=tuple(zones), arm=tuple(arm), footprint=footprint,
-                        settings=settings, allow_direct=allow_direct)
+    heading = math.remainder(float(q[2]), 2 * math.pi)  # OMPL's SE(2) yaw is in [-pi, pi]
+    return RouteRequest(
+        platform_pose=(float(q[0]), float(q[1]), heading),
+        end_effector=tuple(float(v) for v in end_effector),
+        goal=tuple(float(v) for v in goal),
+        floor=tuple(floor),
+        floor_zone_m=tuple(zones),
+        arm=tuple(arm),
+        footprint=footprint,
+        settings=settings,
+        allow_direct=allow_direct,
+    )

@@ -6,6 +6,7 @@ searches in a separate process (live nodes: the search holds no lock that the co
 needs, not even Python's); the planner polls it every control step and keeps the robot at rest
 on the law (26) meanwhile. Both hand over a :class:`~.route_search.Route`.
 """
+
 from __future__ import annotations
 
 import multiprocessing
@@ -39,7 +40,7 @@ def _init_worker(latest_request) -> None:
     _exit_with_parent()
     try:
         os.nice(WORKER_NICENESS)
-    except (AttributeError, OSError):       # not on this platform, or not allowed: run as is
+    except (AttributeError, OSError):  # not on this platform, or not allowed: run as is
         pass
 
 
@@ -108,8 +109,9 @@ class ProcessRouteWorker:
     def __init__(self):
         context = multiprocessing.get_context("spawn")
         self._latest = context.RawValue("q", 0)
-        self._pool = ProcessPoolExecutor(max_workers=1, mp_context=context, initializer=_init_worker,
-                                         initargs=(self._latest,))
+        self._pool = ProcessPoolExecutor(
+            max_workers=1, mp_context=context, initializer=_init_worker, initargs=(self._latest,)
+        )
         self._pool.submit(_warm_up)
         self._future: Future | None = None
 
@@ -146,8 +148,8 @@ class ProcessRouteWorker:
     def close(self) -> None:
         """Stop at once: a search in flight is abandoned, the worker process terminated."""
         self.cancel()
-        processes = list((getattr(self._pool, "_processes", None) or {}).values())   # no public handle
+        processes = list((getattr(self._pool, "_processes", None) or {}).values())  # no public handle
         self._pool.shutdown(wait=False, cancel_futures=True)
         for process in processes:
             if process.is_alive():
-                process.kill()          # the worker ignores SIGTERM (see ``_init_worker``)
+                process.kill()  # the worker ignores SIGTERM (see ``_init_worker``)

@@ -15,6 +15,7 @@ family, which preserves the shape (damping ratio) of the error dynamics (14):
   largest value in [c_min, 1] for which the planned controls of that step stay within a margin
   of the limits, rate-limited so that the gains (and the controls) stay continuous.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -35,9 +36,9 @@ class OnlineScaling:
 
     nominal: Gains
     c_min: float = 0.15
-    margin: float = 0.97             # planned controls within this fraction of the limits
-    rise_per_s: float = 1.0          # how fast c may grow
-    fall_per_s: float = 3.0          # how fast c may shrink
+    margin: float = 0.97  # planned controls within this fraction of the limits
+    rise_per_s: float = 1.0  # how fast c may grow
+    fall_per_s: float = 3.0  # how fast c may shrink
     grid: int = 60
 
     def __post_init__(self):
@@ -47,13 +48,13 @@ class OnlineScaling:
     def choose(self, law, dynamics, q, q_dot, target, q_ddot_o, period_s: float) -> Gains:
         P, P_dot, P_ddot = target
         free, G, E_dot, E = law.terms(q, q_dot, P, P_dot, P_ddot, self.nominal.lambda_ll, q_ddot_o)
-        NM, NF = dynamics.control_map(q, q_dot)          # u = N#M q_ddot + N#F, (29)
+        NM, NF = dynamics.control_map(q, q_dot)  # u = N#M q_ddot + N#F, (29)
         NMG = NM @ G
         b = NM @ free + NF
         a_v = NMG @ (self.nominal.lambda_v * E_dot)
         a_l = NMG @ (self.nominal.lambda_l * E)
         c = self._grid[:, None]
-        u = b - c * a_v - c * c * a_l                                   # (grid, n-k): (31)
+        u = b - c * a_v - c * c * a_l  # (grid, n-k): (31)
         lo, hi = self.margin * law.model.u_min, self.margin * law.model.u_max
         excess = np.max(np.maximum(u - hi, 0) + np.maximum(lo - u, 0), axis=1)
         feasible = np.flatnonzero(excess <= 0)
@@ -61,5 +62,7 @@ class OnlineScaling:
         if self.c is None:
             self.c = wanted
         else:
-            self.c = float(np.clip(wanted, self.c - self.fall_per_s * period_s, self.c + self.rise_per_s * period_s))
+            self.c = float(
+                np.clip(wanted, self.c - self.fall_per_s * period_s, self.c + self.rise_per_s * period_s)
+            )
         return scaled_gains(self.nominal, self.c)

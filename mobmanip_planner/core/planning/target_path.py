@@ -17,6 +17,7 @@ the hand-over to the goal is the target P(L) = goal at rest with no jump in P, i
 its acceleration. This is the online form of the
 trajectory scaling of Sec. 3.3, applied to the route's time scale instead of the gains.
 """
+
 from __future__ import annotations
 
 import math
@@ -32,7 +33,7 @@ KNOT_SPACING_M = 0.5
 def thin_waypoints(points: np.ndarray, spacing_m: float = KNOT_SPACING_M) -> np.ndarray:
     """Keep the first and last point and points at least ``spacing_m`` apart (arc length)."""
     points = np.asarray(points, dtype=float)
-    rows = points.tolist()                      # plain floats: this runs in the control step
+    rows = points.tolist()  # plain floats: this runs in the control step
     kept = [0]
     for i in range(1, len(rows) - 1):
         if math.dist(rows[i], rows[kept[-1]]) >= spacing_m:
@@ -48,8 +49,13 @@ class PathTarget:
     ends; ``max_speed_m_s``, ``max_accel_m_s2`` bound s_dot and s_ddot, ``jerk_m_s3`` bounds
     the change of s_ddot."""
 
-    def __init__(self, waypoints: np.ndarray, max_speed_m_s: float, max_accel_m_s2: float,
-                 jerk_m_s3: float | None = None):
+    def __init__(
+        self,
+        waypoints: np.ndarray,
+        max_speed_m_s: float,
+        max_accel_m_s2: float,
+        jerk_m_s3: float | None = None,
+    ):
         points = thin_waypoints(waypoints)
         if len(points) < 2:
             points = np.vstack([points[0], points[0]])
@@ -64,7 +70,7 @@ class PathTarget:
         self.jerk = float(jerk_m_s3) if jerk_m_s3 is not None else 10.0 * self.max_accel
         self.s = self.s_dot = self.s_ddot = 0.0
         self.finished = self.length_m < 1e-6
-        self._stop = None                        # the final stop, once begun (``_final_stop``)
+        self._stop = None  # the final stop, once begun (``_final_stop``)
         self._grid, self._speed_limit = self._speed_profile()
 
     #: spacing of the speed profile's samples along the path (m)
@@ -86,7 +92,7 @@ class PathTarget:
         curvature = np.linalg.norm(self._d2(grid), axis=1)
         limit = np.minimum(self.max_speed, np.sqrt(self.max_accel / np.maximum(curvature, 1e-9)))
         brake = 0.5 * self.max_accel
-        v, s = limit.tolist(), grid.tolist()    # plain floats: this runs in the control step
+        v, s = limit.tolist(), grid.tolist()  # plain floats: this runs in the control step
         for i in range(len(s) - 2, -1, -1):
             v[i] = min(v[i], math.sqrt(v[i + 1] ** 2 + 2 * brake * (s[i + 1] - s[i])))
         for i in range(1, len(s)):
@@ -159,7 +165,9 @@ class PathTarget:
         if self._stop is not None:
             return self._advance_stop(h)
         wanted = min(max(speed_cap_m_s, 0.0), self.speed_limit(self.s), stop_speed)
-        accel_wanted = float(np.clip((wanted - self.s_dot) / self.SPEED_RESPONSE_S, -self.max_accel, self.max_accel))
+        accel_wanted = float(
+            np.clip((wanted - self.s_dot) / self.SPEED_RESPONSE_S, -self.max_accel, self.max_accel)
+        )
         step = self.jerk * h
         self.s_ddot += float(np.clip(accel_wanted - self.s_ddot, -step, step))
         self.s_dot = max(self.s_dot + self.s_ddot * h, 0.0)

@@ -12,6 +12,7 @@ decelerate every actuated coordinate at ``rate`` (1/s) where the robot is, gravi
 measured configuration. With a rate well below 2/hold it is stable under any sample-and-hold of
 the loop up to that hold (0.4 s at 5 1/s), which the tracking feedback (Kd = 40 1/s) is not.
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -41,7 +42,7 @@ class TrackingMonitor:
 
     def __init__(self, law, settings: TrackingGains = TrackingGains()):
         self.law, self.settings = law, settings
-        self.divergences = 0                    # plans restarted from the measured state, all motions
+        self.divergences = 0  # plans restarted from the measured state, all motions
         self._recent: deque = deque()
 
     def clear(self) -> None:
@@ -53,8 +54,11 @@ class TrackingMonitor:
         ee_error = float(np.linalg.norm(self.law.kinematics(q_meas)[0] - planned_end_effector))
         base_error = float(np.hypot(*(q_meas[:2] - q_ref[:2])))
         heading_error = abs(float(np.remainder(q_meas[2] - q_ref[2] + np.pi, 2 * np.pi) - np.pi))
-        if ee_error <= s.replan_end_effector_m and base_error <= s.replan_base_m \
-                and heading_error <= s.replan_heading_rad:
+        if (
+            ee_error <= s.replan_end_effector_m
+            and base_error <= s.replan_base_m
+            and heading_error <= s.replan_heading_rad
+        ):
             return Verdict("follow")
         self.divergences += 1
         off = f"end-effector {ee_error:.3f} m, base {base_error:.3f} m, heading {heading_error:.3f} rad"
@@ -63,8 +67,11 @@ class TrackingMonitor:
         while recent[0] < t_s - s.replan_window_s:
             recent.popleft()
         if len(recent) > s.max_replans:
-            return Verdict("fault", f"the robot does not follow its plan: the measured state left it {len(recent)} "
-                                    f"times in {s.replan_window_s:g} s (now {off} off); braking")
+            return Verdict(
+                "fault",
+                f"the robot does not follow its plan: the measured state left it {len(recent)} "
+                f"times in {s.replan_window_s:g} s (now {off} off); braking",
+            )
         return Verdict("replan", f"measured state left the plan ({off}): planning from the measured state")
 
 

@@ -28,6 +28,7 @@ All numeric entry points are compiled C (``core/base/codegen.py``); their CasADi
 built lazily on first use, so code that only needs the symbolic pieces (e.g. the control
 scaling (31)) pays no compile time.
 """
+
 from __future__ import annotations
 
 import casadi as ca
@@ -113,12 +114,20 @@ class Dynamics:
         subs = lambda expr: ca.substitute(expr, q_dot, q_dot_eta)  # noqa: E731
         self.Mr_sx = self.N_sx.T @ self.M_sx @ self.N_sx
         self.Ndot_eta_sx = ca.jtimes(q_dot_eta, q, q_dot_eta)
-        rhs = (self.N_sx.T @ (ca.SX(self.B) @ u) - self.N_sx.T @ (self.M_sx @ self.Ndot_eta_sx)
-               - self.N_sx.T @ subs(self.F_sx) - self.N_sx.T @ d)
+        rhs = (
+            self.N_sx.T @ (ca.SX(self.B) @ u)
+            - self.N_sx.T @ (self.M_sx @ self.Ndot_eta_sx)
+            - self.N_sx.T @ subs(self.F_sx)
+            - self.N_sx.T @ d
+        )
         self.eta_dot_sx = ca.solve(self.Mr_sx, rhs)
         self.reduced_rhs_function = ca.Function(
-            f"{self._prefix}_rhs", [q, eta, u, d], [q_dot_eta, self.eta_dot_sx],
-            ["q", "eta", "u", "d"], ["q_dot", "eta_dot"])
+            f"{self._prefix}_rhs",
+            [q, eta, u, d],
+            [q_dot_eta, self.eta_dot_sx],
+            ["q", "eta", "u", "d"],
+            ["q_dot", "eta_dot"],
+        )
 
         self._compiled: dict[str, CompiledFunction] = {}
 

@@ -27,6 +27,7 @@ The plant never runs away (issue "Bad input and faults"):
 The disturbance D of the paper's simulation 3 (Sec. 4, "real case") enters the left-hand
 side of (8) like F; see :class:`Disturbance`. Measurement noise is optional and seeded.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -103,14 +104,20 @@ class Disturbance:
         """Numeric D (n,) at velocity ``q_dot`` and time ``t_s``."""
         q_dot = np.asarray(q_dot, dtype=float)
         c1, c2, amp, ph = self._vectors(q_dot.size, mask)
-        return (c1 * q_dot + c2 * np.tanh(q_dot / self.v_eps)
-                + math.cos(self.carrier_rad_s * t_s) * amp * np.sin(t_s + ph))
+        return (
+            c1 * q_dot
+            + c2 * np.tanh(q_dot / self.v_eps)
+            + math.cos(self.carrier_rad_s * t_s) * amp * np.sin(t_s + ph)
+        )
 
     def sx(self, q_dot, t, mask=None):
         """The same D as a CasADi expression (``q_dot`` (n,) and ``t`` scalar SX/MX)."""
         c1, c2, amp, ph = self._vectors(q_dot.shape[0], mask)
-        return (ca.DM(c1) * q_dot + ca.DM(c2) * ca.tanh(q_dot / self.v_eps)
-                + ca.cos(self.carrier_rad_s * t) * ca.DM(amp) * ca.sin(t + ca.DM(ph)))
+        return (
+            ca.DM(c1) * q_dot
+            + ca.DM(c2) * ca.tanh(q_dot / self.v_eps)
+            + ca.cos(self.carrier_rad_s * t) * ca.DM(amp) * ca.sin(t + ca.DM(ph))
+        )
 
 
 @dataclass(frozen=True)
@@ -124,10 +131,10 @@ class MeasurementNoise:
 
 @dataclass(frozen=True)
 class PlantState:
-    q: np.ndarray       # (n,) generalised coordinates
-    q_dot: np.ndarray   # (n,) = N(q) eta, satisfies A(q) q_dot = 0
-    eta: np.ndarray     # (n-k,) reduced velocities
-    t_s: float          # simulated time
+    q: np.ndarray  # (n,) generalised coordinates
+    q_dot: np.ndarray  # (n,) = N(q) eta, satisfies A(q) q_dot = 0
+    eta: np.ndarray  # (n-k,) reduced velocities
+    t_s: float  # simulated time
 
 
 class Plant:
@@ -140,10 +147,19 @@ class Plant:
     the latest step, ``clip_count`` counts steps that clipped, ``last_u_applied`` the u used.
     """
 
-    def __init__(self, model: RobotModel, dynamics: Dynamics | None = None, step_s: float = 0.001,
-                 disturbance: Disturbance | None = None, noise: MeasurementNoise | None = None,
-                 saturate: bool = True, compile_c: bool = True, end_stops: bool = True,
-                 max_control_ratio: float = 10.0, max_speed: float = 1e3):
+    def __init__(
+        self,
+        model: RobotModel,
+        dynamics: Dynamics | None = None,
+        step_s: float = 0.001,
+        disturbance: Disturbance | None = None,
+        noise: MeasurementNoise | None = None,
+        saturate: bool = True,
+        compile_c: bool = True,
+        end_stops: bool = True,
+        max_control_ratio: float = 10.0,
+        max_speed: float = 1e3,
+    ):
         if not step_s > 0 or not math.isfinite(step_s):
             raise ValueError(f"step_s must be positive, got {step_s!r}")
         self.max_speed = float(max_speed)
@@ -159,14 +175,18 @@ class Plant:
         self.mask = actuated_mask(model)
         # the actuators' physical ceiling, whatever ``saturate`` says
         ratio = float(max_control_ratio)
-        self.u_ceiling_min = np.where(self.u_min < 0, ratio * self.u_min, self.u_min - (ratio - 1) * (self.u_max - self.u_min))
-        self.u_ceiling_max = np.where(self.u_max > 0, ratio * self.u_max, self.u_max + (ratio - 1) * (self.u_max - self.u_min))
+        self.u_ceiling_min = np.where(
+            self.u_min < 0, ratio * self.u_min, self.u_min - (ratio - 1) * (self.u_max - self.u_min)
+        )
+        self.u_ceiling_max = np.where(
+            self.u_max > 0, ratio * self.u_max, self.u_max + (ratio - 1) * (self.u_max - self.u_min)
+        )
         self._compile_c = compile_c
         self._kernels = self._build_rk4()
         self._p = np.zeros(self.nu + 1)
         self._p_rest = np.zeros(self.nu + 1)
         self.stops = self._end_stops() if end_stops else ()
-        self.stop_count = 0               # RK4 sub-steps in which an end stop acted
+        self.stop_count = 0  # RK4 sub-steps in which an end stop acted
         self.last_clipped = np.zeros(self.nu, dtype=bool)
         self.last_u_applied = np.zeros(self.nu)
         self.clip_count = 0
@@ -211,15 +231,22 @@ class Plant:
             tag += hashlib.sha1(repr(self.disturbance).encode()).hexdigest()[:8]
         rhs = ca.Function(f"{dyn._prefix}_plant_rhs_{tag}", [q, eta, u, t], [qd, ed])
         X, P = ca.MX.sym("x", n + nu + 1), ca.MX.sym("p", nu + 1)
-        Q, E, T, U, H = X[:n], X[n:n + nu], X[n + nu], P[:nu], P[nu]
+        Q, E, T, U, H = X[:n], X[n : n + nu], X[n + nu], P[:nu], P[nu]
         k1q, k1e = rhs(Q, E, U, T)
         k2q, k2e = rhs(Q + H / 2 * k1q, E + H / 2 * k1e, U, T + H / 2)
         k3q, k3e = rhs(Q + H / 2 * k2q, E + H / 2 * k2e, U, T + H / 2)
         k4q, k4e = rhs(Q + H * k3q, E + H * k3e, U, T + H)
-        G = ca.Function(f"{dyn._prefix}_plant_rk4_{tag}", [X, P], [ca.vertcat(
-            Q + H / 6 * (k1q + 2 * k2q + 2 * k3q + k4q),
-            E + H / 6 * (k1e + 2 * k2e + 2 * k3e + k4e),
-            T + H)])
+        G = ca.Function(
+            f"{dyn._prefix}_plant_rk4_{tag}",
+            [X, P],
+            [
+                ca.vertcat(
+                    Q + H / 6 * (k1q + 2 * k2q + 2 * k3q + k4q),
+                    E + H / 6 * (k1e + 2 * k2e + 2 * k3e + k4e),
+                    T + H,
+                )
+            ],
+        )
         N_fn = ca.Function(f"{dyn._prefix}_null_space", [q], [dyn.N_sx])
         kernels = {}
         for K in self.CHUNKS:
@@ -227,8 +254,9 @@ class Plant:
             for _ in range(K):
                 x = G(x, P)
             kernels[K] = CompiledFunction(
-                ca.Function(f"{dyn._prefix}_plant_rk4x{K}_{tag}", [X, P], [x, N_fn(x[:n]) @ x[n:n + nu]]),
-                compile_c=self._compile_c)
+                ca.Function(f"{dyn._prefix}_plant_rk4x{K}_{tag}", [X, P], [x, N_fn(x[:n]) @ x[n : n + nu]]),
+                compile_c=self._compile_c,
+            )
         return kernels
 
     # --- state -----------------------------------------------------------------------------
@@ -249,7 +277,7 @@ class Plant:
     @property
     def state(self) -> PlantState:
         n = self.n
-        return PlantState(self._x[:n].copy(), self._q_dot.copy(), self._x[n:n + self.nu].copy(), self._t)
+        return PlantState(self._x[:n].copy(), self._q_dot.copy(), self._x[n : n + self.nu].copy(), self._t)
 
     @property
     def t_s(self) -> float:
@@ -269,7 +297,9 @@ class Plant:
         except (TypeError, ValueError, OverflowError):
             raise PlantInputFault(f"u must be {self.nu} finite values") from None
         if u.size != self.nu or not math.isfinite(u.sum()):
-            raise PlantInputFault(f"u must be {self.nu} finite values, got {np.array2string(u[:8], precision=4)}")
+            raise PlantInputFault(
+                f"u must be {self.nu} finite values, got {np.array2string(u[:8], precision=4)}"
+            )
         if self.saturate:
             u, self.last_clipped = self.saturate_controls(u)
             self.clip_count += int(self.last_clipped.any())
@@ -284,7 +314,7 @@ class Plant:
             return self.state
         count = max(1, math.ceil(duration / self.step_s - 1e-9))
         p = self._p
-        p[:self.nu] = u
+        p[: self.nu] = u
         p[self.nu] = duration / count
         x, q_dot = self._advance(self._x, self._q_dot, p, count)
         if self.stops and self._beyond_stop(x):
@@ -295,8 +325,10 @@ class Plant:
         speed = float(np.max(np.abs(q_dot)))
         if speed > self.max_speed:
             i = int(np.argmax(np.abs(q_dot)))
-            raise PlantDiverged(f"plant diverged at t = {self._t + duration:.4g} s: speed of "
-                                f"{self.model.joint_names[i]} {q_dot[i]:.3g} beyond {self.max_speed:g}")
+            raise PlantDiverged(
+                f"plant diverged at t = {self._t + duration:.4g} s: speed of "
+                f"{self.model.joint_names[i]} {q_dot[i]:.3g} beyond {self.max_speed:g}"
+            )
         self._t += duration
         x[-1] = self._t
         self._x, self._q_dot = x, q_dot
@@ -319,7 +351,7 @@ class Plant:
             x, q_dot = kernel(x, p)
             hit = False
             for i, j, lo, hi, s in self.stops:
-                v = s * x[n + j]                      # q_dot_i
+                v = s * x[n + j]  # q_dot_i
                 if x[i] < lo or (x[i] == lo and v < 0):
                     x[i], hit = lo, True
                     if v < 0:
@@ -330,14 +362,16 @@ class Plant:
                         x[n + j] = 0.0
             if hit:
                 self.stop_count += 1
-                self._p_rest[:self.nu] = p[:self.nu]
-                x, q_dot = kernel(x, self._p_rest)     # h = 0: q_dot = N(q) eta of the clamped state
+                self._p_rest[: self.nu] = p[: self.nu]
+                x, q_dot = kernel(x, self._p_rest)  # h = 0: q_dot = N(q) eta of the clamped state
         return x, q_dot
 
     def measure(self) -> tuple[np.ndarray, np.ndarray]:
         """(q, q_dot) as a sensor would report them: true state plus the optional noise."""
-        q, q_dot = self._x[:self.n].copy(), self._q_dot.copy()
+        q, q_dot = self._x[: self.n].copy(), self._q_dot.copy()
         if self._rng is not None:
             q = q + self._rng.normal(0.0, 1.0, self.n) * np.asarray(self.noise.position_std, dtype=float)
-            q_dot = q_dot + self._rng.normal(0.0, 1.0, self.n) * np.asarray(self.noise.velocity_std, dtype=float)
+            q_dot = q_dot + self._rng.normal(0.0, 1.0, self.n) * np.asarray(
+                self.noise.velocity_std, dtype=float
+            )
         return q, q_dot
