@@ -10,7 +10,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "mobmanip_planner"
 CORE = PACKAGE / "core"
 TESTS = Path(__file__).resolve().parent
 #: the core's layers, lowest first; a module may import its own layer and those below
-LAYERS = ["base", "model", "law", "obstacles", "sim", "planning", "io"]
+LAYERS = ["base", "model", "law", "obstacles", "world", "sensing", "sim", "planning", "io"]
 #: modules on top of the layers, lowest first
 TOP = ["assemble", "runner", "gain_search"]
 

@@ -1,0 +1,1 @@
+"""Sensed obstacles: point clouds voxelised into shapes, obstacles tracked by key across updates."""
