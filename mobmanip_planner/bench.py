@@ -20,6 +20,7 @@ Groups (``--only`` selects the groups whose name contains NAME):
 ``online_scaling``  the paper scene's online_scaling run (planner + plant); TOPP-RA ratio
 ``clutter_sweep``   20 random cluttered scenes (seed 0), limits, online scaling, disturbance, noise
 ``robots``          dynamics (8) against MuJoCo; law (26) for TIAGo (``bench_robots.py``)
+``cloud``           a 100,000-point cloud to voxel obstacles and their set (``bench_sensing.py``)
 
 TOPP-RA (``toppra``, imported only here): the planned path of a run (its q_ref) is retimed
 time-optimally under the same control limits u_min <= u <= u_max with u from (29)
@@ -204,6 +205,15 @@ def bench_control_step(quick: bool, out) -> None:
 
 def _emitter(out):
     return lambda name, value, unit, **extra: emit(name, value, unit, out, **extra)
+
+
+def _emit_figures(module: str, out, **kwargs) -> None:
+    """The figures of a bench module with ``figures(**kwargs) -> [{"name", "value", "unit", ...}]``."""
+    import importlib
+
+    for record in importlib.import_module(f"mobmanip_planner.{module}").figures(**kwargs):
+        record = dict(record)
+        emit(record.pop("name"), record.pop("value"), record.pop("unit"), out, **record)
 
 
 def bench_robots(quick: bool, out) -> None:
@@ -436,6 +446,13 @@ GROUPS = (
         False,
     ),
     ("robots", bench_robots, "mujoco_dynamics_max_rel_error", "", False),
+    (
+        "cloud",
+        lambda quick, out: _emit_figures("bench_sensing", out),
+        "cloud_to_obstacles_ms_p95",
+        "ms",
+        False,
+    ),
 )
 
 

@@ -35,10 +35,17 @@ def voxelise(points, resolution_m: float, min_points: int = 1) -> np.ndarray:
     P = P[np.all(np.isfinite(P), axis=1)]
     if not len(P):
         return np.zeros((0, 3))
-    keys = np.floor(P / resolution_m).astype(np.int64)
-    cells, counts = np.unique(keys, axis=0, return_counts=True)
-    cells = cells[counts >= min_points]
-    return (cells + 0.5) * resolution_m
+    cells = np.floor(P / resolution_m).astype(np.int64)
+    low = cells.min(axis=0)
+    span = cells.max(axis=0) - low + 1
+    # one integer key per voxel (a 1-D unique is ten times faster than np.unique(axis=0))
+    keys = ((cells[:, 0] - low[0]) * span[1] + (cells[:, 1] - low[1])) * span[2] + (cells[:, 2] - low[2])
+    unique, counts = np.unique(keys, return_counts=True)
+    unique = unique[counts >= min_points]
+    iz = unique % span[2]
+    iy = (unique // span[2]) % span[1]
+    ix = unique // (span[2] * span[1])
+    return (np.column_stack((ix, iy, iz)) + low + 0.5) * resolution_m
 
 
 def base_to_world(points, base_pose) -> np.ndarray:
