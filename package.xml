@@ -41,7 +41,8 @@
   <test_depend>python3-catkin-pkg</test_depend>
   <test_depend>python3-toppra-pip</test_depend>
   <!-- Tests only, with pip from requirements.txt: yourdfpy, mujoco, colcon-core, colcon-ros,
-       colcon-python-setup-py. -->
+       colcon-python-setup-py; ray (the optional `pip install .[ray]` extra of mobmanip-sweep,
+       tested in local mode). -->
 
   <export>
     <build_type>ament_python</build_type>

@@ -30,7 +30,8 @@ setup(
     ],
     install_requires=["setuptools"],
     # `colcon test` (colcon-python-setup-py / ament_python) runs pytest when the package declares it
-    extras_require={"test": ["pytest"]},
+    # `pip install .[ray]`: mobmanip-sweep --ray (Ray is imported only when asked for)
+    extras_require={"test": ["pytest"], "ray": ["ray==2.61.0"]},
     zip_safe=True,
     maintainer="Mobmanip Planner Maintainers",
     maintainer_email="mobmanip-planner@users.noreply.github.com",
@@ -46,6 +47,7 @@ setup(
             "mobmanip-record = mobmanip_planner.ros.record_node:main",
             "mobmanip-replay = mobmanip_planner.ros.replay_node:main",
             "mobmanip-plot = mobmanip_planner.plot:main",
+            "mobmanip-sweep = mobmanip_planner.sweep:main",
         ],
     },
 )

@@ -21,6 +21,10 @@ Groups (``--only`` selects the groups whose name contains NAME):
 ``clutter_sweep``   20 random cluttered scenes (seed 0), limits, online scaling, disturbance, noise
 ``robots``          dynamics (8) against MuJoCo; law (26) for TIAGo (``bench_robots.py``)
 ``cloud``           a 100,000-point cloud to voxel obstacles and their set (``bench_sensing.py``)
+``obstacles_scale`` law step p99 with 10, 100, 1,000 and 5,000 obstacles (``bench_obstacles.py``)
+``route_scale``     route search p50/p95, paper scene and 10 .. 5,000 obstacles (``bench_route.py``)
+``mujoco_plant``    sim2 and TIAGo with MuJoCo integrating, against the built-in plant (``bench_mujoco.py``)
+``rooms_sweep``     the six room families (204 scenes) and the 1 vs 2 worker speed-up (``bench_sweep.py``)
 
 TOPP-RA (``toppra``, imported only here): the planned path of a run (its q_ref) is retimed
 time-optimally under the same control limits u_min <= u <= u_max with u from (29)
@@ -37,6 +41,7 @@ import time
 import traceback
 
 from . import bench_planning as planning
+from .bench_topp import TOPP_GRIDPOINTS, TOPP_WAYPOINTS, time_optimal
 from .core import assemble
 
 import numpy as np
@@ -109,7 +114,7 @@ def _law_inputs(law, q):
 # --- groups ------------------------------------------------------------------------------
 def bench_law_free(quick: bool, out) -> None:
     runner, _ = _core()
-    law = assemble.paper_robot_law()
+    law = assemble.law_of()
     args = _law_inputs(law, OBSTACLE_STATE)
     zeros = np.zeros(law.model.n)
     samples = time_calls(lambda: law.acceleration(*args, zeros), reps=2000 if quick else 20000, warmup=200)
@@ -121,7 +126,7 @@ def bench_law_obstacles(quick: bool, out) -> None:
     from .core.io.scenario import obstacle_set
     from .core.obstacles.avoidance import Avoidance
 
-    law = assemble.paper_robot_law()
+    law = assemble.law_of()
     scenario = load_scenario()
     case = scenario.case("sim2")
     avoidance = Avoidance(
@@ -157,7 +162,7 @@ def bench_law_obstacles(quick: bool, out) -> None:
 
 def bench_plant(quick: bool, out) -> None:
     runner, load_scenario = _core()
-    law = assemble.paper_robot_law()
+    law = assemble.law_of()
     dynamics = assemble.dynamics_of(law)
     scenario = load_scenario()
     case = scenario.case("sim2")
@@ -175,7 +180,7 @@ def bench_control_step(quick: bool, out) -> None:
     runner, load_scenario = _core()
     from .core.planning.command import State
 
-    law = assemble.paper_robot_law()
+    law = assemble.law_of()
     scenario = load_scenario()
     case = scenario.case("sim2")
     planner = assemble.build_planner(scenario, case, law)
@@ -205,6 +210,16 @@ def bench_control_step(quick: bool, out) -> None:
 
 def _emitter(out):
     return lambda name, value, unit, **extra: emit(name, value, unit, out, **extra)
+
+
+def _planning(name: str):
+    """A bench group of ``bench_planning``'s function ``name`` (its figures emitted to ``out``)."""
+    return lambda quick, out: getattr(planning, name)(quick, _emitter(out))
+
+
+def _figures(module: str, **kwargs):
+    """A bench group of the figures of a bench module (:func:`_emit_figures`)."""
+    return lambda quick, out: _emit_figures(module, out, **kwargs)
 
 
 def _emit_figures(module: str, out, **kwargs) -> None:
@@ -242,113 +257,6 @@ def _emit_run(prefix: str, summary, out) -> None:
     emit(f"{prefix}_reached", 1.0 if summary.reached else 0.0, "bool", out, state=summary.state)
     emit(f"{prefix}_final_error_m", summary.final_error, "m", out)
     emit(f"{prefix}_max_control_ratio", summary.max_control_ratio, "ratio", out)
-
-
-#: a jump larger than this in any coordinate between two control steps (100 m/s or rad/s at
-#: 100 Hz) is a blown-up plan (e.g. the step before a fault), not motion
-MAX_STEP_JUMP = 1.0
-
-
-def clean_path(path: np.ndarray) -> np.ndarray:
-    """The recorded path up to its first non-finite point or impossible jump."""
-    path = np.asarray(path, dtype=float)
-    bad = ~np.all(np.isfinite(path), axis=1)
-    if len(path) > 1:
-        bad[1:] |= (
-            np.max(np.abs(np.diff(np.where(np.isfinite(path), path, 0.0), axis=0)), axis=1) > MAX_STEP_JUMP
-        )
-    first_bad = np.flatnonzero(bad)
-    return path[: first_bad[0]] if first_bad.size else path
-
-
-def _path_waypoints(path: np.ndarray, count: int = 150) -> tuple[np.ndarray, np.ndarray]:
-    """~``count`` waypoints of a recorded path (K, n), equally spaced in the arc length of the
-    reduced coordinates s = q[3:] (each scaled by its range along the path); returns
-    (path parameter in [0, 1], waypoints (count, n))."""
-    path = clean_path(path)
-    if len(path) < 4:
-        raise ValueError("recorded path has fewer than 4 finite points")
-    s = path[:, 3:]
-    scale = np.ptp(s, axis=0)
-    scale = np.where(scale > 1e-9, scale, 1.0)
-    steps = np.linalg.norm(np.diff(s / scale, axis=0), axis=1)
-    arc = np.concatenate([[0.0], np.cumsum(steps)])
-    if arc[-1] <= 0:
-        raise ValueError("recorded path does not move")
-    keep = np.concatenate([[True], np.diff(arc) > 1e-12])  # strictly increasing arc length
-    arc, path = arc[keep], path[keep]
-    targets = np.linspace(0.0, arc[-1], count)
-    waypoints = np.column_stack([np.interp(targets, arc, path[:, j]) for j in range(path.shape[1])])
-    return targets / arc[-1], waypoints
-
-
-#: TOPP-RA grid: constraints hold at the gridpoints only; on the wiggly paths of the paper scene
-#: 300 points let the controls between them reach 1.6x the limits, 2000 keep them within a few %
-TOPP_GRIDPOINTS = 2000
-TOPP_WAYPOINTS = 150
-
-
-def time_optimal(
-    path: np.ndarray, gridpoints: int = TOPP_GRIDPOINTS, waypoints: int = TOPP_WAYPOINTS
-) -> dict:
-    """TOPP-RA retiming of a recorded path under the control limits; returns figures."""
-    import logging
-
-    import toppra
-    import toppra.algorithm
-    import toppra.constraint
-
-    logging.getLogger("toppra").setLevel(logging.WARNING)
-    from .core.io.summary import control_ratio
-
-    runner, _ = _core()
-    law = assemble.paper_robot_law()
-    model = law.model
-    dynamics = assemble.dynamics_of(law)
-    u_min, u_max = np.asarray(model.u_min, float), np.asarray(model.u_max, float)
-    nu = u_min.size
-
-    t0 = time.perf_counter()
-    recorded = len(path)
-    path = clean_path(path)
-    ss, wps = _path_waypoints(path, waypoints)
-    spline = toppra.SplineInterpolator(ss, wps)
-    F = np.vstack([np.eye(nu), -np.eye(nu)])
-    g = np.concatenate([u_max, -u_min])
-
-    def inv_dyn(q, qd, qdd):  # (29): Coriolis quadratic in qd, gravity in inv_dyn(q, 0, 0)
-        return np.asarray(dynamics.controls(q, qd, qdd), dtype=float)
-
-    constraint = toppra.constraint.SecondOrderConstraint(inv_dyn, lambda q: F, lambda q: g, dof=model.n)
-    grid = np.linspace(0.0, 1.0, gridpoints + 1)
-    algorithm = toppra.algorithm.TOPPRA(
-        [constraint], spline, gridpoints=grid, parametrizer="ParametrizeConstAccel"
-    )
-    trajectory = algorithm.compute_trajectory(0.0, 0.0)
-    compute_s = time.perf_counter() - t0
-    if trajectory is None:
-        raise RuntimeError("TOPP-RA found the path infeasible under the control limits")
-    duration = float(trajectory.duration)
-
-    # checks: controls along the retimed trajectory, nonholonomic residual of the spline
-    times = np.linspace(0.0, duration, 2001)
-    q, qd, qdd = trajectory(times), trajectory(times, 1), trajectory(times, 2)
-    ratio = max(
-        float(np.max(control_ratio(inv_dyn(qi, qdi, qddi), u_min, u_max)))
-        for qi, qdi, qddi in zip(q, qd, qdd)
-    )
-    grid_q, grid_qs = spline(grid), spline(grid, 1)
-    residual = max(
-        float(np.linalg.norm(law.kinematics(qi)[2] @ qs) / max(np.linalg.norm(qs), 1e-12))
-        for qi, qs in zip(grid_q, grid_qs)
-    )
-    return {
-        "duration": duration,
-        "compute_s": compute_s,
-        "max_control_ratio": ratio,
-        "constraint_residual": residual,
-        "points_dropped": recorded - len(path),
-    }
 
 
 def _topp_figures(prefix: str, summary, path: np.ndarray, out) -> None:
@@ -419,16 +327,10 @@ def bench_online_scaling(quick: bool, out) -> None:
 GROUPS = (
     ("law_free", bench_law_free, "law_free_us", "us", True),
     ("law_obstacles", bench_law_obstacles, "law_obstacles_us", "us", True),
-    (
-        "route_search",
-        lambda quick, out: planning.bench_route_search(quick, _emitter(out)),
-        "route_search_ms",
-        "ms",
-        True,
-    ),
+    ("route_search", _planning("bench_route_search"), "route_search_ms", "ms", True),
     (
         "control_step_during_search",
-        lambda quick, out: planning.bench_control_step_during_search(quick, _emitter(out)),
+        _planning("bench_control_step_during_search"),
         "control_step_during_search_p99_us",
         "us",
         False,
@@ -438,21 +340,13 @@ GROUPS = (
     ("free_run", bench_free_run, "free_run_realtime_factor", "x", False),
     ("sim2", bench_sim2, "sim2_realtime_factor", "x", False),
     ("online_scaling", bench_online_scaling, "online_scaling_realtime_factor", "x", False),
-    (
-        "clutter_sweep",
-        lambda quick, out: planning.bench_clutter_sweep(quick, _emitter(out)),
-        "clutter_sweep_reached_share",
-        "ratio",
-        False,
-    ),
+    ("clutter_sweep", _planning("bench_clutter_sweep"), "clutter_sweep_reached_share", "ratio", False),
     ("robots", bench_robots, "mujoco_dynamics_max_rel_error", "", False),
-    (
-        "cloud",
-        lambda quick, out: _emit_figures("bench_sensing", out),
-        "cloud_to_obstacles_ms_p95",
-        "ms",
-        False,
-    ),
+    ("cloud", _figures("bench_sensing"), "cloud_to_obstacles_ms_p95", "ms", False),
+    ("obstacles_scale", _figures("bench_obstacles"), "law_step_p99_us_obstacles_5000", "us", False),
+    ("route_scale", _figures("bench_route", emit=lambda *a, **k: None), "route_search_ms_p95", "ms", False),
+    ("mujoco_plant", _figures("bench_mujoco"), "mujoco_plant_sim2_final_error_m", "m", False),
+    ("rooms_sweep", _figures("bench_sweep"), "rooms_sweep_reached_share", "ratio", False),
 )
 
 

@@ -20,12 +20,12 @@ from dataclasses import replace
 
 import numpy as np
 
+from .bench_route import paper_request
 from .core import assemble
 from .core.io.random_scenes import random_scenes
 from .core.io.scenario import load_scenario
-from .core.planning.route_search import Footprint, path_length_m, plan_route, request_for
+from .core.planning.route_search import path_length_m, plan_route
 from .core.planning.route_worker import ProcessRouteWorker
-from .core.planning.settings import RouteSettings
 from .core.runner import run_case
 from .ros.control_loop import realtime_thread
 
@@ -40,23 +40,8 @@ CLUTTER_SEED = 0
 REACHED_ERROR_M = 0.01
 
 
-def paper_route_request():
-    law = assemble.paper_robot_law()
-    scene = load_scenario()
-    q = np.array(scene.start_q)
-    return request_for(
-        Footprint.of(law.model),
-        q,
-        law.kinematics(q)[0],
-        scene.goal,
-        scene.obstacles,
-        scene.safety_zone,
-        RouteSettings(),
-    )
-
-
 def bench_route_search(quick: bool, emit) -> None:
-    request = paper_route_request()
+    request = paper_request()
     times, lengths = [], []
     for _ in range(2 if quick else 5):
         started = time.perf_counter()
@@ -76,12 +61,12 @@ def bench_control_step_during_search(quick: bool, emit) -> None:
     the stepping thread is scheduled as the node's control thread (``CONTROL_PRIORITY``)."""
     import os
 
-    law = assemble.paper_robot_law()
+    law = assemble.law_of()
     scene = load_scenario()
     planner = assemble.build_planner(scene, scene.case("sim2"), law, route_worker=ProcessRouteWorker)
     load = ProcessRouteWorker()
     try:
-        request = paper_route_request()
+        request = paper_request()
         planner.reset(np.array(scene.start_q))
         planner.set_goal(np.array(scene.goal), 0.0)
         period = planner.period_s

@@ -4,7 +4,7 @@
 
 * ``mujoco_dynamics_max_rel_error``: the largest relative difference between the paper robot's
   M(q) and bias forces F(q, q_dot) (8) (hand-written model, friction off) and MuJoCo's
-  ``mj_fullM`` / ``qfrc_bias`` for the same URDF, over random states (``description/mujoco_model.py``);
+  ``mj_fullM`` / ``qfrc_bias`` for the same URDF, over random states (``core/sim/mujoco_model.py``);
 * ``tiago_law_us``: one evaluation of the law (26) for TIAGo (compiled C), microseconds;
   ``tiago_law_build_s``: building (and, on a cold cache, generating and compiling) TIAGo's law.
 
@@ -42,7 +42,7 @@ def dynamics_against_mujoco(
     """Max relative errors of M(q) and F(q, q_dot) (no friction) of ``model`` against MuJoCo
     built from ``urdf_text``: ``{"mass_matrix": ..., "bias": ..., "states": ...}``."""
     from .core.sim.dynamics import Dynamics
-    from .description.mujoco_model import mujoco_robot
+    from .core.sim.mujoco_model import mujoco_robot
 
     dynamics = Dynamics(model, include_friction=False)
     engine = mujoco_robot(urdf_text, model.joint_names, gravity_m_s2)

@@ -16,6 +16,7 @@ error, a signal), the MCAP file is closed readable and the summary JSON is writt
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -27,13 +28,17 @@ from pathlib import Path
 import numpy as np
 
 from .core.base.errors import InputError
+from .core.io.case_sections import PLANT_ENGINES
 from .core.io.scenario import default_scenario_path, load_scenario, obstacle_set, one_line
 from .core.model.robots import urdf_root_link
+from .core.planning.command import STATE_LEVEL
 from .core.planning.feasibility import check_goal, check_start
 
 STATUS_PERIOD_S = 0.1  # /planner/status and /planner/robot_markers are recorded at 10 Hz
 INTERRUPTED = "interrupted"
 EXIT_REACHED, EXIT_NOT_REACHED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+#: DiagnosticStatus level of a recorded state (``command.STATE_LEVEL``; an interruption warns)
+LEVEL = {**STATE_LEVEL, INTERRUPTED: 1}
 
 
 class Interrupted(BaseException):
@@ -43,10 +48,6 @@ class Interrupted(BaseException):
 def _text(state) -> str:
     """A state as its contract string (the planner's states may be an Enum)."""
     return str(getattr(state, "value", state))
-
-
-def _status_level(state: str) -> int:
-    return {"idle": 0, "moving": 0, "reached": 0, "stuck": 1, "rejected": 1, INTERRUPTED: 1}.get(state, 2)
 
 
 def robot_description(scenario, model) -> str | None:
@@ -59,13 +60,6 @@ def robot_description(scenario, model) -> str | None:
     except Exception:  # noqa: BLE001 - no description: the topic is left out, the run goes on
         text = None
     return text if isinstance(text, str) and text else None
-
-
-def law_for(scenario):
-    """The compiled law of the scenario's robot (``assemble.law_of``; built once per process)."""
-    from .core.assemble import law_of
-
-    return law_of(scenario)
 
 
 def base_transform(q) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
@@ -136,7 +130,7 @@ class BagObserver:
             rec.status(
                 "/planner/status",
                 t,
-                _status_level(state),
+                LEVEL.get(state, 2),
                 "mobmanip_planner",
                 state,
                 status_values(command, self.scenario.goal),
@@ -164,7 +158,7 @@ class BagObserver:
                 self.recorder.status(
                     "/planner/status",
                     max(t_s, 0.0),
-                    _status_level(state),
+                    LEVEL.get(state, 2),
                     "mobmanip_planner",
                     state,
                     {
@@ -284,6 +278,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar=("X", "Y", "Z"),
         help="override the scenario's goal (world frame, m)",
     )
+    parser.add_argument(
+        "--engine",
+        choices=PLANT_ENGINES,
+        default=None,
+        help="plant engine: builtin (the hand-written (8)) or mujoco; default: the case's plant.engine",
+    )
     parser.add_argument("--bag", type=Path, default=None, help="record the run to this .mcap file")
     parser.add_argument("--summary-json", type=Path, default=None, help="write the summary as JSON here")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
@@ -315,6 +315,8 @@ def _prepare(args):
     if args.goal is not None:
         scenario = scenario.with_goal(args.goal)
     case = scenario.case(args.case)
+    if args.engine is not None:
+        case = dataclasses.replace(case, plant_engine=args.engine)
     if args.bag is not None:
         check_output_path(args.bag, "--bag", ".mcap")
     if args.summary_json is not None:
@@ -324,33 +326,18 @@ def _prepare(args):
     return scenario, case
 
 
-def _summary_of_unfinished(
-    scenario, case, law, tracker: RunTracker, state: str, reason: str, wall_s: float
-) -> dict:
-    """The contract's summary keys for a run that ended early (signal, error, rejection):
-    what is known, null for the statistics only a finished run has."""
-    final_error = None
-    if tracker.q is not None and law is not None:
-        final_error = float(np.linalg.norm(np.ravel(law.kinematics(tracker.q)[0]) - np.array(scenario.goal)))
-    return {
-        "reached": False,
-        "state": state,
-        "reason": reason,
-        "case": case.name,
-        "scenario": scenario.source,
-        "goal": list(scenario.goal),
-        "final_time": tracker.t_s,
-        "final_error": final_error,
-        "min_clearance": None,
-        "max_constraint_residual": None,
-        "max_control_ratio": None,
-        "manipulability_initial": None,
-        "manipulability_final": None,
-        "manipulability_max": None,
-        "max_joint_limit_violation": None,
-        "steps": tracker.steps,
-        "wall_time_s": wall_s,
-    }
+def _unfinished_json(scenario, case, law, tracker: RunTracker, state: str, reason: str, wall_s: float):
+    """The contract's summary of a run that ended early (signal, error, rejection): what is known,
+    null for the statistics only a finished run has (``runner.unfinished_summary``)."""
+    from .core.runner import unfinished_summary
+
+    if law is None:  # the robot's law was never built: only the task is known
+        known = {"reached": False, "state": state, "reason": reason, "case": case.name}
+        return {**known, "scenario": scenario.source, "goal": list(scenario.goal), "wall_time_s": wall_s}
+    summary = unfinished_summary(
+        scenario, case, law, tracker.q, state, reason, tracker.t_s, tracker.steps, wall_s
+    )
+    return summary.to_json_dict()
 
 
 def _write_json(path: Path, data: dict) -> None:
@@ -391,7 +378,9 @@ def main(argv: list[str] | None = None) -> int:
     wall_start = time.perf_counter()
     state, reason, summary = "fault", "", None
     try:
-        law = law_for(scenario)  # build (or load) the generated code before the clock starts
+        from .core.assemble import law_of
+
+        law = law_of(scenario)  # build (or load) the generated code before the clock starts
         if args.bag is not None:
             bag = BagObserver(args.bag)
             bag.prepare(scenario, law.model)
@@ -447,7 +436,7 @@ def main(argv: list[str] | None = None) -> int:
         if not args.quiet:
             print(summary.text())
     else:
-        data = _summary_of_unfinished(scenario, case, law, tracker, state, reason, wall)
+        data = _unfinished_json(scenario, case, law, tracker, state, reason, wall)
         if args.bag is not None:
             data["bag"] = str(args.bag)
         print(f"mobmanip-run: case {case.name}: {state}: {reason}", file=sys.stderr)

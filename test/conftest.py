@@ -9,7 +9,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from mobmanip_planner.core.assemble import paper_robot_law  # noqa: E402
+from mobmanip_planner.core.assemble import law_of  # noqa: E402
 
 Q0 = np.array([0.0, 0.0, np.pi / 2, 0.0, 0.0, 0.0, 0.5, 0.3])
 GOAL = np.array([3.5, 2.0, 1.0])
@@ -17,7 +17,7 @@ GOAL = np.array([3.5, 2.0, 1.0])
 
 @pytest.fixture(scope="session")
 def law():
-    return paper_robot_law()
+    return law_of("paper")
 
 
 @pytest.fixture(scope="session")

@@ -6,13 +6,7 @@ import numpy as np
 import pytest
 
 from mobmanip_planner.core import assemble
-from mobmanip_planner.core.assemble import (
-    SIM3_NOISE,
-    build_planner,
-    build_plant,
-    dynamics_of,
-    paper_robot_law,
-)
+from mobmanip_planner.core.assemble import SIM3_NOISE, build_planner, build_plant, dynamics_of, law_of
 from mobmanip_planner.core.io.scenario import load_scenario
 from mobmanip_planner.core.planning.galicki import GalickiController
 from mobmanip_planner.core.planning.law_controller import LawController
@@ -52,18 +46,19 @@ def built(paper):
 
 
 def test_the_law_and_the_dynamics_are_built_once(law):
-    assert paper_robot_law() is paper_robot_law() is law
+    assert law_of() is law_of("paper") is law
     assert dynamics_of(law) is dynamics_of(law)
     assert dynamics_of(law).model is law.model
 
 
 def test_the_law_of_a_scenario_is_that_of_its_robot(paper, law, monkeypatch):
-    assert assemble.law_of(paper) is assemble.robot_law("paper") is law
+    assert law_of(paper) is law_of("paper") is law
     asked = []
-    monkeypatch.setattr(assemble, "robot_law", lambda robot: asked.append(robot) or "law of " + robot)
-    assert assemble.law_of(replace(paper, robot="tiago")) == "law of tiago"
-    assert assemble.law_of(replace(paper, robot="")) == "law of paper"  # default: the paper's robot
-    assert asked == ["tiago", "paper"]
+    monkeypatch.setattr(assemble, "_robot_law", lambda robot: asked.append(robot) or "law of " + robot)
+    assert law_of(replace(paper, robot="tiago")) == "law of tiago"
+    assert law_of(replace(paper, robot="")) == "law of paper"  # default: the paper's robot
+    assert law_of("tiago") == "law of tiago"
+    assert asked == ["tiago", "paper", "tiago"]
 
 
 def test_every_case_of_the_paper_scenario_is_listed(paper):
@@ -77,15 +72,16 @@ def test_build_planner_gives_the_strategies_of_the_case(paper, built, law, name)
     planner = built(case)
     assert type(planner.controller) is controller
     assert isinstance(planner.scaling, OnlineScaling) if scaling else planner.scaling is None
-    assert isinstance(planner.route_worker, InlineRouteWorker) if route else planner.route_worker is None
-    assert planner.obstacles == (paper.obstacles if avoided else ())
+    worker = planner.route.worker
+    assert isinstance(worker, InlineRouteWorker) if route else worker is None
+    assert planner.route.obstacles == (paper.obstacles if avoided else ())
     assert planner.law is law and planner.dynamics is dynamics_of(law)
     np.testing.assert_array_equal(planner.gains.lambda_v, np.full(5, case.lambda_v))
     np.testing.assert_array_equal(planner.gains.lambda_l, np.full(5, case.lambda_l))
     np.testing.assert_array_equal(planner.gains.lambda_ll, np.full(3, case.lambda_ll))
-    assert planner.clip_controls == case.control_limits
+    assert planner.settings.clip_controls == case.control_limits
     assert planner.period_s == pytest.approx(1.0 / case.control_rate_hz)
-    assert planner.time_limit_s == case.time_limit_s
+    assert planner.settings.time_limit_s == case.time_limit_s
 
 
 def test_galicki_takes_the_case_coefficients_and_ignores_online_scaling(paper, built):
@@ -119,16 +115,18 @@ def test_sections_and_the_route_worker_reach_the_planner(paper, built):
             made.append(self)
 
     planner = built(case, route_worker=Worker)
-    assert planner.stop is stop and planner.tracking is tracking and planner.route_settings.max_routes == 5
-    assert made == [planner.route_worker]
+    settings = planner.settings
+    assert settings.stop is stop and settings.tracking is tracking and settings.route.max_routes == 5
+    assert made == [planner.route.worker]
     # the flat switch global_layer turns the route off whatever the section says
     off = built(replace(case, global_layer=False, route=RouteSettings(enabled=True)))
-    assert off.route_worker is None and off.route_settings.enabled is False
+    assert off.route.worker is None and off.settings.route.enabled is False
 
 
 def test_obstacles_ignored_without_collision_avoidance(paper, built):
     planner = built(replace(paper.case("sim1"), collision_avoidance=False))
-    assert planner.obstacles == () and planner.route_worker is not None
+    assert planner.route.obstacles == () and planner.route.worker is not None
+    assert planner.push.avoidance is None
 
 
 @pytest.mark.parametrize(

@@ -5,7 +5,7 @@ import io
 import json
 import math
 
-from mobmanip_planner import bench
+from mobmanip_planner import bench, bench_topp
 
 
 def test_quick_bench_prints_json_figures():
@@ -41,9 +41,9 @@ def test_clean_path_drops_blown_up_tail():
     path = np.zeros((5, 8))
     path[:, 3] = np.arange(5) * 0.01
     path[4] = 1e9
-    assert len(bench.clean_path(path)) == 4
+    assert len(bench_topp.clean_path(path)) == 4
     path[3, 0] = np.nan
-    assert len(bench.clean_path(path)) == 3
+    assert len(bench_topp.clean_path(path)) == 3
 
 
 def _records(args):

@@ -11,6 +11,7 @@ from mobmanip_planner.core.io.case import (
     CASE_RANGES,
     MAX_CONTROL_STEPS,
     Case,
+    ControllerKind,
     parse_case,
 )
 from mobmanip_planner.core.io.scenario_error import ScenarioError
@@ -23,9 +24,19 @@ def test_the_builtin_cases_are_valid_cases():
 
 
 def test_flat_global_layer_and_route_enabled_agree():
+    from mobmanip_planner.core.planning.settings import RouteSettings
+
     assert not BUILTIN_CASES["sim1_no_avoidance"]["global_layer"]
     assert not Case(name="x", global_layer=False).route.enabled
     assert Case(name="y").route.enabled and Case(name="y").global_layer
+    off = Case(name="z", route=RouteSettings(enabled=False))
+    assert not off.global_layer and not off.route.enabled  # one switch: off under either key
+
+
+def test_the_controller_is_an_enum_read_from_its_name():
+    case = Case(name="g", controller="galicki")
+    assert case.controller is ControllerKind.GALICKI and case.controller == "galicki"
+    assert Case(name="p").controller is ControllerKind.PAJAK
 
 
 @pytest.mark.parametrize(

@@ -102,3 +102,19 @@ def test_unknown_keys_are_named_and_the_allowed_ones_listed():
     refuse_unknown_keys({"a": 1}, ("a", "b"), "here")
     with pytest.raises(ScenarioError, match=re.escape("here: unknown key(s) c, d; allowed: a, b")):
         refuse_unknown_keys({"d": 1, "a": 2, "c": 3}, ("a", "b"), "here")
+
+
+def test_the_plant_engine_is_checked():
+    from mobmanip_planner.core.io.case_sections import PLANT_ENGINES, check_plant_engine
+
+    assert PLANT_ENGINES == ("builtin", "mujoco")
+    assert check_plant_engine("mujoco", "w") == "mujoco"
+    with pytest.raises(ScenarioError, match=r"w: plant engine must be one of builtin, mujoco, got 'ode'"):
+        check_plant_engine("ode", "w")
+
+
+def test_the_plant_section_picks_the_engine():
+    assert parse_case("sim2", {}, "t.yaml").plant_engine == "builtin"
+    assert parse_case("sim2", {"plant": {"engine": "mujoco"}}, "t.yaml").plant_engine == "mujoco"
+    with pytest.raises(ScenarioError, match="plant engine must be one of builtin, mujoco"):
+        parse_case("sim2", {"plant": {"engine": "bullet"}}, "t.yaml")

@@ -29,6 +29,7 @@ COMMANDS = (
     "mobmanip-record",
     "mobmanip-replay",
     "mobmanip-plot",
+    "mobmanip-sweep",
 )
 COLCON_PYTEST_ARGS = ["test/test_package.py"]
 
@@ -77,13 +78,41 @@ def _copy_sources(target: Path) -> None:
             shutil.copy2(src, dst)
 
 
+#: colcon's extensions that the README's lines need beyond colcon-core, colcon-ros and
+#: colcon-python-setup-py (all in colcon-common-extensions, which apt's Jazzy colcon installs):
+#: ``--packages-select`` and ``install/setup.bash``
+README_EXTENSIONS = {"colcon_package_selection": "colcon-package-selection", "colcon_bash": "colcon-bash"}
+
+
+def _missing_extensions() -> list[str]:
+    from importlib.metadata import PackageNotFoundError, distribution
+
+    missing = []
+    for dist in README_EXTENSIONS.values():
+        try:
+            distribution(dist)
+        except PackageNotFoundError:
+            missing.append(dist)
+    return missing
+
+
+def readme_build_line() -> str:
+    """The README's colcon line (section "Using it with ROS 2"): ``colcon build ... && source ...``."""
+    text = (ROOT / "README.md").read_text()
+    section = text[text.index("## Using it with ROS 2") :]
+    start = section.index("`colcon build") + 1
+    return section[start : section.index("`", start)]
+
+
 @pytest.fixture(scope="module")
 def workspace(tmp_path_factory):
     colcon = _colcon()
     ws = tmp_path_factory.mktemp("colcon_ws")
     _copy_sources(ws / "src" / "mobmanip_planner")
+    # the README's selection where colcon-package-selection is installed
+    select = [] if _missing_extensions() else ["--packages-select", "mobmanip_planner"]
     build = subprocess.run(
-        [*colcon, "build", "--event-handlers", "console_direct-"],
+        [*colcon, "build", *select, "--event-handlers", "console_direct-"],
         cwd=ws,
         env=_env(),
         capture_output=True,
@@ -149,3 +178,31 @@ def test_colcon_test_runs_the_package_tests(workspace):
     assert tests > 0, "colcon test ran no tests"
     assert failures == 0 and errors == 0, results.stdout[-4000:]
     assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-4000:]
+
+
+def test_the_readmes_colcon_lines_work_as_written(workspace):
+    """``colcon build --packages-select mobmanip_planner && source install/setup.bash`` (README), in
+    bash: the package then imports from the install space and ``ros2 run``'s prefix is set."""
+    missing = _missing_extensions()
+    if missing:
+        pytest.skip(f"colcon lacks {', '.join(missing)} (requirements.txt; apt's colcon has them)")
+    _, ws = workspace
+    line = readme_build_line()
+    assert line.startswith("colcon build --packages-select mobmanip_planner") and "setup.bash" in line, line
+    check = (
+        'python -c "import mobmanip_planner, os; print(mobmanip_planner.__file__); '
+        "print(os.environ['AMENT_PREFIX_PATH'])\""
+    )
+    run = subprocess.run(
+        ["bash", "-c", f"{line} && {check}"],
+        cwd=ws,
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-4000:]
+    module, prefix = run.stdout.strip().splitlines()[-2:]
+    assert module.startswith(str(ws / "install" / "mobmanip_planner")), module
+    assert str(ws / "install" / "mobmanip_planner") in prefix.split(os.pathsep), prefix
+    assert (ws / "install" / "setup.bash").is_file()

@@ -5,7 +5,7 @@ import numpy as np
 
 from mobmanip_planner.core.planning.command import FINAL_STATES, STATE_LEVEL, Command, State, status_values
 
-CONTRACT_STATES = {"idle", "moving", "reached", "stuck", "rejected", "fault"}
+CONTRACT_STATES = {"idle", "moving", "reached", "stuck", "waiting", "rejected", "fault"}  # waiting: issue 17
 CONTRACT_VALUES = {
     "state",
     "goal_x",

@@ -61,8 +61,8 @@ def test_impossible_goals_are_refused_with_the_numbers(law, scene, goal, words):
 
 
 @pytest.mark.parametrize(
-    "goal", [(3.5, 2.0, 1.0), (3.5, 2.0, 0.3), (3.5, 2.0, 2.2), (-900.0, 5.0, 1.0), (0.5, 1.3, 1.0)]
-)  # above the sphere: free
+    "goal", [(3.5, 2.0, 1.0), (3.5, 2.0, 0.3), (3.5, 2.0, 2.2), (-900.0, 5.0, 1.0), (0.5, 1.3, 1.15)]
+)  # 0.2 m above the sphere: free
 def test_reachable_goals_pass(law, scene, goal):
     assert check_goal(law, goal, scene[1]) is None
 
@@ -113,3 +113,20 @@ def test_the_search_refines_a_coarse_grid(robot):
 
     z_min, z_max = _height_range(robot, grid_points=16)
     assert z_min == pytest.approx(0.3, abs=1e-6) and z_max == pytest.approx(2.2, abs=1e-6)
+
+
+@pytest.mark.parametrize("height, refused", [(1.0, True), (1.099, True), (1.101, False)])
+def test_a_goal_closer_than_the_surface_clearance_is_refused_with_distance_and_obstacle(
+    law, scene, height, refused
+):
+    """0.15 m (GOAL_SURFACE_CLEARANCE_M) from every surface: the sphere's top is at z = 0.95."""
+    from mobmanip_planner.core.planning.feasibility import GOAL_SURFACE_CLEARANCE_M
+
+    assert GOAL_SURFACE_CLEARANCE_M == 0.15
+    reason = check_goal(law, (0.5, 1.3, height), scene[1])
+    if not refused:
+        assert reason is None
+        return
+    assert f"{height - 0.95:.3g} m from the surface of obstacle 4 (sphere at [0.5, 1.3, 0.7])" in reason
+    assert "closer than the 0.15 m" in reason
+    assert check_goal(law, (0.5, 1.3, height), scene[1], surface_clearance_m=0.0) is None

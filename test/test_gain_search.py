@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from mobmanip_planner.core import gain_search
+from mobmanip_planner.core import batch, gain_search
 from mobmanip_planner.core.gain_search import largest_constant_scale
 from mobmanip_planner.core.io.scenario import load_scenario
 from mobmanip_planner.core.runner import run_case
@@ -32,7 +32,7 @@ def fake_runs(monkeypatch, free_space):
             trials.append(SimpleNamespace(c=c, case=case, law=law, kinematic=kinematic))
             return SimpleNamespace(reached=reached(c), max_control_ratio=peak(c))
 
-        monkeypatch.setattr(gain_search, "run_case", run)
+        monkeypatch.setattr(batch, "run_case", run)  # the engine's runs (inline: one worker)
         return nominal
 
     install.trials = trials
@@ -45,8 +45,8 @@ def test_bisection_finds_the_threshold_from_below(free_space, fake_runs):
     c, peak = largest_constant_scale(free_space, case, tolerance=0.01, law="the law")
     c_star = 1 / np.sqrt(2)
     assert c_star - 0.01 <= c <= c_star and peak == pytest.approx(2 * c * c) and peak <= 1.0
-    # log2(1 / 0.01) = 7 halvings, one trial at c = 1 and one for the peak at the answer
-    assert len(fake_runs.trials) == 9
+    # log2(1 / 0.01) = 7 halvings and one trial at c = 1 (the answer's peak is its trial's)
+    assert len(fake_runs.trials) == 8
 
 
 def test_each_trial_is_a_kinematic_plan_with_time_scaled_gains_and_no_limits(free_space, fake_runs):
@@ -98,3 +98,42 @@ def test_paper_procedure_on_the_obstacle_free_task_gives_the_documented_c(free_s
     assert c == pytest.approx(0.469, abs=0.01) and peak <= 1.0
     above = replace(case, lambda_v=case.lambda_v * (c + 0.03), lambda_l=case.lambda_l * (c + 0.03) ** 2)
     assert run_case(free_space, above, kinematic=True).max_control_ratio > 1.0
+
+
+def test_rounds_of_k_trials_shrink_the_bracket_k_plus_1_times(free_space, fake_runs):
+    """With workers = 3 each round runs three scales (inline here: the fake runs stay in this
+    process) and keeps a quarter of the bracket; the answer is the same threshold."""
+    case = fake_runs(lambda c: 2 * c * c)
+    calls = []
+    real = batch.run_jobs
+
+    def counted(jobs, **options):
+        calls.append(len(jobs))
+        return real(jobs, **{**options, "workers": 1})
+
+    gain_search.batch.run_jobs, saved = counted, batch.run_jobs
+    try:
+        c, peak = largest_constant_scale(free_space, case, tolerance=0.01, workers=3)
+    finally:
+        gain_search.batch.run_jobs = saved
+    assert 1 / np.sqrt(2) - 0.01 <= c <= 1 / np.sqrt(2) and peak <= 1.0
+    # c = 1 alone, then rounds of three: 1 / 4^4 < 0.01 after four rounds
+    assert calls[0] == 1 and set(calls[1:]) == {3} and len(calls) == 5
+
+
+def test_a_trial_that_raises_stops_the_search_with_its_message(free_space, monkeypatch):
+    def run(scenario, case, law=None, kinematic=False):
+        raise ValueError("plant blew up")
+
+    monkeypatch.setattr(batch, "run_case", run)
+    with pytest.raises(RuntimeError, match="plant blew up"):
+        largest_constant_scale(free_space, free_space.case("sim1"))
+
+
+def test_the_search_runs_in_worker_processes(free_space):
+    """Two spawned workers give the same answer as the inline search (the real kinematic runs,
+    at 20 Hz and a coarse tolerance to stay quick)."""
+    case = replace(free_space.case("sim1"), control_rate_hz=20.0)
+    inline = largest_constant_scale(free_space, case, tolerance=0.1)
+    pooled = largest_constant_scale(free_space, case, tolerance=0.1, workers=2)
+    assert pooled[0] == pytest.approx(0.469, abs=0.1) and inline[0] == pytest.approx(0.469, abs=0.1)

@@ -146,7 +146,7 @@ ROWS = [
         "scenario",
         lambda t: BASE + "description: [" + ", ".join(["1"] * 200_000) + "]\n",
         "bad",
-        ("more than 50000 YAML nodes",),
+        ("more than 200000 YAML nodes",),
     ),
     Row(
         "list-as-description",
@@ -223,13 +223,16 @@ ROWS = [
         ("start_q must be a list of 8",),
     ),
     Row(
-        "300-obstacles",
+        "10001-obstacles",
         "scenario",
         lambda t: _base(
-            obstacles=[{"type": "sphere", "center": [10.0 + i, 10.0, 1.0], "radius": 0.2} for i in range(300)]
+            obstacles=[
+                {"type": "sphere", "center": [10.0 + i % 100, 10.0 + i // 100, 1.0], "radius": 0.2}
+                for i in range(10_001)
+            ]
         ),
         "bad",
-        ("300 obstacles; the limit is 256",),
+        ("10001 obstacles; the limit is 10000",),
     ),
     Row(
         "revolution-not-from-0",
@@ -445,6 +448,11 @@ def _run_cli(argv, tmp: Path, capsys):
     return code, time.perf_counter() - start, capsys.readouterr().err, bag, summary
 
 
+#: rows whose input is large by design: PyYAML's constructor alone takes about 1.1 s for the
+#: 10,001 obstacles (libyaml parses them in 0.2 s), before the count is refused
+SLOW_ROWS_WALL_S = {"10001-obstacles": 4.0}
+
+
 @pytest.mark.parametrize("row", ROWS, ids=[r.id for r in ROWS])
 def test_hostile_input(row: Row, tmp_path, capsys, law):
     if row.make is not None and row.kind in ("plot", "replay") and not REFERENCE_BAG.is_file():
@@ -458,7 +466,7 @@ def test_hostile_input(row: Row, tmp_path, capsys, law):
             assert load_scenario(Path(argv[1])).case("c").lambda_ll == pytest.approx(1e-3)
             return
         code, wall, err, bag, summary = _run_cli(argv, tmp_path, capsys)
-        assert wall < 1.0, f"{wall:.2f} s"
+        assert wall < SLOW_ROWS_WALL_S.get(row.id, 1.0), f"{wall:.2f} s"
         _one_line(err, row.words)
         if row.expect == "bad":
             assert code == 2

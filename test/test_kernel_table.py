@@ -36,7 +36,9 @@ def test_table_rows_hold_each_obstacles_parameters():
     np.testing.assert_allclose(
         T[1, [col.CORE_RADIUS, col.CORE_HALF_HEIGHT, col.SURFACE_OFFSET]], [0.25, 0.1, 0.005]
     )
-    np.testing.assert_array_equal(T[2, : col.ZONE_EPS], 0.0)  # a revolution solid is no rounded cylinder
+    assert T[2, col.KIND] == col.KIND_OTHER  # a revolution solid: no shape columns
+    np.testing.assert_array_equal(T[2, col.CORE_RADIUS : col.ZONE_EPS], 0.0)
+    np.testing.assert_array_equal(T[:2, col.KIND], col.KIND_ROUNDED_CYLINDER)
     np.testing.assert_array_equal(T[:, col.ZONE_EPS], eps)
     np.testing.assert_array_equal(T[:, col.RHO], rho)
     np.testing.assert_allclose(T[:, col.PENALTY_COEFFICIENT], penalty_coefficient(eps, rho))

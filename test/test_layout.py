@@ -12,7 +12,7 @@ TESTS = Path(__file__).resolve().parent
 #: the core's layers, lowest first; a module may import its own layer and those below
 LAYERS = ["base", "model", "law", "obstacles", "world", "sensing", "sim", "planning", "io"]
 #: modules on top of the layers, lowest first
-TOP = ["assemble", "runner", "gain_search"]
+TOP = ["assemble", "runner", "batch", "gain_search"]
 
 
 def module_name(path: Path) -> str:

@@ -17,6 +17,7 @@ from mobmanip_planner.visual.markers import (
     apply_marker_array,
     obstacle_markers,
     obstacles_from_markers,
+    read_obstacle_markers,
 )
 
 REVOLUTION = ObstacleSpec(
@@ -270,3 +271,59 @@ def test_a_urdf_robot_is_drawn_by_its_box_and_collision_spheres(law):
         platform_box_m=law.model.platform_box_m, platform_top_m=law.model.platform_top_m
     )
     assert [m.type for m in robot_markers(urdf_like, q, None)][:1] == ["cube"]
+
+
+BOXES = [
+    ObstacleSpec(type="box", center=(1.0, 2.0, 0.75), size=(1.2, 0.8, 0.04), yaw=0.6),
+    ObstacleSpec(type="box", center=(3.0, 0.0, 1.0), size=(0.1, 4.0, 2.0)),
+]
+
+
+def test_boxes_are_cubes_with_their_yaw_and_round_trip():
+    ms = by_key(obstacle_markers(BOXES, 0.5))
+    top, zone = ms[("obstacles", 0)], ms[("safety_zones", 0)]
+    assert top.type == "cube" and tuple(top.scale) == (1.2, 0.8, 0.04)
+    np.testing.assert_allclose(top.orientation_xyzw, (0, 0, np.sin(0.3), np.cos(0.3)))
+    assert zone.type == "cube" and zone.scale == pytest.approx((1.2 + 0.96, 0.8 + 0.96, 0.04 + 0.96))
+    specs, radius = obstacles_from_markers(list(ms.values()))
+    assert radius == pytest.approx(0.5)
+    assert [s.type for s in specs] == ["box", "box"]
+    for back, spec in zip(specs, BOXES):
+        np.testing.assert_allclose(back.center, spec.center)
+        np.testing.assert_allclose(back.size, spec.size)
+        assert back.yaw == pytest.approx(spec.yaw, abs=1e-12)
+
+
+def test_a_cube_lying_on_its_side_is_an_upright_box_and_a_tilted_one_is_skipped():
+    half = np.sqrt(0.5)
+    rolled = MarkerSpec(ns="o", id=1, type="cube", scale=(1.0, 0.5, 0.1), orientation_xyzw=(half, 0, 0, half))
+    tilted = replace(rolled, id=2, orientation_xyzw=(0.2, 0.0, 0.0, 0.98))
+    result = read_obstacle_markers([rolled, tilted])
+    (box,) = result.specs
+    np.testing.assert_allclose(box.size, (1.0, 0.1, 0.5))  # its own z (0.1) lies along -y; y (0.5) is up
+    assert box.yaw == pytest.approx(0.0, abs=1e-12)
+    ((ns, mid, reason),) = result.skipped
+    assert (ns, mid) == ("o", 2) and "tilts the box" in reason
+
+
+def test_marker_array_with_one_unusable_marker_keeps_the_others(paper):
+    ms = obstacle_markers(paper.obstacles, paper.safety_zone) + obstacle_markers(BOXES, None)[:1]
+    ms[-1] = replace(ms[-1], ns="boxes")
+    bad = [
+        MarkerSpec(ns="junk", id=1, type="arrow", scale=(1.0, 0.1, 0.1)),
+        MarkerSpec(ns="junk", id=2, type="sphere", scale=(0.2, 0.3, 0.2)),
+        MarkerSpec(ns="junk", id=3, type="sphere", scale=(0.2, 0.2, 0.2), action=7),
+        MarkerSpec(ns="junk", id=4, type="cylinder", scale=(0.2, 0.2, 0.2), frame_id="map"),
+    ]
+    result = read_obstacle_markers(bad[:2] + ms + bad[2:], world_frame="world")
+    assert len(result.specs) == len(paper.obstacles) + 1 and result.safety_zone_m == paper.safety_zone
+    assert result.keys[0] == ("boxes", 0) and len(result.keys) == len(result.specs)
+    assert sorted((ns, i) for ns, i, _ in result.skipped) == [
+        ("junk", 1),
+        ("junk", 2),
+        ("junk", 3),
+        ("junk", 4),
+    ]
+    reasons = {i: r for _, i, r in result.skipped}
+    assert "ARROW is not an obstacle" in reasons[1] and "equal x, y, z" in reasons[2]
+    assert "unknown action 7" in reasons[3] and "frame 'map'" in reasons[4]

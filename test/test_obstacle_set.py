@@ -340,3 +340,57 @@ def test_parameters_are_read_only():
     os_ = ObstacleSet([Sphere([0, 0, 0.5], 0.25)])
     with pytest.raises(ValueError):
         os_.rho[0] = 2.0  # baked into the precomputed tables
+
+
+def test_for_goal_shrinks_only_the_zones_that_cover_the_goal_and_keeps_a_minimum():
+    """The near-goal rule: the goal ends outside every zone by the margin (its penalty (22) and
+    push (21) are zero there), never thinner than the minimum, others untouched."""
+    from mobmanip_planner.core.obstacles.obstacle_set import GOAL_ZONE_MARGIN_M, MIN_ZONE_THICKNESS_M
+
+    left, right = (
+        Sphere((0.0, -0.45, 1.0), 0.2),
+        Sphere((0.0, 0.45, 1.0), 0.2),
+    )  # surfaces 0.25 m from the goal
+    far, touching = Cylinder((3.0, 0.0, 0.1), 0.25, 0.2), Sphere((0.0, 0.0, 1.24), 0.2)
+    s = ObstacleSet([left, right, far, touching], safety_zone_m=0.5, delta_m=0.005, rho=3000.0)
+    goal = np.array([0.0, 0.0, 1.0])
+    assert s.in_zone(goal).all(axis=0).tolist() == [True, True, False, True]
+    g = s.for_goal(goal)
+    assert isinstance(g, ObstacleSet) and g.obstacles == s.obstacles and g.rho.tolist() == s.rho.tolist()
+    thickness = g.safety_zone_m - np.array([0.2, 0.2, 0.25, 0.2])
+    np.testing.assert_allclose(thickness, [0.25 - GOAL_ZONE_MARGIN_M] * 2 + [0.25, MIN_ZONE_THICKNESS_M])
+    assert not g.in_zone(goal)[0, :3].any() and g.penalty_sum(goal[None]) > 0.0  # 0.04 m: still in
+    kappa, dkappa = g.penalty(g.clearance_values(goal))
+    assert not kappa[0, :3].any() and not dkappa[0, :3].any()
+    # the goal outside by exactly the margin
+    np.testing.assert_allclose(g.clearance_values(goal)[0, :2] - g.eps[:2], GOAL_ZONE_MARGIN_M)
+    assert s.for_goal((10.0, 10.0, 1.0)) is s  # nothing to shrink
+    with pytest.raises(ValueError, match="min_thickness_m=0.001 must exceed delta_m=0.005"):
+        s.for_goal(goal, min_thickness_m=0.001)
+
+
+def test_point_radii_are_subtracted_from_every_clearance(rng):
+    s = ObstacleSet(paper_obstacles(), 0.5, 0.005, rho=10.0)
+    P = rng.uniform([0, 0, 0], [3, 2.5, 1.2], (40, 3))
+    radii = rng.uniform(0.0, 0.2, 40)
+    np.testing.assert_allclose(s.clearance_values(P, radii), s.clearance_values(P) - radii[:, None])
+    np.testing.assert_allclose(s.clearance(P, radii)[0], s.clearance(P)[0] - radii[:, None])
+    J = rng.normal(size=(40, 3, 5))
+    with_r = s.perturbation(P, J, np.zeros(5), point_radii=radii)
+    c = s.clearance_values(P, radii)
+    kappa, dk = s.penalty(c)
+    assert with_r.kappa_sum == pytest.approx(kappa.sum(), rel=1e-12)
+    grad = s.clearance(P)[1]
+    expected = np.einsum("lj,ljk,lkn->n", dk, grad, J)
+    np.testing.assert_allclose(with_r.dkappa_dq, expected, rtol=1e-10, atol=1e-12)
+    assert with_r.min_clearance == pytest.approx(c.min())
+    with pytest.raises(ValueError, match="one value per point"):
+        s.clearance_values(P, radii[:3])
+
+
+def test_subset_keeps_each_obstacles_zone_and_strength():
+    s = ObstacleSet(paper_obstacles(), safety_zone_m=[0.5, 0.6, 0.5, 0.7, 0.5, 0.8], rho=[1, 2, 3, 4, 5, 6])
+    sub = s.subset([1, 3, 5])
+    assert sub.obstacles == tuple(paper_obstacles()[j] for j in (1, 3, 5))
+    assert sub.safety_zone_m.tolist() == [0.6, 0.7, 0.8] and sub.rho.tolist() == [2, 4, 6]
+    np.testing.assert_array_equal(sub.kernel_table, s.kernel_table[[1, 3, 5]])

@@ -32,7 +32,10 @@ CONSOLE_SCRIPTS = {
     "mobmanip-record": "mobmanip_planner.ros.record_node:main",
     "mobmanip-replay": "mobmanip_planner.ros.replay_node:main",
     "mobmanip-plot": "mobmanip_planner.plot:main",
+    "mobmanip-sweep": "mobmanip_planner.sweep:main",  # named in the contract's 2026-12-20 section
 }
+#: commands the contract names outside its command table
+CONTRACT_EXTRA_COMMANDS = {"mobmanip-sweep"}
 EMAIL = re.compile(r"^[A-Za-z0-9._%+-]+@[A-Za-z0-9-]+(\.[A-Za-z0-9-]+)*\.[A-Za-z]{2,}$")
 
 
@@ -82,6 +85,7 @@ IMPORT_KEYS = {
     "toppra": "python3-toppra-pip",
     "adam": None,
     "mujoco": None,
+    "ray": None,
     "launch": None,
     "launch_ros": None,
 }
@@ -116,7 +120,7 @@ def test_package_xml_declares_every_imported_dependency(package):
         if key is None:
             continue
         assert key in declared, f"package.xml lacks the rosdep key {key!r} for `import {module}`"
-    for pip_only in ("adam-robotics", "yourdfpy", "mujoco", "colcon-core"):
+    for pip_only in ("adam-robotics", "yourdfpy", "mujoco", "colcon-core", "ray"):
         assert pip_only in text, f"package.xml should name the pip-only dependency {pip_only} in a comment"
     for key in (
         "casadi-pip",
@@ -184,7 +188,11 @@ def test_console_scripts_match_contract(setup_kwargs):
         text = CONTRACT.read_text(encoding="utf-8")
         section = text.split("## Command-line entry points", 1)[1].split("\n## ", 1)[0]
         commands = set(re.findall(r"^\|\s*`(mobmanip-[\w-]+)`\s*\|", section, flags=re.M))
-        assert commands == set(CONSOLE_SCRIPTS), "CONTRACT.md's command table and setup.py differ"
+        assert commands == set(CONSOLE_SCRIPTS) - CONTRACT_EXTRA_COMMANDS, (
+            "CONTRACT.md's command table and setup.py differ"
+        )
+        for command in CONTRACT_EXTRA_COMMANDS:
+            assert f"`{command}`" in text, f"CONTRACT.md does not name {command}"
 
 
 def test_installed_entry_points_are_current(setup_kwargs):

@@ -63,3 +63,22 @@ def test_kernel_source_has_the_table_layout_and_the_penalty():
     from mobmanip_planner.core.obstacles import kernel_table, penalty
 
     assert kernel_table.c_defines() in pair_kernel.KERNEL and penalty.C_SOURCE in pair_kernel.KERNEL
+
+
+def test_pruned_kernel_gives_the_same_push_and_counts_only_pairs_within_reach(law, rng):
+    """prune=True skips pairs beyond each zone's bounding sphere (ZONE_REACH): kappa = 0 there."""
+    scene = load_scenario()
+    obstacles = obstacle_set(scene.obstacles, scene.safety_zone, scene.delta, rho=3000.0)
+    kernel = Avoidance(law, obstacles)._kernel
+    table = obstacles.kernel_table
+    for _ in range(100):
+        q = _random_q(rng)
+        dk, ksum, cmin, lowest = kernel(q, table)
+        dk_p, ksum_p, cmin_p, lowest_p = kernel(q, table, prune=True)
+        np.testing.assert_array_equal(dk_p, dk)
+        assert ksum_p == ksum
+        within = np.isfinite(cmin_p)
+        np.testing.assert_array_equal(cmin_p[within], cmin[within])
+        assert np.all(cmin[~within] > obstacles.eps[~within])  # skipped: outside the zone
+        if lowest < obstacles.eps_min:
+            assert lowest_p == lowest

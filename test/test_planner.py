@@ -1,5 +1,6 @@
 """The planner built directly: reject, fault and resume, reached, stuck, the route decision,
-divergence, and its public state (the node never writes it)."""
+divergence, and its public state (the node never writes it). The supervision against the
+simulated plant: test_supervision.py."""
 
 import numpy as np
 import pytest
@@ -9,13 +10,25 @@ from mobmanip_planner.core.io.scenario import ObstacleSpec, load_scenario
 from mobmanip_planner.core.law.planning_law import Gains
 from mobmanip_planner.core.planning.command import FINAL_STATES, State
 from mobmanip_planner.core.planning.planner import Planner
-from mobmanip_planner.core.planning.settings import RouteSettings, StopCriterion
+from mobmanip_planner.core.planning.settings import PlannerSettings, RouteSettings, StopCriterion
+from mobmanip_planner.core.planning.step_io import Measured, ObstacleUpdate, StepInput
 
 Q0 = np.array([0.0, 0.0, np.pi / 2, 0.0, 0.0, 0.0, 0.5, 0.3])
 
 
-def planner_of(law, **options):
-    return Planner(law, Gains.uniform(law.model, 3.6, 3.0, 1.0), dynamics=dynamics_of(law), **options)
+def planner_of(law, route_worker=None, **settings):
+    gains = Gains.uniform(law.model, 3.6, 3.0, 1.0)
+    strategies = {} if route_worker is None else {"route_worker": route_worker}
+    return Planner(law, gains, dynamics_of(law), PlannerSettings(**settings), **strategies)
+
+
+def step(planner, t, q, q_dot):
+    """One step on a fresh measurement; its command."""
+    return planner.step(StepInput.of(t, q, q_dot)).command
+
+
+def obstacles(specs, zone=0.5):
+    return ObstacleUpdate(tuple(specs), obstacle_set(specs, zone, 0.005, 3000.0), zone)
 
 
 def follow(planner, q, steps, t0=0.0):
@@ -23,7 +36,7 @@ def follow(planner, q, steps, t0=0.0):
     q_dot = np.zeros_like(q)
     command = None
     for i in range(steps):
-        command = planner.step(t0 + i * planner.period_s, q, q_dot)
+        command = step(planner, t0 + i * planner.period_s, q, q_dot)
         q, q_dot = planner.reference
         if command.state in FINAL_STATES:
             break
@@ -59,12 +72,16 @@ def test_free_space_goal_is_reached_by_the_direct_motion(law):
 def test_impossible_goals_are_rejected_at_once_with_the_reason(law, goal, words):
     planner = planner_of(law)
     sphere = ObstacleSpec("sphere", (0.5, 1.3, 0.7), 0.25)
-    planner.set_obstacles([sphere], obstacle_set([sphere], 0.5, 0.005, 3000.0), 0.5)
+    planner.set_obstacles(obstacles([sphere]))
     planner.reset(Q0)
     assert planner.set_goal(goal, 0.0) is State.REJECTED
     assert words in planner.reason and planner.goal is None
-    command = planner.step(0.0, Q0, np.zeros(8))
+    command = step(planner, 0.0, Q0, np.zeros(8))
     assert command.state is State.REJECTED and np.all(np.isfinite(command.u))
+
+
+def stale(t, q, q_dot, age_s=1.0):
+    return StepInput(t, Measured(np.asarray(q), np.asarray(q_dot), age_s=age_s))
 
 
 def test_fault_holds_and_resume_goes_on_with_the_goal_from_the_measured_state(law):
@@ -72,12 +89,11 @@ def test_fault_holds_and_resume_goes_on_with_the_goal_from_the_measured_state(la
     planner.reset(Q0)
     planner.set_goal((1.5, 1.0, 0.8), 0.0)
     _, q, q_dot = follow(planner, Q0, 50)
-    planner.fault("measurements are stale")
-    command = planner.step(0.5, q, q_dot)
-    assert command.state is State.FAULT and np.allclose(command.q_dot_ref, 0)
-    assert planner.resume(0.6, q) is State.MOVING
-    np.testing.assert_allclose(planner.reference[0], q)
-    command, q, _ = follow(planner, q, 2000, t0=0.6)
+    out = planner.step(stale(0.5, q, q_dot))
+    assert out.state is State.FAULT and "stale" in out.reason and np.allclose(out.command.q_dot_ref, 0)
+    out = planner.step(StepInput.of(0.6, q, np.zeros(8)))  # good again: resumed from q at rest
+    assert out.state is State.MOVING and any("resuming" in text for _, text in out.events)
+    command, q, _ = follow(planner, q, 2000, t0=0.61)
     assert command.state is State.REACHED
 
 
@@ -91,19 +107,18 @@ def test_a_goal_resumed_on_a_moving_robot_is_planned_from_rest_and_reached(law):
     scene = load_scenario()
     case = scene.case("sim2")
     planner, plant = build_planner(scene, case, law), build_plant(case, law)
-    planner.set_obstacles(scene.obstacles, obstacle_set(scene.obstacles, 0.5, 0.005, 3000.0), 0.5)
+    planner.set_obstacles(obstacles(scene.obstacles))
     q0 = np.array(scene.start_q)
     q_dot0 = np.array([0.0, 0.002, 0.0, 0.033, 0.033, 0.0, 0.027, 0.567])  # measured live at the resume
     plant.reset(q0, plant.dynamics.eta_from_q_dot(q0, q_dot0))
     goal = law.kinematics(q0)[0] + [0.0, 0.3, 0.05]
     planner.reset(q0)
     planner.set_goal(goal, 0.0)
-    planner.fault("/joint_states stale")
+    assert planner.step(stale(0.0, q0, np.zeros(8))).state is State.FAULT
     q, q_dot = plant.measure()
-    assert planner.resume(0.0, q) is State.MOVING
     errors = []
     for i in range(3000):
-        command = planner.step(i * planner.period_s, q, q_dot)
+        command = step(planner, i * planner.period_s, q, q_dot)
         plant.step(command.u, planner.period_s)
         q, q_dot = plant.measure()
         errors.append(float(np.linalg.norm(law.kinematics(q)[0] - goal)))
@@ -117,33 +132,39 @@ def test_a_goal_resumed_on_a_moving_robot_is_planned_from_rest_and_reached(law):
 
 def test_resume_without_an_active_goal_is_idle(law):
     planner = planner_of(law)
-    planner.reset(Q0)
-    planner.fault("no measurement")
-    assert planner.resume(0.0, Q0) is State.IDLE
+    out = planner.step(StepInput(0.0, None))
+    assert out.state is State.FAULT and "no valid /joint_states" in out.reason
+    assert np.all(out.u == 0)  # nothing to hold yet: no torque
+    assert planner.step(StepInput.of(0.01, Q0, np.zeros(8))).state is State.IDLE
 
 
 def test_a_blocked_straight_way_is_planned_around_before_moving(law):
     scene = load_scenario()
     planner = planner_of(law)
-    planner.set_obstacles(scene.obstacles, obstacle_set(scene.obstacles, 0.5, 0.005, 3000.0), 0.5)
+    planner.set_obstacles(obstacles(scene.obstacles))
     planner.reset(Q0)
     planner.set_goal(scene.goal, 0.0)
-    command = planner.step(0.0, Q0, np.zeros(8))
+    command = step(planner, 0.0, Q0, np.zeros(8))
     assert command.following_route
     assert planner.events and "route of" in planner.events[0][1]
 
 
-def test_no_route_ends_stuck_with_the_reason(law):
+def test_no_route_waits_with_the_reason_and_searches_again_periodically(law):
     ring = [
         ObstacleSpec("cylinder", (3.0 + 0.9 * np.cos(a), 0.9 * np.sin(a), 0.1), 0.3, 0.2)
         for a in np.linspace(0, 2 * np.pi, 14, endpoint=False)
     ]
     planner = planner_of(law, route=RouteSettings(planning_checks=1500))
-    planner.set_obstacles(ring, obstacle_set(ring, 0.5, 0.005, 3000.0), 0.5)
+    planner.set_obstacles(obstacles(ring))
     planner.reset(Q0)
     planner.set_goal((3.0, 0.0, 1.0), 0.0)
-    command = planner.step(0.0, Q0, np.zeros(8))
-    assert command.state is State.STUCK and "no route" in command.reason
+    command = step(planner, 0.0, Q0, np.zeros(8))
+    assert command.state is State.WAITING and "no route" in command.reason  # not final (issue 17)
+    requests = planner.route_requests
+    for i in range(1, 210):  # 2.1 s at rest: one more search (WAIT_RETRY_S = 2 s)
+        command = step(planner, 0.01 * i, Q0, np.zeros(8))
+    assert command.state is State.WAITING and planner.route_requests == requests + 1
+    assert np.allclose(command.q_ref, Q0) and not np.any(command.q_dot_ref)
 
 
 def test_divergence_restarts_the_plan_from_the_measured_state(law):
@@ -153,7 +174,7 @@ def test_divergence_restarts_the_plan_from_the_measured_state(law):
     follow(planner, Q0, 20)
     pushed = planner.reference[0].copy()
     pushed[6] += 0.2  # the arm is 20 cm off the plan
-    planner.step(0.2, pushed, np.zeros(8))
+    step(planner, 0.2, pushed, np.zeros(8))
     assert planner.divergences == 1
     assert "measured state left the plan" in planner.events[-1][1]
     # the plan now starts where the robot is (one period on)
@@ -175,13 +196,13 @@ def test_a_robot_that_keeps_leaving_its_plan_is_held_in_fault_not_chased(law):
         t = 0.05 + i * planner.period_s
         q = planner.reference[0].copy()
         q[0] += 0.06  # always 6 cm off the (re-started) plan
-        command = planner.step(t, q, q_dot)
+        command = step(planner, t, q, q_dot)
         if command.state is not State.MOVING:
             break
     assert command.state is State.FAULT, command.state
     assert planner.divergences == 11 and "left it 11 times in 2 s" in command.reason
     assert "base 0.060 m" in command.reason
-    held = planner.step(t + 0.01, q, q_dot)
+    held = step(planner, t + 0.01, q, q_dot)
     assert held.state is State.FAULT and np.allclose(held.q_dot_ref, 0) and np.all(np.isfinite(held.u))
     np.testing.assert_allclose(held.q_ref, q)  # it stops where the robot is
     assert np.all(held.u >= law.model.u_min) and np.all(held.u <= law.model.u_max)
@@ -196,7 +217,7 @@ def test_replans_spread_out_in_time_go_on_moving(law):
         t = 3.0 * k
         q = planner.reference[0].copy()
         q[0] += 0.06
-        command = planner.step(t, q, np.zeros(8))
+        command = step(planner, t, q, np.zeros(8))
         assert command.state is State.MOVING, command.reason
     assert planner.divergences == 5
 
@@ -217,7 +238,7 @@ def test_a_robot_settled_off_the_goal_is_planned_from_where_it_is_and_reached(la
         t = i * planner.period_s
         q, q_dot = planner.reference
         events = len(planner.events)
-        command = planner.step(t, q + offset, q_dot)  # the robot: the plan, and the drift
+        command = step(planner, t, q + offset, q_dot)  # the robot: the plan, and the drift
         if len(planner.events) > events and "measured end-effector" in planner.events[-1][1]:
             offset[:] = 0.0  # the plan now starts where the robot is
         if command.planned_error_norm < 1e-3 and not drifted:
@@ -244,7 +265,7 @@ def test_non_finite_measurement_is_a_fault_with_finite_commands(law):
     planner.set_goal((1.5, 1.0, 0.8), 0.0)
     bad = Q0.copy()
     bad[0] = np.nan
-    command = planner.step(0.0, bad, np.zeros(8))
+    command = step(planner, 0.0, bad, np.zeros(8))
     assert command.state is State.FAULT and np.all(np.isfinite(command.u))
 
 
@@ -257,7 +278,7 @@ def test_a_route_from_the_worker_process_is_handed_over_without_a_jump(law):
     scene = load_scenario()
     planner = planner_of(law, route_worker=ProcessRouteWorker)
     try:
-        planner.set_obstacles(scene.obstacles, obstacle_set(scene.obstacles, 0.5, 0.005, 3000.0), 0.5)
+        planner.set_obstacles(obstacles(scene.obstacles))
         planner.reset(Q0)
         planner.set_goal(scene.goal, 0.0)
         q, q_dot = Q0, np.zeros(8)
@@ -266,7 +287,7 @@ def test_a_route_from_the_worker_process_is_handed_over_without_a_jump(law):
 
         deadline = time.perf_counter() + 60.0
         while time.perf_counter() < deadline:
-            command = planner.step(len(accelerations) * 0.01, q, q_dot)
+            command = step(planner, len(accelerations) * 0.01, q, q_dot)
             q, q_dot = planner.reference
             accelerations.append(command.u_planned / (law.model.u_max - law.model.u_min))
             following.append(command.following_route)

@@ -42,7 +42,6 @@ def test_platform_geometry_is_consistent(model):
     assert x0 < 0 < x1 and y0 < 0 < y1
     corners = [np.hypot(x, y) for x in (x0, x1) for y in (y0, y1)]
     assert max(corners) == pytest.approx(model.footprint_radius())
-    assert model.platform_half_width() == pytest.approx(max(abs(y0), abs(y1)))
     assert model.platform_top_m() > 0 and model.nominal_reach_m() > 0
 
 

@@ -182,9 +182,10 @@ def obstacles_row(name, markers, error: str):
         p.obstacles.publish(MarkerArray(markers=markers))
 
     def expect(p, n, _):
-        v = p.values(n, where=lambda v: error in v["obstacle_error"], timeout=2.0)
+        # an unusable marker is skipped and reported by its (ns, id) with the reason; the rest is kept
+        v = p.values(n, where=lambda v: error in v["obstacles_skipped"], timeout=2.0)
         if v is None:
-            return f"no obstacle_error with {error!r}; last {p.last_values().get('obstacle_error')!r}"
+            return f"no obstacles_skipped with {error!r}; last {p.last_values().get('obstacles_skipped')!r}"
         if v["obstacles"] != "1":
             return f"the previous set of 1 obstacle was not kept ({v['obstacles']})"
         return ""
@@ -299,7 +300,7 @@ def test_hostile_live_input_gets_its_expected_outcome(live, row):
 # --- 10,000 obstacle markers ------------------------------------------------------------------------
 def test_ten_thousand_markers_keep_the_control_rate_and_deleteall_is_prompt(live):
     """10,000 small spheres in one array: commands stay >= 90 Hz with no gap over 50 ms while the
-    array is processed; the kept set is capped; a DELETEALL empties it as soon as it is processed."""
+    array is processed; the nearest 256 of those not culled are kept; a DELETEALL empties it as soon as it is processed."""
     probe, _ = live
     rng = np.random.default_rng(12)
     xy = rng.uniform(-15.0, 15.0, size=(10_000, 2))
@@ -310,7 +311,7 @@ def test_ten_thousand_markers_keep_the_control_rate_and_deleteall_is_prompt(live
     n = len(probe.status)
     start = time.monotonic()
     probe.obstacles.publish(MarkerArray(markers=markers))
-    v = probe.values(n, where=lambda v: v["obstacles_received"] == "10001", timeout=20.0)
+    v = probe.values(n, where=lambda v: int(v["obstacles_received"]) >= 10_000, timeout=20.0)
     assert v, f"the 10,000 markers were not taken: {probe.last_values()}"
     done = time.monotonic()
     time.sleep(0.5)
@@ -321,7 +322,9 @@ def test_ten_thousand_markers_keep_the_control_rate_and_deleteall_is_prompt(live
         f"{done - start:.2f} s; kept {v['obstacles']} (culled {v['obstacles_culled']}, capped "
         f"{v['obstacles_capped']}); commands {rate:.1f} Hz, max gap {1e3 * gaps.max():.1f} ms"
     )
-    assert int(v["obstacles"]) <= 48
+    # those not culled as out of range, the nearest max_obstacles (256) of them
+    kept, received = int(v["obstacles"]), int(v["obstacles_received"])
+    assert kept == received - int(v["obstacles_culled"]) - int(v["obstacles_capped"]) and 48 < kept <= 256
     assert rate >= 90.0, f"commands at {rate:.1f} Hz while the array was processed"
     assert gaps.max() <= 0.05, f"a gap of {1e3 * gaps.max():.1f} ms between commands"
 
@@ -437,7 +440,8 @@ def test_a_stalled_planner_pauses_the_plant(live):
     assert len(paused) > 10, f"only {len(paused)} joint_states while the planner was stopped"
     change = max(float(np.abs(q - paused[0]).max()) for q in paused)
     assert change == 0.0, f"the plant went on integrating an old command: moved {change:.3g} while paused"
-    assert probe.wait_status("reached", 20.0, after=n, where=goal_is(goal)), probe.last_values()
+    reached = probe.wait_status("reached", 20.0, after=n, where=goal_is(goal))
+    assert reached, {k: probe.last_values().get(k) for k in ("state", "reason", "error_norm", "replans")}
 
 
 # --- 20 SIGINT shutdowns of every node ----------------------------------------------------------------

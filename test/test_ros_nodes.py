@@ -544,10 +544,10 @@ def test_tiago_runs_through_the_nodes_with_the_robot_parameter(stack, ros_contex
     stream TIAGo's joint names and its 7 controls within its limits, and bring the measured
     end-effector to the goal. (With plant ticks of up to 0.1 s, the old max_step_s, the live TIAGo
     loop was seen to run away on a loaded machine.)"""
-    from mobmanip_planner.core.assemble import robot_law
+    from mobmanip_planner.core.assemble import law_of
     from mobmanip_planner.core.model.robots import home_configuration
 
-    tiago = robot_law("tiago")
+    tiago = law_of("tiago")
     model = tiago.model
     probe = Probe(ros_context, namespace="/tiago")
     try:
@@ -563,10 +563,10 @@ def test_tiago_runs_through_the_nodes_with_the_robot_parameter(stack, ros_contex
         n = probe.publish_goal(goal)
         assert probe.wait_status("moving", 2.0, after=n, where=goal_is(goal)), probe.last_values()
         reached = probe.wait_status("reached", 40.0, after=n, where=goal_is(goal))
-        assert tuple(probe.joint_states[-1][1].name) == tuple(model.joint_names)
+        assert tuple(probe.joint_states[-1][1].name)[: model.n] == tuple(model.joint_names)
         u = np.array([c for _, _, c in probe.commands])
         assert u.shape[1] == model.n - model.k and np.all(u >= model.u_min) and np.all(u <= model.u_max)
-        q = np.array(probe.joint_states[-1][1].position)
+        q = np.array(probe.joint_states[-1][1].position)[: model.n]  # then the held joints
         error = float(np.linalg.norm(np.asarray(tiago.kinematics(q)[0]).ravel() - goal))
         base = np.array([m.position[:2] for _, m in probe.joint_states])
         print(
@@ -607,7 +607,7 @@ def test_params_file_ranges(ros_context, tmp_path):
     shipped = ROOT / "config" / "params.yaml"
     node = PlannerNode(context=ros_context, cli_args=["--ros-args", "--params-file", str(shipped)])
     try:
-        assert node.control_rate_hz == 100.0 and node.case.name == "sim2"
+        assert node.settings.control_rate_hz == 100.0 and node.case.name == "sim2"
         for name in node._parameters:
             descriptor = node.describe_parameter(name)
             assert not (descriptor.floating_point_range and descriptor.integer_range), (
@@ -623,7 +623,11 @@ def test_params_file_ranges(ros_context, tmp_path):
     good.write_text("mobmanip_planner:\n  ros__parameters:\n    control_rate_hz: 50\n    case: sim3\n")
     node = PlannerNode(context=ros_context, cli_args=["--ros-args", "--params-file", str(good)])
     try:
-        assert node.control_rate_hz == 50.0 and node.case.name == "sim3" and node.planner.period_s == 0.02
+        assert (
+            node.settings.control_rate_hz == 50.0
+            and node.case.name == "sim3"
+            and node.planner.period_s == 0.02
+        )
     finally:
         node.close()
         node.destroy_node()

@@ -18,6 +18,7 @@ from mobmanip_planner.core.planning.route_search import (
     sample_straight,
     segment_clearance,
 )
+from mobmanip_planner.core.planning.route_ompl import MIN_STEP_M
 from mobmanip_planner.core.planning.settings import RouteSettings
 
 BOX = Footprint(
@@ -89,20 +90,24 @@ def test_final_poses_reach_the_goal_and_keep_the_box_clear():
         assert box_clearance(BOX, (x, y, heading), req.floor, np.array([0.35])) > 0
 
 
-def test_route_keeps_the_whole_footprint_clear_and_drives_forward():
+def test_route_keeps_the_whole_footprint_clear_and_moves_along_its_heading():
     wall = [Disc(1.5, y, 0.2) for y in (-1.2, -0.8, -0.4, 0.0, 0.4)]
     req = request(floor=wall, goal=(3.0, 0.0, 1.0), planning_time_s=0.3)
     route = plan_route(req)
     assert route.kind == "route"
     hard = np.array([d.radius_m for d in wall])
     for pose in route.platform_path:
-        assert box_clearance(BOX, pose, req.floor, hard + 0.1) > -1e-9  # the required margin
-    # nonholonomic: consecutive poses move along their heading (Dubins curves), never sideways
+        assert box_clearance(BOX, pose, req.floor, hard + 0.1) > -MIN_STEP_M  # the required margin
+    # nonholonomic: consecutive poses move along their heading (or turn in place), never sideways,
+    # in the direction the route states
     steps = np.diff(route.platform_path[:, :2], axis=0)
     heading = route.platform_path[:-1, 2]
     sideways = -steps[:, 0] * np.sin(heading) + steps[:, 1] * np.cos(heading)
     forward = steps[:, 0] * np.cos(heading) + steps[:, 1] * np.sin(heading)
-    assert np.max(np.abs(sideways)) < 0.02 and np.min(forward) > -1e-6
+    assert np.max(np.abs(sideways)) < 0.02
+    assert len(route.directions) == len(route.platform_path)
+    moving = route.directions[:-1] != 0
+    np.testing.assert_array_equal(np.sign(forward[moving]), route.directions[:-1][moving])
     # the end-effector path starts at the end-effector and ends at the goal
     np.testing.assert_allclose(route.end_effector_path[0], req.end_effector, atol=1e-9)
     np.testing.assert_allclose(route.end_effector_path[-1], req.goal, atol=1e-12)

@@ -213,3 +213,27 @@ def test_the_tf_child_is_the_urdf_root_link():
     assert run.urdf_root_link(robot_urdf(robot_model("paper"))) == "base_link"
     assert run.urdf_root_link(robot_urdf(robot_model("tiago"))) == "base_footprint"
     assert run.urdf_root_link(None) == run.urdf_root_link("<not xml") == "base_link"
+
+
+def test_engine_option(tmp_path, capsys, monkeypatch):
+    """``--engine mujoco``: the run integrates with MuJoCo (where this build's cases carry the engine);
+    a bad engine is bad input."""
+
+    assert run.main(["--engine", "ode"]) == 2
+    assert "--engine" in capsys.readouterr().err
+    pytest.importorskip("mujoco")
+    from mobmanip_planner.core.sim.mujoco_plant import MujocoPlant
+
+    built = []
+    original = MujocoPlant.__init__
+
+    def spy(self, *args, **kwargs):
+        built.append(self)
+        original(self, *args, **kwargs)
+
+    summary = tmp_path / "s.json"
+    monkeypatch.setattr(MujocoPlant, "__init__", spy)
+    code = run.main(["--engine", "mujoco", "--quiet", "--summary-json", str(summary)])
+    data = json.loads(summary.read_text())
+    assert code == 0 and data["reached"] and len(built) == 1, data
+    assert data["final_error"] < 0.005 and data["max_constraint_residual"] < 1e-8

@@ -149,3 +149,54 @@ def test_msg_docs_name_every_key_and_every_section_field():
     names |= {f.name for cls in SECTIONS.values() for f in dataclasses.fields(cls)}
     missing = sorted(n for n in names if f"`{n}`" not in text)
     assert not missing, f"msg_docs/scenario.md does not document {missing}"
+
+
+def test_boxes_and_obstacle_ids_are_read():
+    data = yaml.safe_load(MINIMAL)
+    data["obstacles"] += [
+        {"type": "box", "center": [1.0, 2.0, 0.4], "size": [1.2, 0.8, 0.04], "yaw": 0.5, "id": "table"},
+        {"type": "box", "center": [3.0, 0.0, 1.0], "size": [0.1, 4.0, 2.0]},
+        {"type": "sphere", "center": [4.0, 0.0, 1.0], "radius": 0.1, "id": 7},
+    ]
+    s = parse_scenario(data)
+    table, wall, ball = s.obstacles[2:]
+    assert (table.type, table.size, table.yaw, table.id) == ("box", (1.2, 0.8, 0.04), 0.5, "table")
+    assert wall.yaw == 0.0 and wall.id == "" and ball.id == "7"
+    assert table.shape.yaw_rad == 0.5 and table.shape.size == (1.2, 0.8, 0.04)
+    assert table.contains((1.0, 2.0, 0.41)) and not table.contains((1.0, 2.0, 0.45))
+
+
+@pytest.mark.parametrize(
+    "obstacle, message",
+    [
+        ({"type": "box", "center": [0, 0, 0], "yaw": 0.1}, "missing key(s) size for a box"),
+        ({"type": "box", "center": [0, 0, 0], "size": [1, 0, 1]}, "size must be three positive edge lengths"),
+        ({"type": "box", "center": [0, 0, 0], "size": [1, 1]}, "size must be a list of 3"),
+        (
+            {"type": "box", "center": [0, 0, 0], "size": [1, 1, 1], "yaw": "north"},
+            "yaw must be a finite number",
+        ),
+        ({"type": "box", "center": [0, 0, 0], "size": [1, 1, 1], "radius": 1}, "unknown key(s) radius"),
+        ({"type": "sphere", "center": [0, 0, 0], "radius": 0.1, "id": ""}, "id must be a non-empty name"),
+        ({"type": "box", "center": [0, 0, 1], "size": [2.0, 2.0, 2.0]}, "does not exceed the size"),
+    ],
+)
+def test_bad_boxes_are_rejected_with_a_clear_message(obstacle, message):
+    data = yaml.safe_load(MINIMAL)
+    data["obstacles"].append(obstacle)
+    with pytest.raises(ScenarioError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        parse_scenario(data, source="test.yaml")
+
+
+def test_five_thousand_obstacles_are_accepted():
+    from mobmanip_planner.core.io.scenario import MAX_OBSTACLES
+    from mobmanip_planner.core.io.yaml_reading import load_yaml_text
+
+    rows = "\n".join(
+        f"  - {{type: sphere, center: [{5 + (i % 100) * 0.5}, {5 + (i // 100) * 0.5}, 1.0], radius: 0.1}}"
+        for i in range(5000)
+    )
+    text = MINIMAL.replace("obstacles:\n", "obstacles:\n" + rows + "\n")
+    assert len(text) < 1_000_000
+    s = parse_scenario(load_yaml_text(text, "many.yaml"), source="many.yaml")
+    assert len(s.obstacles) == 5002 and MAX_OBSTACLES >= 5000

@@ -9,6 +9,7 @@ import pytest
 from obstacle_helpers import RNG_SEED, fd_grad
 
 from mobmanip_planner.core.obstacles.shapes import (
+    Box,
     SHAPE_TYPES,
     Cylinder,
     RevolutionSolid,
@@ -125,7 +126,7 @@ def test_on_the_axis_the_gradient_is_a_unit_vector():
 
 
 def test_shape_types_map_the_scenario_type_to_its_class():
-    assert SHAPE_TYPES == {"sphere": Sphere, "cylinder": Cylinder, "revolution": RevolutionSolid}
+    assert SHAPE_TYPES == {"sphere": Sphere, "cylinder": Cylinder, "box": Box, "revolution": RevolutionSolid}
     assert shape_from_spec(ObstacleSpec("sphere", (1, 2, 3), 0.25)) == Sphere((1, 2, 3), 0.25)
     assert shape_from_spec(ObstacleSpec("cylinder", (1, 2, 0.1), 0.25, 0.2)) == Cylinder(
         (1, 2, 0.1), 0.25, 0.2

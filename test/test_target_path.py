@@ -3,6 +3,9 @@
 import numpy as np
 
 from mobmanip_planner.core.planning.target_path import (
+    motion_kinds,
+    stop_indices,
+    PathSegment,
     PathTarget,
     quintic_to_rest,
     smooth_below,
@@ -87,7 +90,7 @@ def test_final_stop_reaches_the_goal_in_finite_time_at_rest():
     target = PathTarget(WAYPOINTS, max_speed_m_s=0.5, max_accel_m_s2=0.4)
     h, started = 0.01, None
     for i in range(4000):
-        if started is None and target._stop is not None:
+        if started is None and target.segment._stop is not None:
             started, d, v = i, target.length_m - target.s, target.s_dot
         target.advance(h, 0.5)
         if target.finished:
@@ -95,7 +98,7 @@ def test_final_stop_reaches_the_goal_in_finite_time_at_rest():
     assert target.finished and started is not None
     assert (i - started + 1) * h <= 1.3 * 2 * d / v  # the shortest duration within the bounds
     # the stop's peak deceleration stays within the bound it was planned for
-    assert d >= target.STOP_SHAPE * v**2 / target.max_accel - 0.01
+    assert d >= target.segment.STOP_SHAPE * v**2 / target.max_accel - 0.01
 
 
 def test_smoothed_speed_profile_stays_below_the_limit_and_changes_gradually():
@@ -105,5 +108,65 @@ def test_smoothed_speed_profile_stays_below_the_limit_and_changes_gradually():
     assert np.all(smooth <= limit + 1e-12)
     assert np.max(np.abs(np.diff(smooth))) < 0.5 * np.max(np.abs(np.diff(limit)))
     target = PathTarget(WAYPOINTS, max_speed_m_s=0.5, max_accel_m_s2=0.4)
-    curvature = np.linalg.norm(target._d2(target._grid), axis=1)
-    assert np.all(curvature * target._speed_limit**2 <= 0.4 + 1e-9)  # |P''| s_dot^2 within the bound
+    curvature = np.linalg.norm(target.segment._d2(target.segment._grid), axis=1)
+    assert np.all(curvature * target.segment._speed_limit**2 <= 0.4 + 1e-9)  # |P''| s_dot^2 within the bound
+
+
+def spin_then_reverse():
+    """A platform route: turn in place by 90 deg, then back up 0.6 m, then drive forward 0.3 m."""
+    spin = [(0.0, 0.0, t) for t in np.linspace(0.0, np.pi / 2, 10)]
+    back = [(0.0, -s, np.pi / 2) for s in np.linspace(0.05, 0.6, 12)]
+    ahead = [(0.0, -0.6 + s, np.pi / 2) for s in np.linspace(0.05, 0.3, 6)]
+    return np.array(spin + back + ahead)
+
+
+def test_stops_are_where_the_platform_changes_between_spinning_reversing_and_driving():
+    poses = spin_then_reverse()
+    np.testing.assert_array_equal(motion_kinds(poses)[[0, 8, 9, 20, 21, 26]], [0, 0, -1, -1, 1, 1])
+    assert stop_indices(poses) == [9, 21]
+
+
+def test_a_route_with_stops_comes_to_rest_at_each_and_follows_the_platform_poses():
+    poses = spin_then_reverse()
+    reach = 0.585
+    waypoints = np.array([[x + reach * np.cos(t), y + reach * np.sin(t), 0.8] for x, y, t in poses])
+    target = PathTarget(waypoints, 0.5, 0.4, platform_poses=poses)
+    assert [segment.kind for segment in target.segments] == [0, -1, 1]
+    np.testing.assert_allclose(target.length_m, sum(s.length_m for s in target.segments))
+    rows, at_stop = [], []
+    for _ in range(4000):
+        index = target._index
+        P, Pd, Pdd = target.advance(0.01, 0.5)
+        X, Xd, Xdd = target.route_pose()
+        rows.append((target.s, *P, *X, *Xd))
+        # the law needs the route's pose where the platform spins or reverses, not forward
+        assert (target.platform_target() is None) == (target.segment.kind == 1)
+        if target._index != index:  # a new segment begins: the last one ended at rest
+            at_stop.append(np.abs(rows[-2][7:]).max())
+        if target.finished:
+            break
+    rows = np.array(rows)
+    assert target.finished and len(at_stop) == 2 and max(at_stop) < 1e-9
+    assert np.all(np.diff(rows[:, 0]) >= -1e-12)  # s only grows, over all the segments
+    # the platform target is the route's pose: the end-effector reach ahead of it (spline error)
+    P, X = rows[:, 1:3], rows[:, 4:7]
+    ahead = X[:, :2] + reach * np.column_stack([np.cos(X[:, 2]), np.sin(X[:, 2])])
+    assert np.max(np.linalg.norm(P - ahead, axis=1)) < 5e-3
+    # and X_dot is the derivative of X (finite differences, test only)
+    np.testing.assert_allclose(np.diff(X, axis=0) / 0.01, 0.5 * (rows[1:, 7:] + rows[:-1, 7:]), atol=5e-3)
+    np.testing.assert_allclose(X[-1], poses[-1], atol=1e-9)
+
+
+def test_without_platform_poses_the_path_is_one_segment_as_before():
+    target = PathTarget(WAYPOINTS, max_speed_m_s=0.5, max_accel_m_s2=0.4)
+    assert len(target.segments) == 1 and target.platform_target() is None and target.route_pose() is None
+
+
+def test_a_crawl_that_reaches_the_end_without_its_stop_ends_at_rest_there():
+    """A target crawling so slowly that one step reaches the end before the final stop began
+    (the ZeroDivisionError of a corridor run) ends at the goal at rest."""
+    segment = PathSegment(np.array([[0.0, 0.0, 0.5], [1.0, 0.0, 0.5]]), 1.0, 0.8)
+    segment.s, segment.s_dot, segment.s_ddot = segment.length_m, 0.005, 0.0
+    P, P_dot, _ = segment.advance(0.01, 1.0)
+    assert segment.finished and segment.s_dot == 0.0
+    assert np.allclose(P, [1.0, 0.0, 0.5]) and np.allclose(P_dot, 0.0)

@@ -167,7 +167,7 @@ def test_tiago_dynamics_8_equal_mujoco(tiago, tmp_path):
 
     from mobmanip_planner.bench_robots import dynamics_against_mujoco
     from mobmanip_planner.core.model.urdf_robot import UrdfRobot
-    from mobmanip_planner.description.mujoco_model import consistent_inertias
+    from mobmanip_planner.core.sim.mujoco_model import consistent_inertias
 
     text, changed = consistent_inertias(tiago.dynamics_urdf_text)
     assert "arm_1_link" in changed  # the URDF's own inconsistency, reported in msg_docs/robots.md

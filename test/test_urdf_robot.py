@@ -121,3 +121,42 @@ def test_fitted_collision_spheres_cover_the_urdf_collision_geometry(pair, rng):
             radii = np.array([s.radius for s in mine])
             distance = np.linalg.norm(points[:, None, :] - centres[None], axis=2) - radii[None]
             assert np.all(distance.min(axis=1) <= 1e-9), f"{link.get('name')}: a point outside every sphere"
+
+
+@pytest.fixture(scope="module")
+def urdf_law(pair):
+    from mobmanip_planner.core.law.planning_law import PlanningLaw
+
+    return PlanningLaw(pair[1])
+
+
+def test_a_urdf_robots_sphere_radius_counts_in_the_clearance(urdf_law, pair):
+    """Clearance (20) from the surface of each collision sphere: c = |P_l - centre| - R - r_l -
+    delta, in the compiled kernel, in numpy and in the referee (clearance_per_obstacle)."""
+    from mobmanip_planner.core.obstacles.avoidance import Avoidance
+    from mobmanip_planner.core.obstacles.obstacle_set import ObstacleSet
+    from mobmanip_planner.core.obstacles.shapes import Sphere
+
+    law = urdf_law
+    radii = np.asarray(pair[1].collision_radii())
+    np.testing.assert_array_equal(law.collision_radii, radii)
+    assert radii.max() > 0.15  # the platform's spheres
+    q = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.6, 0.3])
+    points = np.asarray(law.collision_points_only(q)[0]).reshape(-1, 3)
+    centre = points[0] + [0.0, -0.55, 0.0]
+    sphere = ObstacleSet([Sphere(tuple(centre), 0.1)], 0.6, 0.005, rho=10.0)
+    expected = float((np.linalg.norm(points - centre, axis=1) - 0.1 - radii - 0.005).min())
+    kernel = Avoidance(law, sphere)
+    assert kernel._kernel is not None
+    assert kernel.clearance_per_obstacle(q)[0] == pytest.approx(expected, abs=1e-12)
+    numpy_only = Avoidance(law, sphere)
+    numpy_only._kernel = None
+    assert numpy_only.clearance_per_obstacle(q)[0] == pytest.approx(expected, abs=1e-12)
+    # the radius enters the push too: the kernel and numpy agree on (21) with radii
+    push_k, kappa_k, lowest_k = kernel(q, np.zeros(8))
+    push_n, kappa_n, lowest_n = numpy_only(q, np.zeros(8))
+    assert kappa_k > 0.0 and kappa_k == pytest.approx(kappa_n, rel=1e-10)
+    np.testing.assert_allclose(push_k, push_n, rtol=1e-9, atol=1e-9)
+    assert lowest_k == pytest.approx(expected, abs=1e-12)
+    without = float((np.linalg.norm(points - centre, axis=1) - 0.1 - 0.005).min())
+    assert sphere.min_clearance(points) == pytest.approx(without)  # points alone: no radius

@@ -6,9 +6,9 @@ ROS nodes both build through it, so an offline run and a live run use the same o
 
 from __future__ import annotations
 
-from dataclasses import replace
 from functools import lru_cache
 
+from .io.case import ControllerKind
 from .io.scenario import Case, Scenario, obstacle_set
 from .law.planning_law import Gains, PlanningLaw
 from .model.paper_robot import PaperRobot
@@ -16,14 +16,13 @@ from .model.robots import robot_model
 from .planning.galicki import GalickiController
 from .planning.planner import Planner
 from .planning.route_worker import InlineRouteWorker
-from .planning.settings import RouteSettings, StopCriterion, TrackingGains
+from .planning.settings import PlannerSettings, SupervisionSettings
+from .planning.step_io import ObstacleUpdate
 from .planning.scaling import OnlineScaling
 from .sim.dynamics import Dynamics
 from .sim.plant import Disturbance, MeasurementNoise, Plant
 
 __all__ = [
-    "paper_robot_law",
-    "robot_law",
     "law_of",
     "dynamics_of",
     "build_planner",
@@ -34,23 +33,19 @@ __all__ = [
 
 
 @lru_cache(maxsize=None)
-def paper_robot_law() -> PlanningLaw:
-    """The paper robot's compiled law (built once per process; C code cached on disk)."""
-    return PlanningLaw(PaperRobot())
-
-
-@lru_cache(maxsize=None)
-def robot_law(robot: str = "paper") -> PlanningLaw:
-    """The compiled law of a robot by name (``paper``, ``tiago``, a robot file in
-    ``config/robots/``) or robot-file path; built once per process."""
+def _robot_law(robot: str) -> PlanningLaw:
     if robot == "paper":
-        return paper_robot_law()
+        return PlanningLaw(PaperRobot())
     return PlanningLaw(robot_model(robot))
 
 
-def law_of(scenario: Scenario) -> PlanningLaw:
-    """The compiled law of a scenario's robot (top-level key ``robot``, default the paper's)."""
-    return robot_law(str(getattr(scenario, "robot", "paper") or "paper"))
+def law_of(robot: str | Scenario = "paper") -> PlanningLaw:
+    """The compiled law of a robot: by name (``paper``, ``tiago``, a robot file in
+    ``config/robots/``), robot-file path, or a scenario's robot (top-level key ``robot``,
+    default the paper's). Built once per process (C code cached on disk)."""
+    if isinstance(robot, Scenario):
+        robot = robot.robot
+    return _robot_law(str(robot or "paper"))
 
 
 @lru_cache(maxsize=None)
@@ -64,51 +59,68 @@ SIM3_NOISE = MeasurementNoise(position_std=1e-3, velocity_std=5e-3, seed=3)
 
 
 def build_planner(
-    scenario: Scenario, case: Case, law: PlanningLaw | None = None, route_worker=InlineRouteWorker
+    scenario: Scenario,
+    case: Case,
+    law: PlanningLaw | None = None,
+    route_worker=InlineRouteWorker,
+    supervision: SupervisionSettings = SupervisionSettings(),
+    obstacles=None,
 ) -> Planner:
     """The planner of a case: law (26) or Galicki's (32), gains (constant or online scaling
     (31)), controls (29), obstacles, limits, route planning (``route_worker``: where searches
-    run; ``ProcessRouteWorker`` for live nodes)."""
-    law = law or paper_robot_law()
+    run; ``ProcessRouteWorker`` for live nodes; the case's ``route.enabled`` switches it) and
+    the supervision of the measurements (``supervision``: the live node's parameters);
+    ``obstacles``: the scenario's ``ObstacleSet`` when the caller has built it already (the
+    case's ``rho``), else it is built here."""
+    law = law or law_of(scenario)
     gains = Gains.uniform(law.model, case.lambda_v, case.lambda_l, case.lambda_ll)
-    controller = (
-        GalickiController(law, case.sigma, case.mu, case.alpha) if case.controller == "galicki" else None
-    )
-    scaling = OnlineScaling(gains) if case.online_scaling and controller is None else None
-    route = getattr(case, "route", RouteSettings())
-    if not case.global_layer:
-        route = replace(route, enabled=False)
-    planner = Planner(
-        law,
-        gains,
-        dynamics=dynamics_of(law),
+    galicki = case.controller == ControllerKind.GALICKI
+    controller = GalickiController(law, case.sigma, case.mu, case.alpha) if galicki else None
+    scaling = OnlineScaling(gains) if case.online_scaling and not galicki else None
+    settings = PlannerSettings(
         control_rate_hz=case.control_rate_hz,
         time_limit_s=case.time_limit_s,
         clip_controls=case.control_limits,
-        stop=getattr(case, "stop", StopCriterion()),
-        tracking=getattr(case, "tracking", TrackingGains()),
-        route=route,
+        stop=case.stop,
+        tracking=case.tracking,
+        route=case.route,
+        supervision=supervision,
+    )
+    planner = Planner(
+        law,
+        gains,
+        dynamics_of(law),
+        settings,
         controller=controller,
         scaling=scaling,
         route_worker=route_worker,
     )
     if case.collision_avoidance and scenario.obstacles:
         planner.set_obstacles(
-            scenario.obstacles,
-            obstacle_set(scenario.obstacles, scenario.safety_zone, scenario.delta, case.rho),
-            scenario.safety_zone,
+            ObstacleUpdate(
+                scenario.obstacles,
+                obstacles
+                if obstacles is not None
+                else obstacle_set(scenario.obstacles, scenario.safety_zone, scenario.delta, case.rho),
+                scenario.safety_zone,
+            )
         )
     return planner
 
 
 def build_plant(case: Case, law: PlanningLaw | None = None) -> Plant:
-    """The simulated plant of a case: dynamics (8), disturbance and noise of simulation 3."""
-    law = law or paper_robot_law()
-    return Plant(
-        law.model,
-        dynamics_of(law),
+    """The simulated plant of a case: dynamics (8) integrated by the built-in plant (the default
+    and the reference) or by MuJoCo (``plant: {engine: mujoco}``), with the disturbance and noise
+    of simulation 3 and the same saturation."""
+    law = law or law_of("paper")
+    options = dict(
         step_s=case.plant_step_s,
         disturbance=Disturbance() if case.disturbance else None,
         noise=SIM3_NOISE if case.noise else None,
         saturate=case.control_limits,
     )
+    if case.plant_engine == "mujoco":
+        from .sim.mujoco_plant import MujocoPlant  # mujoco is imported only when asked for
+
+        return MujocoPlant(law.model, **options)
+    return Plant(law.model, dynamics_of(law), **options)

@@ -20,7 +20,9 @@ from .obstacles.avoidance import Avoidance
 from .planning.feasibility import check_task
 from .planning.command import FINAL_STATES, Command, State
 from .planning.planner import Planner
+from .planning.step_io import StepInput
 from .sim.plant import PlantFault
+from .world_events import WorldPlayer
 
 
 class KinematicPlant:
@@ -32,6 +34,9 @@ class KinematicPlant:
 
     def step(self, u: np.ndarray, duration_s: float) -> None:
         self.q, self.q_dot = (np.array(x) for x in self.planner.reference)
+
+    def reset(self, q0) -> None:
+        self.q, self.q_dot = np.array(q0, dtype=float), np.zeros(len(q0))
 
     def measure(self):
         return self.q.copy(), self.q_dot.copy()
@@ -48,6 +53,8 @@ class RunObserver:
     on_start: Callable[[Scenario, Case, Planner], None] = lambda scenario, case, planner: None
     on_step: Callable[[Command, np.ndarray, np.ndarray], None] = lambda command, q, q_dot: None
     on_end: Callable[[RunSummary], None] = lambda summary: None
+    #: the obstacles changed (scenario ``events``): the time and the current ``ObstacleSpec``s
+    on_obstacles: Callable[[float, tuple], None] = lambda t_s, specs: None
 
 
 def run_case(
@@ -57,7 +64,9 @@ def run_case(
     law: PlanningLaw | None = None,
     kinematic: bool = False,
 ) -> RunSummary:
-    """Run one case of a scenario to its end (reached, stuck, fault) or its time limit.
+    """Run one case of a scenario to its end (reached, stuck, fault) or its time limit (also
+    while ``waiting`` for a free way: then not reached, with the reason). The scenario's
+    ``events`` are played in simulated time (``world_events.WorldPlayer``).
 
     ``kinematic=True`` replaces the plant by perfect tracking of the plan (no dynamics).
     """
@@ -73,17 +82,16 @@ def run_case(
     )
     rejection = check_task(law, q0, goal, obstacles)
     if rejection:  # impossible before any motion: no step, no plant
-        return _rejected(scenario, case, law, q0, rejection)
-    planner = build_planner(scenario, case, law)
-    if kinematic:
-        plant = KinematicPlant(planner, q0)
-    else:
-        plant = build_plant(case, law)
-        plant.reset(q0)
+        return unfinished_summary(scenario, case, law, q0, State.REJECTED, rejection)
+    planner = build_planner(scenario, case, law, obstacles=obstacles)  # the set built once
+    plant = KinematicPlant(planner, q0) if kinematic else build_plant(case, law)
+    plant.reset(q0)
     # clearances are reported for every obstacle, whether the planner avoids them or not
     referee = Avoidance(law, obstacles) if obstacles is not None else None
+    world = WorldPlayer(scenario, case.rho) if scenario.events else None
+    # the task starts from the true start at rest (a live goal starts from the measurement)
     planner.reset(q0)
-    planner.set_goal(np.array(scenario.goal), 0.0)
+    planner.set_goal(goal, 0.0)
     observer.on_start(scenario, case, planner)
 
     stats = RunStatistics(u_min=model.u_min, u_max=model.u_max)
@@ -96,7 +104,14 @@ def run_case(
     planned_ratio, clipped_steps, fault, controls = 0.0, 0, "", []
     for _ in range(max_steps):
         q_meas, q_dot_meas = plant.measure()
-        command = planner.step(t, q_meas, q_dot_meas)
+        update = None
+        if world is not None:
+            world.advance(t)
+            update = world.update_for_planner(t)
+            if update is not None:
+                observer.on_obstacles(t, update.specs)
+                update = update if case.collision_avoidance else None
+        command = planner.step(StepInput.of(t, q_meas, q_dot_meas, obstacles=update)).command
         planned_ratio = max(
             planned_ratio, float(np.max(control_ratio(command.u_planned, model.u_min, model.u_max)))
         )
@@ -108,7 +123,10 @@ def run_case(
         excess = max(max(lo - x, x - hi, 0.0) for x, lo, hi in zip(q_true.tolist(), q_min, q_max))
         # the contract's clearance: distance to the obstacle's surface (the law's clearance (20)
         # is that less the enlargement delta)
-        clearance = referee.clearance_per_obstacle(q_true) + scenario.delta if referee is not None else None
+        if world is not None:
+            clearance = world.clearance_per_obstacle(law, q_true)
+        else:
+            clearance = referee.clearance_per_obstacle(q_true) + scenario.delta if referee is not None else None
         stats.add(t, command.u, clearance, residual, w, excess)
         observer.on_step(command, q_meas, q_dot_meas)
         if command.state in FINAL_STATES:
@@ -127,6 +145,8 @@ def run_case(
     state, reason = (command.state, command.reason) if command is not None else (State.FAULT, "no step ran")
     if fault:
         state, reason = State.FAULT, fault
+    elif state == State.WAITING:
+        reason = f"time limit of {case.time_limit_s:g} s reached while waiting: {reason}"
     elif state == State.REACHED:
         state, reason = _judge_reached(planner, final_error, stats, planned_ratio, case.control_limits)
     summary = RunSummary(
@@ -193,36 +213,47 @@ def _judge_reached(
     return State.REACHED, ""
 
 
-def _rejected(scenario: Scenario, case: Case, law: PlanningLaw, q0: np.ndarray, reason: str) -> RunSummary:
-    """The summary of a task refused before any motion (``feasibility.check_task``)."""
+def unfinished_summary(
+    scenario: Scenario,
+    case: Case,
+    law: PlanningLaw,
+    q,
+    state: str,
+    reason: str,
+    final_time: float = 0.0,
+    steps: int = 0,
+    wall_time_s: float = 0.0,
+) -> RunSummary:
+    """The summary of a run without its statistics: a task refused before any motion
+    (``feasibility.check_task``), a run stopped by a signal or an error (``run.py``). What is
+    known (the end-effector's error at ``q``, None: unknown; before any step, no motion: zero
+    residual, controls and joint-limit excess); NaN (JSON null) for the rest."""
     model = law.model
-    error = (
-        float(np.linalg.norm(law.kinematics(q0)[0] - np.array(scenario.goal)))
-        if np.all(np.isfinite(q0))
-        else float("nan")
-    )
+    q = None if q is None else np.asarray(q, dtype=float)
+    finite = q is not None and bool(np.all(np.isfinite(q)))
     nan = float("nan")
+    still = 0.0 if steps == 0 else nan
     return RunSummary(
         reached=False,
-        state=str(State.REJECTED),
+        state=str(state),
         reason=reason,
         case=case.name,
         scenario=scenario.source,
         goal=list(scenario.goal),
-        final_time=0.0,
-        final_error=error,
+        final_time=final_time,
+        final_error=float(np.linalg.norm(law.kinematics(q)[0] - np.array(scenario.goal))) if finite else nan,
         min_clearance=nan,
-        max_constraint_residual=0.0,
-        max_control_ratio=0.0,
-        peak_control_ratio=[0.0] * (model.n - model.k),
-        peak_abs_control=[0.0] * (model.n - model.k),
+        max_constraint_residual=still,
+        max_control_ratio=still,
+        peak_control_ratio=[still] * (model.n - model.k),
+        peak_abs_control=[still] * (model.n - model.k),
         manipulability_initial=nan,
         manipulability_final=nan,
         manipulability_max=nan,
         manipulability_max_possible=model.manipulability_max(),
-        max_joint_limit_violation=0.0,
+        max_joint_limit_violation=still,
         collided_obstacles=[],
-        steps=0,
-        wall_time_s=0.0,
+        steps=steps,
+        wall_time_s=wall_time_s,
         real_time_factor=nan,
     )

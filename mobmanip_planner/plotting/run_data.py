@@ -136,18 +136,18 @@ def robot_label(model: RobotModel) -> str:
 
 def law_of_model(model: RobotModel | None):
     """The compiled law of a robot model: the paper robot's (None: that one), or
-    ``assemble.robot_law`` of the ``config/robots/`` name this model instance belongs to (both
+    ``assemble.law_of`` of the ``config/robots/`` name this model instance belongs to (both
     built once per process), else a law of its own (built once per model)."""
-    from ..core.assemble import paper_robot_law, robot_law
+    from ..core.assemble import law_of
     from ..core.model.paper_robot import PaperRobot
     from ..core.model.robots import robot_model, robot_names
 
-    if model is None or (isinstance(model, PaperRobot) and model.params == paper_robot_law().model.params):
-        return paper_robot_law()
+    if model is None or (isinstance(model, PaperRobot) and model.params == law_of("paper").model.params):
+        return law_of("paper")
     for name in robot_names():
         try:
             if robot_model(name) is model:
-                return robot_law(name)
+                return law_of(name)
         except InputError:
             continue
     return _own_law(model)

@@ -5,11 +5,12 @@ schedule; :func:`realtime_thread` puts the calling thread under SCHED_FIFO where
 permits it (root, or an ``rtprio`` limit as a ros2_control set-up gives), as a real robot's
 control loop runs, so that other processes on a busy machine cannot delay a period;
 :class:`signals_ignored` starts processes with SIGINT/SIGTERM ignored; :class:`LoopStats`
-keeps the loop's timing for the status.
+keeps the loop's timing for the status, :class:`StatusSchedule` says when the status is due.
 """
 
 from __future__ import annotations
 
+import gc
 import math
 import os
 import signal
@@ -61,6 +62,27 @@ def realtime_python_threads(priority: int) -> int:
     return raised
 
 
+def realtime_node(factory, priority_of, **kwargs):
+    """``factory(**kwargs)``, a node whose control loop runs at ``priority_of(node)`` (0: ordinary).
+
+    Every thread that holds the interpreter now and then (the executor's, which takes the
+    measurements; the route worker's result and queue threads) runs just below the control
+    thread, lest another process preempt it while it holds the interpreter and so stall the
+    control thread; so do the middleware's threads (discovery, reception), which the first node
+    starts. The route worker's process runs ordinary (SCHED_RESET_ON_FORK), and niced. What
+    start-up built (compiled law, model, caches) is then kept for good (``gc.freeze``):
+    collections of the cyclic garbage collector never walk it (a full one held the interpreter
+    tens of ms)."""
+    realtime_thread(EXECUTOR_PRIORITY, inherited=True)
+    node = factory(**kwargs)
+    if priority_of(node) == 0:
+        ordinary_process()
+    else:
+        realtime_python_threads(EXECUTOR_PRIORITY)
+    gc.freeze()
+    return node
+
+
 def ordinary_process() -> None:
     """Every thread of this process back to SCHED_OTHER (Linux: a thread id is a scheduling target)."""
     if not hasattr(os, "sched_setscheduler"):
@@ -98,6 +120,11 @@ class ControlLoop:
 
     def start(self) -> None:
         self._thread.start()
+
+    @property
+    def stopping(self) -> bool:
+        """:meth:`stop` was called (a tick that fails now is the shutdown, not a fault)."""
+        return self._stop.is_set()
 
     def stop(self) -> None:
         self._stop.set()
@@ -185,3 +212,23 @@ class LoopStats:
             "period_ms_max": f"{1e3 * self._max:.3f}",
             "step_ms_max": f"{1e3 * self._step_max:.3f}",
         }
+
+
+class StatusSchedule:
+    """When the status is published: on every change of its key (state, reason, obstacle error),
+    when asked (a goal taken), and at least every ``period_s``."""
+
+    def __init__(self, period_s: float):
+        self.period_s = float(period_s)
+        self._key = None
+        self._next = -math.inf
+
+    def changed(self) -> None:
+        """Publish at the next chance (e.g. new obstacles)."""
+        self._key = None
+
+    def due(self, key, now: float, force: bool = False) -> bool:
+        if not (force or key != self._key or now >= self._next):
+            return False
+        self._key, self._next = key, now + self.period_s
+        return True

@@ -4,6 +4,10 @@ Building: :func:`marker_msg` / :func:`marker_array_msg` (from
 :class:`~mobmanip_planner.recording.mcap_io.MarkerSpec`), :func:`joint_state_msg`,
 :func:`float64_array_msg`, :func:`point_stamped_msg`, :func:`status_msg`.
 
+The planner's step: :func:`command_msgs`, :func:`planner_status_values`, :func:`status_msgs`
+and :func:`safe_controls` turn a ``StepOutput`` into messages; :func:`obstacle_input` makes the
+obstacle part of a ``StepInput`` (``ros/measurement.py``'s ``MeasurementStream`` the rest).
+
 Checking: :func:`measurement_from_joint_state`, :func:`goal_from_point_stamped` and
 :func:`controls_from_float64_array` return numpy vectors or raise :class:`InputError` whose
 message names the offending field, so a node can log it and report it on ``/planner/status``
@@ -17,12 +21,14 @@ from typing import Iterable, Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, Float64MultiArray
 from visualization_msgs.msg import Marker, MarkerArray
 
+from ..core.planning.command import STATE_LEVEL
+from ..core.planning.step_io import ObstacleUpdate
 from ..recording.mcap_io import MARKER_TYPES, MarkerSpec
 
 #: contract joint order of every JointState that lists all coordinates (shared/CONTRACT.md)
@@ -285,3 +291,68 @@ def finite_controls(u, last_u, size: int) -> tuple[np.ndarray, bool]:
         return u, False
     fallback = np.asarray(last_u, dtype=float) if last_u is not None else np.zeros(size)
     return (np.where(np.isfinite(u), u, fallback) if u.shape == (size,) else fallback.copy()), True
+
+
+# ---------------------------------------------------------------------------------------
+# the planner's step: StepOutput -> messages
+def obstacle_input(update) -> ObstacleUpdate:
+    """An obstacle intake's update (``obstacle_intake.ObstacleUpdate``) as the step's input."""
+    return ObstacleUpdate(tuple(update.specs), update.obstacle_set, update.zone)
+
+
+def command_msgs(out, names: Sequence[str], u, stamp) -> tuple[Float64MultiArray, JointState | None]:
+    """``effort_controller/commands`` (the published controls ``u``) and ``planner/reference``
+    (planned q, q_dot; effort = u for the actuated joints, 0.0 before them) of a ``StepOutput``;
+    no reference when the plan is not finite."""
+    command = out.command
+    if not all_finite(command.q_ref, command.q_dot_ref):
+        return float64_array_msg(u), None
+    effort = np.concatenate([np.zeros(len(names) - len(u)), u])
+    return float64_array_msg(u), joint_state_msg(names, command.q_ref, command.q_dot_ref, effort, stamp)
+
+
+def planner_status_values(diagnostics: dict, update, stream_values: dict, clipped: bool, loop: dict) -> dict:
+    """``/planner/status`` values: the step's diagnostics (``StepOutput.diagnostics``), the
+    obstacle intake's latest ``update`` (None before one; its error fills an empty reason), the
+    measurement stream's and the control loop's values."""
+    values = dict(diagnostics)
+    error = update.error if update is not None else ""
+    if not values.get("reason") and error:
+        values["reason"] = error
+    values.update(
+        {
+            "obstacles": str(len(update.specs) if update is not None else 0),
+            "obstacles_received": str(update.received if update is not None else 0),
+            "obstacles_culled": str(update.culled if update is not None else 0),
+            "obstacles_capped": str(update.capped if update is not None else 0),
+            "obstacles_processing_ms": f"{1e3 * update.seconds:.1f}" if update is not None else "0",
+            "obstacle_error": error,
+            # markers of the latest array skipped by the intake: "ns/id: reason", the rest kept
+            "obstacles_skipped": "; ".join(
+                f"{ns}/{key}: {reason}" for ns, key, reason in (update.skipped if update is not None else ())
+            ),
+            **stream_values,
+            "controls_clipped": "true" if clipped else "false",
+            **loop,
+        }
+    )
+    return values
+
+
+def status_msgs(
+    state, values: dict, names: tuple[str, str], hardware_id: str, stamp
+) -> tuple[DiagnosticStatus, DiagnosticArray]:
+    """``/planner/status`` and ``/diagnostics`` (stamped) of ``state`` with its ``values``;
+    ``names``: the two entries' names; the level from the state (``STATE_LEVEL``)."""
+    level = STATE_LEVEL.get(state, 2)
+    array = DiagnosticArray(status=[status_msg(level, names[1], state, values, hardware_id=hardware_id)])
+    array.header.stamp = _stamp(stamp)
+    return status_msg(level, names[0], state, values, hardware_id=hardware_id), array
+
+
+def safe_controls(u, last_u, u_min, u_max) -> tuple[np.ndarray, bool, bool]:
+    """u as published: finite (else the last published u, else zero: :func:`finite_controls`)
+    and clipped to [u_min, u_max]; whether it was repaired, whether it was clipped."""
+    u, repaired = finite_controls(u, last_u, len(u_min))
+    clipped = np.clip(u, u_min, u_max)
+    return clipped, repaired, bool(np.any(clipped != u))

@@ -11,8 +11,9 @@
   measurement that passed the first two tests, when that one is younger than ``fresh_s``
   (a new source after a silence, e.g. a restarted plant, starts afresh).
 
-A measurement that fails is not used for control: the planner node holds (``fault`` with the
-reason) and resumes after ``resume_after_s`` of plausible measurements.
+A measurement that fails is not used for control: the planner (``core/planning/supervision.py``)
+holds (``fault`` with the reason) and resumes after ``resume_after_s`` of plausible measurements.
+:class:`MeasurementStream` keeps what the node knows of its measurements for the step's input.
 """
 
 from __future__ import annotations
@@ -23,6 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.planning.step_io import Measured as StepMeasured
+from .conversions import InputError, measurement_from_joint_state
+
 
 @dataclass(frozen=True)
 class Measurement:
@@ -30,6 +34,11 @@ class Measurement:
     q_dot: np.ndarray
     t: float  # receive time, time.monotonic()
     stamp: float | None = None  # header stamp, s (the sender's clock); None when it is zero
+
+
+def stamp_of(msg) -> float | None:
+    """A message's header stamp in s (None when it is zero)."""
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec or None
 
 
 def yaw_of(qx: float, qy: float, qz: float, qw: float) -> float:
@@ -149,3 +158,109 @@ class OdometryHistory:
             if gap <= self.max_gap_s:
                 return pose, rates
         return self._items[-1][1], self._items[-1][2]
+
+
+class MeasurementStream:
+    """What the planner node knows of its measurements, between the measurement callbacks (which
+    write it) and the control thread (which reads it): the latest plausible measurement, the
+    latest refusal, the stream's arrival intervals, the odometry paired by stamp (``base_from_odom``).
+    :meth:`inputs` gives the fields of a ``StepInput``; the core judges them (``supervision.py``).
+    Times are ``time.monotonic()``."""
+
+    #: how long the status shows why a measurement was ignored
+    ERROR_SHOWN_S = 2.0
+
+    def __init__(self, plausibility: Plausibility, base_from_odom: bool = False):
+        self.plausibility = plausibility
+        self.base_from_odom = base_from_odom
+        self.latest: Measurement | None = None  # the latest plausible measurement
+        self._odom_t: float | None = None  # arrival of the latest odometry
+        self._odom_yaw: float | None = None
+        self._history = OdometryHistory()  # odometry by stamp, paired with joint_states
+        self._intervals: deque = deque(maxlen=50)  # arrival intervals of the measurement stream
+        self._last_arrival: float | None = None
+        self._refused = ("", -math.inf)  # (reason, time) of the latest implausible measurement
+        self._error = ("", -math.inf)  # (reason, time) of the latest ignored message
+        self.ignored = 0  # messages ignored (malformed or implausible)
+
+    def joints(self, q, q_dot, now: float, stamp: float | None) -> None:
+        """A well-formed joint_states: q and q_dot of every coordinate (or, with odometry, of
+        the joints after the base), received at ``now``."""
+        if self._last_arrival is not None:
+            self._intervals.append(now - self._last_arrival)
+        self._last_arrival = now
+        if not self.base_from_odom:
+            self._accept(np.asarray(q), np.asarray(q_dot), now, stamp)
+        elif (base := self._history.at(stamp)) is not None:
+            self._accept(np.concatenate([base[0], q]), np.concatenate([base[1], q_dot]), now, stamp)
+
+    def odometry(self, pose, rates, now: float, stamp: float | None) -> None:
+        """A well-formed odometry (``base_from_odometry``)."""
+        pose = np.array(pose, dtype=float)
+        if self._odom_yaw is not None:  # odometry's yaw is wrapped to (-pi, pi]; q's theta is not
+            pose[2] = self._odom_yaw + math.remainder(pose[2] - self._odom_yaw, math.tau)
+        self._odom_yaw, self._odom_t = float(pose[2]), now
+        self._history.add(stamp, pose, np.asarray(rates, dtype=float))
+
+    def joint_state_msg(self, msg, names, now: float) -> str:
+        """Take a ``sensor_msgs/JointState`` of the coordinates ``names``; '' or why it is ignored."""
+        try:
+            q, q_dot = measurement_from_joint_state(msg, names)
+        except InputError as exc:
+            self.ignore(str(exc), now)
+            return f"measurement ignored: {exc}"
+        self.joints(q, q_dot, now, stamp_of(msg))
+        return ""
+
+    def odometry_msg(self, msg, now: float) -> str:
+        """Take a ``nav_msgs/Odometry``; '' or why it is ignored."""
+        try:
+            pose, rates = base_from_odometry(msg)
+        except ValueError as exc:
+            self.ignore(str(exc), now)
+            return f"odom ignored: {exc}"
+        self.odometry(pose, rates, now, stamp_of(msg))
+        return ""
+
+    def ignore(self, reason: str, now: float) -> None:
+        """A message that could not be used (malformed)."""
+        self._error = (reason, now)
+        self.ignored += 1
+
+    def _accept(self, q, q_dot, now: float, stamp: float | None) -> None:
+        m = Measurement(q, q_dot, now, stamp)
+        reason = self.plausibility.check(m)
+        if reason:
+            self._refused = (reason, now)
+            self.ignore(reason, now)
+            return
+        self.latest = m
+
+    def age(self, now: float) -> float:
+        """Age of the latest plausible measurement (and, with odometry, of the latest odometry)."""
+        m = self.latest
+        if m is None:
+            return math.inf
+        age = now - m.t
+        if self.base_from_odom and self._odom_t is not None:
+            age = max(age, now - self._odom_t)
+        return age
+
+    def inputs(self, now: float) -> dict:
+        """The measurement fields of a ``StepInput`` at ``now``."""
+        m = self.latest
+        reason, when = self._refused
+        return {
+            "measured": None if m is None else StepMeasured(m.q, m.q_dot, self.age(now), m.stamp),
+            "refused": reason,
+            "refused_age_s": now - when,
+            "stream_period_s": float(np.median(self._intervals)) if len(self._intervals) >= 5 else None,
+        }
+
+    def values(self, now: float) -> dict[str, str]:
+        """The stream's status values: the latest ignored message (for ``ERROR_SHOWN_S``), the count."""
+        reason, when = self._error
+        return {
+            "measurement_error": reason if now - when < self.ERROR_SHOWN_S else "",
+            "measurements_ignored": str(self.ignored),
+        }

@@ -9,11 +9,15 @@ order of arrival:
    for ~0.5 s for 10,000 markers, ``rosbags``' for stretches of 0.2 s: either would stop the
    control thread that long);
 2. applies it to the current marker set (ADD/DELETE/DELETEALL by (ns, id), as RViz does);
-3. reads the obstacles (``visual.markers.obstacles_from_markers``: a malformed array is
-   ignored as a whole and reported);
+3. reads the obstacles (``visual.markers.read_obstacle_markers``: SPHERE, CYLINDER, CUBE and
+   profiled TRIANGLE_LIST markers; a marker the planner cannot use, e.g. a tilted CUBE or an
+   ARROW, is skipped and reported by its (ns, id) in :attr:`ObstacleUpdate.skipped`, the rest
+   of the array is kept; only bytes that cannot be read at all are ignored as a whole);
 4. culls: an obstacle whose bounding sphere, enlarged by the safety zone, ends farther than
    ``range_m`` from the segment from the platform to the goal (or above ``max_z_m``) cannot
-   matter to this task; of the rest the ``cap`` nearest are kept (the status reports how many);
+   matter to this task; of the rest the ``cap`` nearest are kept (the status reports how many;
+   the law itself needs no cap: it selects the obstacles near the robot, ``core/obstacles/
+   local_selection.py``, so a cap of thousands costs only the set's construction);
 5. builds the obstacle set of the core and publishes the result (:class:`ObstacleUpdate`) in
    one reference, which the control thread swaps into the planner at its next period.
 
@@ -48,6 +52,8 @@ class ObstacleUpdate:
     markers: int = 0  # markers in the latest array
     sequence: int = 0
     when: float = field(default_factory=time.monotonic)
+    skipped: tuple = ()  # markers of the latest array that were skipped: (ns, id, reason)
+    keys: tuple = ()  # (ns, id) of each of ``specs`` (the keys of a ``core.world.World``)
 
 
 #: markers read between two explicit yields of the interpreter
@@ -158,24 +164,23 @@ def parse_marker_array(data: bytes) -> SimpleNamespace:
 
 
 def _bounding_radius(spec) -> float:
-    if spec.type == "sphere":
-        return float(spec.radius)
-    if spec.type == "cylinder":
-        return float(np.hypot(spec.radius, 0.5 * spec.height))
-    profile = np.asarray(spec.profile, dtype=float)
-    return float(np.hypot(profile[:, 1].max(), profile[:, 0].max() - profile[:, 0].min()))
+    """Radius of a sphere about :func:`_centre` that encloses the obstacle (the shape's own)."""
+    return float(spec.shape.bounding_radius_m)
 
 
 def _centre(spec) -> np.ndarray:
-    c = np.asarray(spec.center, dtype=float)
-    if spec.type == "revolution":
-        profile = np.asarray(spec.profile, dtype=float)
-        c = c + [0.0, 0.0, 0.5 * (profile[0, 0] + profile[-1, 0])]
-    return c
+    return np.asarray(spec.shape.reference_point, dtype=float)
 
 
 def cull(specs, zone: float, start_xy, goal, range_m: float, max_z_m: float, cap: int):
     """(kept specs nearest first, culled count, capped count); see the module docstring."""
+    specs = list(specs)
+    index, culled, capped = cull_index(specs, zone, start_xy, goal, range_m, max_z_m, cap)
+    return tuple(specs[i] for i in index), culled, capped
+
+
+def cull_index(specs, zone: float, start_xy, goal, range_m: float, max_z_m: float, cap: int):
+    """:func:`cull` as (indices of the kept specs nearest first, culled count, capped count)."""
     specs = list(specs)
     if not specs:
         return (), 0, 0
@@ -194,7 +199,7 @@ def cull(specs, zone: float, start_xy, goal, range_m: float, max_z_m: float, cap
     culled = len(specs) - index.size
     index = index[np.argsort(distance[index], kind="stable")]
     capped = max(index.size - cap, 0)
-    return tuple(specs[i] for i in index[:cap]), culled, capped
+    return tuple(int(i) for i in index[:cap]), culled, capped
 
 
 class ObstacleIntake:
@@ -227,6 +232,7 @@ class ObstacleIntake:
         self._stop = threading.Event()
         self._markers = dict(initial_markers or {})
         self._all = ()
+        self._keys = ()
         self._zone = zone_default
         self._sequence = 0
         self.latest: ObstacleUpdate | None = None
@@ -264,7 +270,9 @@ class ObstacleIntake:
                     if kind == "array":
                         self._process_array(data)
                     else:
-                        self._publish(self._all, self._zone, self.latest.error if self.latest else "", 0, 0.0)
+                        latest = self.latest
+                        error, skipped = (latest.error, latest.skipped) if latest else ("", ())
+                        self._publish(self._all, self._zone, error, 0, 0.0, skipped)
                 except Exception as exc:  # noqa: BLE001 - the worker must survive anything
                     self._log.error(f"/obstacles processing failed: {exc!r}")
 
@@ -289,26 +297,31 @@ class ObstacleIntake:
         from ..visual.markers import apply_marker_array
 
         start = time.monotonic()
+        skipped: list = []
         try:
             msg = parse_marker_array(data)
-            markers = apply_marker_array(self._markers, msg)
-        except Exception as exc:  # noqa: BLE001 - malformed bytes or unknown action: keep the previous set
+            markers = apply_marker_array(self._markers, msg, skipped)
+        except Exception as exc:  # noqa: BLE001 - bytes that cannot be read: keep the previous set
             self._reject(f"/obstacles update ignored, previous set of {len(self._all)} kept: {exc}", start)
             return
-        self._process_markers(markers, len(msg.markers), start)
+        self._process_markers(markers, len(msg.markers), start, skipped)
 
-    def _process_markers(self, markers, count: int, start: float) -> None:
-        from ..visual.markers import obstacles_from_markers
+    def _process_markers(self, markers, count: int, start: float, skipped=()) -> None:
+        from ..visual.markers import read_obstacle_markers
 
         try:
-            specs, zone = obstacles_from_markers(markers, world_frame=self._world_frame)
-        except Exception as exc:  # noqa: BLE001 - any malformed marker: the whole array is ignored
+            result = read_obstacle_markers(markers, world_frame=self._world_frame)
+        except Exception as exc:  # noqa: BLE001 - a failure of the reading itself: keep the previous set
             self._reject(f"/obstacles update ignored, previous set of {len(self._all)} kept: {exc}", start)
             return
+        skipped = tuple(skipped) + result.skipped
+        if skipped:
+            self._log.warn(skipped_text(skipped))
         self._markers = markers
-        self._all = tuple(specs)
-        self._zone = self._zone_default if zone is None else zone
-        self._publish(self._all, self._zone, "", count, start)
+        self._all = tuple(result.specs)
+        self._keys = tuple(result.keys)
+        self._zone = self._zone_default if result.safety_zone_m is None else result.safety_zone_m
+        self._publish(self._all, self._zone, "", count, start, skipped)
 
     def _reject(self, error: str, start: float) -> None:
         self._log.warn(error)
@@ -330,9 +343,13 @@ class ObstacleIntake:
             self._sequence,
         )
 
-    def _publish(self, specs, zone: float, error: str, count: int, start: float) -> None:
+    def _publish(self, specs, zone: float, error: str, count: int, start: float, skipped=()) -> None:
         start_xy, goal = self._where()
-        kept, culled, capped = cull(specs, zone, start_xy, goal, self._range_m, self._max_z_m, self._cap)
+        index, culled, capped = cull_index(
+            specs, zone, start_xy, goal, self._range_m, self._max_z_m, self._cap
+        )
+        kept = tuple(specs[i] for i in index)
+        keys = tuple(self._keys[i] for i in index) if len(self._keys) == len(specs) else ()
         obstacle_set = self._build_set(kept, zone) if kept else None
         self._sequence += 1
         self.latest = ObstacleUpdate(
@@ -346,4 +363,13 @@ class ObstacleIntake:
             time.monotonic() - start if start else 0.0,
             count,
             self._sequence,
+            skipped=tuple(skipped),
+            keys=keys,
         )
+
+
+def skipped_text(skipped, limit: int = 5) -> str:
+    """One line naming the skipped markers (ns/id) and why, the first ``limit`` of them."""
+    shown = "; ".join(reason for _, _, reason in skipped[:limit])
+    more = f" (and {len(skipped) - limit} more)" if len(skipped) > limit else ""
+    return f"/obstacles: {len(skipped)} marker(s) skipped, the rest kept: {shown}{more}"

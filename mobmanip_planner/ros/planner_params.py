@@ -1,15 +1,23 @@
-"""The planner node's parameters (``msg_docs/nodes.md``, declared with descriptors, read once), the
-status fields before a first command, and the warm-up of the compiled law's first calls."""
+"""The planner node's parameters (``msg_docs/nodes.md``, declared with descriptors, read once into
+:class:`PlannerNodeSettings`), the status fields before a first command, and the warm-up of the
+compiled law's first calls; the node's case, planner and obstacle intake built from them."""
 
 from __future__ import annotations
 
-import copy
 import dataclasses
-from types import SimpleNamespace
 
 import numpy as np
 
-from ..core.assemble import build_planner
+from ..core.assemble import build_planner, obstacle_set
+from ..core.planning.settings import SupervisionSettings
+from ..core.planning.step_io import StepInput
+from ..core.planning.route_worker import ProcessRouteWorker
+from ..visual.markers import apply_marker_array, obstacle_markers
+from .robot_choice import start_configuration
+from .control_loop import realtime_thread, signals_ignored
+from .conversions import obstacle_input
+from .measurement import Plausibility
+from .obstacle_intake import ObstacleIntake
 from .params import declare_bool, declare_int, declare_number, declare_string
 
 
@@ -70,42 +78,89 @@ NUMBER_PARAMETERS = (
 )
 
 
-def declare_planner_parameters(node) -> SimpleNamespace:
-    """Declare every parameter of ``mobmanip-planner`` on ``node``; their values by name."""
-    p = SimpleNamespace()
-    p.scenario_path = declare_string(
+@dataclasses.dataclass(frozen=True)
+class PlannerNodeSettings:
+    """The planner node's parameters, read once (``msg_docs/nodes.md``; defaults as declared)."""
+
+    scenario_path: str = ""
+    case_name: str = "sim2"
+    robot: str = ""
+    world_frame: str = "world"
+    control_rate_hz: float = 100.0
+    state_timeout_s: float = 0.25
+    resume_after_s: float = 0.3
+    status_rate_hz: float = 10.0
+    markers_rate_hz: float = 10.0
+    limit_margin: float = 0.1
+    max_speed: float = 200.0
+    obstacle_range_m: float = 6.0
+    obstacle_max_z_m: float = 3.0
+    use_scenario_obstacles: bool = True
+    base_from_odom: bool = False
+    max_obstacles: int = 256
+    realtime_priority: int = 20
+
+    @property
+    def period_s(self) -> float:
+        return 1.0 / self.control_rate_hz
+
+    @property
+    def supervision(self) -> SupervisionSettings:
+        """How the planner judges this node's measurements (``core/planning/supervision.py``)."""
+        return SupervisionSettings(
+            state_timeout_s=self.state_timeout_s,
+            resume_after_s=self.resume_after_s,
+            source="odom and joint_states" if self.base_from_odom else "/joint_states",
+        )
+
+    def plausibility(self, model) -> Plausibility:
+        """The plausibility checks of ``model``'s measurements (``measurement.py``)."""
+        return Plausibility(
+            tuple(model.joint_names),
+            model.q_min,
+            model.q_max,
+            self.limit_margin,
+            self.max_speed,
+            fresh_s=max(self.state_timeout_s, 0.5),
+        )
+
+
+def declare_planner_parameters(node) -> PlannerNodeSettings:
+    """Declare every parameter of ``mobmanip-planner`` on ``node``; their values."""
+    p = {}
+    p["scenario_path"] = declare_string(
         node, "scenario", "", "scenario YAML file; empty: the paper's scenario shipped in config/"
     )
-    p.case_name = declare_string(node, "case", "sim2", "case of the scenario (gains and switches)")
-    p.robot = declare_string(
+    p["case_name"] = declare_string(node, "case", "sim2", "case of the scenario (gains and switches)")
+    p["robot"] = declare_string(
         node,
         "robot",
         "",
         "robot: paper, tiago or a robot file; empty: the scenario's (top-level key robot, default paper)",
     )
-    p.world_frame = declare_string(
+    p["world_frame"] = declare_string(
         node, "world_frame", "world", "frame id that goals and obstacle markers must be expressed in"
     )
     for name, default, low, high, unit, description in NUMBER_PARAMETERS:
-        setattr(p, name, declare_number(node, name, default, description, low, high, unit))
-    p.use_scenario_obstacles = declare_bool(
+        p[name] = declare_number(node, name, default, description, low, high, unit)
+    p["use_scenario_obstacles"] = declare_bool(
         node,
         "use_scenario_obstacles",
         True,
         "start with the scenario's obstacles (then updated by obstacles); false: no obstacles until "
         "obstacles arrives",
     )
-    p.base_from_odom = declare_bool(
+    p["base_from_odom"] = declare_bool(
         node,
         "base_from_odom",
         False,
         "take base_x, base_y, base_theta and their rates from nav_msgs/Odometry "
         "on odom (joint_states then needs only the wheel and arm joints)",
     )
-    p.max_obstacles = declare_int(
-        node, "max_obstacles", 48, "obstacles kept after culling, nearest first", 0, 1000
+    p["max_obstacles"] = declare_int(
+        node, "max_obstacles", 256, "obstacles kept after culling, nearest first", 0, 100_000
     )
-    p.realtime_priority = declare_int(
+    p["realtime_priority"] = declare_int(
         node,
         "realtime_priority",
         20,
@@ -115,7 +170,7 @@ def declare_planner_parameters(node) -> SimpleNamespace:
         0,
         99,
     )
-    return p
+    return PlannerNodeSettings(**p)
 
 
 @dataclasses.dataclass
@@ -132,28 +187,90 @@ class StatusFields:
     gains: tuple = (float("nan"), float("nan"))
 
 
-def goal_ack(last_command, state, reason: str):
-    """The status of a goal as it is taken: the last command (or, before one, ``StatusFields``)
-    with the goal's state and reason."""
-    if last_command is None:
-        return StatusFields(state=state, reason=reason)
-    if dataclasses.is_dataclass(last_command):
-        return dataclasses.replace(last_command, state=state, reason=reason)
-    ack = copy.copy(last_command)
-    ack.state, ack.reason = state, reason
-    return ack
-
-
 def warm_up(scenario, case, law) -> None:
     """A few moving steps of a throw-away planner (no route search), so that the first step
     after the first goal does not pay for first calls (measured: 26 ms instead of 2 ms)."""
     try:
         planner = build_planner(scenario, case, law, route_worker=None)
         q = np.asarray(scenario.start_q, dtype=float)
-        planner.reset(q)
-        planner.set_goal(law.kinematics(q)[0] + np.array([0.05, 0.0, 0.0]), 0.0)
+        goal = law.kinematics(q)[0] + np.array([0.05, 0.0, 0.0])
         for k in range(3):
-            planner.step(k * 0.01, q, np.zeros_like(q))
+            planner.step(StepInput.of(k * 0.01, q, np.zeros_like(q), goal=goal if k == 0 else None))
         planner.close()
     except Exception:  # noqa: BLE001 - only an optimisation
         pass
+
+
+def node_case(settings: PlannerNodeSettings, case):
+    """The case as the node runs it: its rate replaces the case's (the plant step is the plant
+    node's business, at most one period)."""
+    period = settings.period_s
+    return dataclasses.replace(
+        case, control_rate_hz=settings.control_rate_hz, plant_step_s=min(case.plant_step_s, period)
+    )
+
+
+def node_planner(settings: PlannerNodeSettings, scenario, case, law):
+    """The node's planner, warmed up, planning from the scenario's start: route searches in a
+    process of their own, started with SIGINT/SIGTERM ignored (a Ctrl-C to the process group while
+    it imports would print a traceback; ``mobmanip_planner.ros`` sets its quiet handler there)."""
+    warm_up(scenario, case, law)
+    with signals_ignored():
+        planner = build_planner(
+            scenario, case, law, route_worker=ProcessRouteWorker, supervision=settings.supervision
+        )
+    planner.reset(start_configuration(scenario, settings.robot, law.model))
+    return planner
+
+
+class ObstacleFeed:
+    """The node's obstacle intake (``obstacle_intake.py``; with the scenario's obstacles to begin
+    with when ``use_scenario_obstacles``; ``where()`` gives (platform xy, goal) for culling) and
+    its updates as the step's input: :meth:`take` once per new set."""
+
+    def __init__(self, settings: PlannerNodeSettings, scenario, case, where, logger):
+        initial = None
+        if settings.use_scenario_obstacles and scenario.obstacles:
+            markers = obstacle_markers(
+                scenario.obstacles, scenario.safety_zone, frame_id=settings.world_frame
+            )
+            initial = apply_marker_array({}, markers)
+        self.intake = ObstacleIntake(
+            lambda specs, zone: obstacle_set(specs, zone, scenario.delta, case.rho),
+            scenario.safety_zone,
+            settings.world_frame,
+            settings.obstacle_range_m,
+            settings.obstacle_max_z_m,
+            settings.max_obstacles,
+            where,
+            logger,
+            initial_markers=initial,
+            on_start=lambda: realtime_thread(1 if settings.realtime_priority else 0),
+        )
+        self.avoided, self.cap, self.logger = case.collision_avoidance, settings.max_obstacles, logger
+        self.specs, self.zone = (), scenario.safety_zone  # the obstacles in effect (markers)
+        self.latest = None  # the intake's latest update (its error and counts are in the status)
+
+    @property
+    def key(self) -> tuple:
+        """What changes the status: the latest update (by identity) and its error."""
+        return id(self.latest), self.latest.error if self.latest is not None else ""
+
+    def take(self):
+        """The intake's latest update as a ``StepInput``'s obstacles when it is a new set (None
+        when nothing changed, or the case avoids no obstacles); logs what it kept."""
+        update = self.intake.latest
+        if update is None or update is self.latest:
+            return None
+        previous, self.latest = self.latest, update
+        if previous is not None and previous.specs == update.specs and previous.zone == update.zone:
+            return None  # the same set again (a re-published latched array)
+        self.specs, self.zone = update.specs, update.zone
+        self.logger.info(
+            f"obstacles: {len(update.specs)} kept of {update.received} ({update.culled} out of range, "
+            f"{update.capped} over the cap of {self.cap}; {1e3 * update.seconds:.0f} ms)"
+        )
+        return obstacle_input(update) if self.avoided else None
+
+    def close(self) -> None:
+        self.intake.close()

@@ -1,6 +1,10 @@
 """``mobmanip-plant``: the simulated robot of ``core/sim/plant.py`` as a ROS 2 node, in wall time.
 
-The plant starts at rest in the scenario's ``start_q``. A wall-clock timer at ``rate_hz``
+The plant starts at rest in the scenario's ``start_q`` (or its robot's home configuration); a robot
+chosen by the ``robot`` parameter alone (another than the scenario's) starts in its own home
+configuration at the world origin, heading +x. ``engine`` picks what integrates: ``builtin``, the
+hand-written (8) of ``core/sim/plant.py`` (the default), or ``mujoco`` (``core/sim/mujoco_plant.py``);
+empty: the case's ``plant.engine``. A wall-clock timer at ``rate_hz``
 integrates the dynamics (8) over the wall time elapsed since the previous tick, holding the
 latest valid command of ``/effort_controller/commands`` (zero-order hold), but never a command
 for more than ``max_step_s`` of simulated time beyond its arrival, nor more than ``max_step_s``
@@ -9,7 +13,12 @@ its velocity) instead of integrating a long hold of an old command. A closed loo
 planner's feedback (Kd = 40 1/s) is unstable under a hold of 50 ms or more: live on a loaded
 machine, plant ticks of 0.1 s made the robot run away (README). The plant
 publishes ``joint_states``: all 8 joints of the contract, position and velocity as measured
-(the case's measurement noise, e.g. sim3), effort = the applied controls (0 for the base).
+(the case's measurement noise, e.g. sim3), effort = the applied controls (0 for the base); for a
+URDF robot then every other non-fixed joint of its URDF at the value the model holds it at
+(velocity and effort 0), so that robot_state_publisher places every link (TIAGo's arm_5..7, head).
+A pause of the simulation (a command older than ``max_step_s``) is a WARNING only from
+``STALL_WARNING_S`` (0.1 s) on; shorter ones are counted in ``diagnostics`` (``pauses``, ``lag_s``).
+Commands of another robot's size are one ERROR naming both robots (then ignored as below).
 It also publishes the base as ``nav_msgs/Odometry`` on ``odom`` (``world`` -> ``base_link``),
 ``/tf`` ``world`` -> ``base_link`` at the measured base pose where ``tf2_msgs`` is importable,
 the robot's URDF on ``robot_description`` (transient-local, depth 1) and its state on
@@ -26,6 +35,8 @@ gravity and the plant has no joint limits, so use it only for short tests).
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 import sys
 import time
@@ -39,15 +50,23 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
-from ..core.assemble import build_plant, law_of, robot_law
+from ..core.assemble import build_plant, law_of
+from ..core.io.case_sections import PLANT_ENGINES
 from ..core.model.robots import urdf_root_link
 from ..core.io.scenario import load_scenario
 from . import qos
 from .conversions import InputError, controls_from_float64_array, joint_state_msg, status_msg
 from .params import declare_bool, declare_number, declare_string
+from .robot_choice import start_configuration
 from .runtime import guarded_setup, run_node
 
 BRAKE, ZERO = "brake", "zero"
+#: a pause of the simulation this long or longer (a command older than ``max_step_s``) is logged as a
+#: WARNING; shorter ones (a late command on a busy machine) are counted (diagnostics ``pauses``,
+#: ``lag_s``) and logged at DEBUG
+STALL_WARNING_S = 0.1
+#: speed (m/s or rad/s, any joint) above which the brake engaging on silence is a WARNING
+MOVING_SPEED = 1e-3
 DIAGNOSTIC_NAME = "mobmanip_plant: simulation"
 
 
@@ -144,17 +163,32 @@ class PlantNode(Node):
             "(base_link for the paper robot, base_footprint for TIAGo)",
         )
         publish_tf = declare_bool(self, "publish_tf", True, "publish /tf world -> base_link (needs tf2_msgs)")
+        engine = declare_string(
+            self,
+            "engine",
+            "",
+            "what integrates the dynamics: builtin (the hand-written (8)) or mujoco; empty: the case's "
+            "plant.engine (builtin by default)",
+            choices=("", *PLANT_ENGINES),
+        )
 
         self.scenario = load_scenario(scenario_path or None)
         case = self.scenario.case(case_name)
         if plant_step_s > 0.0:
             case = replace(case, plant_step_s=plant_step_s)
         self.case = case
-        self.law = robot_law(robot) if robot else law_of(self.scenario)
+        self.law = law_of(robot or self.scenario)
         model = self.law.model
+        self.robot_name = robot or self.scenario.robot
         self.names = tuple(model.joint_names)  # the contract's for the paper robot
-        self.plant = build_plant(case, self.law)
-        self.plant.reset(np.asarray(self.scenario.start_configuration(model), dtype=float))
+        self.engine = engine or case.plant_engine
+        self.plant = self._build_plant(case)
+        self.plant.reset(start_configuration(self.scenario, robot, model))
+        # every other non-fixed joint of the URDF, at the value the model holds it at
+        held = getattr(model, "held_joint_positions", dict)()
+        self._all_names = self.names + tuple(held)
+        self._held = np.array(list(held.values()), dtype=float)
+        self._zeros_held = np.zeros(len(held))
         self._nu = model.n - model.k
         self._u_min = np.asarray(model.u_min, dtype=float)
         self._u_max = np.asarray(model.u_max, dtype=float)
@@ -166,6 +200,8 @@ class PlantNode(Node):
         self._braked = True  # at rest in start_q
         self._last_tick = time.monotonic()
         self.lag_s = 0.0  # wall time not simulated: paused holds (max_step_s)
+        self.pauses = 0  # ticks that paused the simulation (a command older than max_step_s)
+        self._size_error_logged = False
 
         self._commands_received = 0
         self._commands_ignored = 0
@@ -196,16 +232,30 @@ class PlantNode(Node):
         )
         self._timer = self.create_timer(1.0 / self.rate_hz, self._on_timer, callback_group=ticks)
         self.get_logger().info(
-            f"plant up: case {case.name} (disturbance {case.disturbance}, noise {case.noise}, "
+            f"plant up: robot {self.robot_name} ({model.n} joints, {self._nu} controls"
+            f"{f', {len(held)} held' if held else ''}), {self.engine} engine, "
+            f"case {case.name} (disturbance {case.disturbance}, noise {case.noise}, "
             f"saturation {case.control_limits}), step {case.plant_step_s:g} s, {self.rate_hz:g} Hz; "
             f"braked until the first command; /tf {'on' if self._pub_tf else 'off (no tf2_msgs)'}"
         )
+
+    def _build_plant(self, case):
+        """The built-in plant (8) or MuJoCo's (``engine``)."""
+        return build_plant(dataclasses.replace(case, plant_engine=self.engine), self.law)
 
     def _on_command(self, msg: Float64MultiArray) -> None:
         try:
             u = controls_from_float64_array(msg, self._nu)
         except InputError as exc:
             self._commands_ignored += 1
+            if len(msg.data) != self._nu and not self._size_error_logged:
+                self._size_error_logged = True  # another robot's planner: say so once, clearly
+                self.get_logger().error(
+                    f"commands of {len(msg.data)} values, but this plant's robot {self.robot_name} takes "
+                    f"{self._nu} ({', '.join(self.law.model.actuator_names)}): the planner drives another "
+                    "robot; start plant and planner with the same robot parameter"
+                )
+                return
             self.get_logger().warn(
                 f"command ignored, the last valid one stays: {exc}", throttle_duration_sec=1.0
             )
@@ -224,13 +274,19 @@ class PlantNode(Node):
     def _held_interval(self, now: float) -> float:
         elapsed = now - self._last_tick
         dt = held_interval(self._last_tick, now, self._u_time, self.max_step_s)
-        if elapsed - dt > 0.5 / self.rate_hz:
-            self.lag_s += elapsed - dt
-            self.get_logger().warn(
+        paused = elapsed - dt
+        if paused > 0.5 / self.rate_hz:
+            self.lag_s += paused
+            self.pauses += 1
+            text = (
                 f"tick after {elapsed:.3f} s, command {now - self._u_time:.3f} s old: simulating "
-                f"{dt:.3f} s of it (simulation {self.lag_s:.2f} s behind the wall clock)",
-                throttle_duration_sec=5.0,
+                f"{dt:.3f} s of it (simulation {self.lag_s:.2f} s behind the wall clock, "
+                f"{self.pauses} pauses)"
             )
+            if paused >= STALL_WARNING_S:  # a stall, not the jitter of a busy machine
+                self.get_logger().warn(text, throttle_duration_sec=5.0)
+            else:
+                self.get_logger().debug(text, throttle_duration_sec=5.0)
         return dt
 
     def _on_timer(self) -> None:
@@ -259,7 +315,15 @@ class PlantNode(Node):
         stamp = self.get_clock().now().to_msg()
         if not self.context.ok():
             return
-        self._pub.publish(joint_state_msg(self.names, q, q_dot, self._effort, stamp))
+        if self._held.size:
+            q, q_dot, effort = (
+                np.concatenate([q, self._held]),
+                np.concatenate([q_dot, self._zeros_held]),
+                np.concatenate([self._effort, self._zeros_held]),
+            )
+            self._pub.publish(joint_state_msg(self._all_names, q, q_dot, effort, stamp))
+        else:
+            self._pub.publish(joint_state_msg(self.names, q, q_dot, self._effort, stamp))
         self._publish_base(q, q_dot, stamp)
         if now >= self._next_diag:
             self._next_diag = now + 1.0
@@ -297,6 +361,9 @@ class PlantNode(Node):
             "mode": mode,
             "simulated_time_s": f"{self.plant.state.t_s:.3f}",
             "lag_s": f"{self.lag_s:.3f}",
+            "pauses": str(self.pauses),
+            "robot": str(self.robot_name),
+            "engine": self.engine,
             "commands_received": str(self._commands_received),
             "commands_ignored": str(self._commands_ignored),
             "case": self.case.name,
@@ -314,7 +381,12 @@ class PlantNode(Node):
         if mode == "command":
             log.info("commands arriving: simulating")
         elif mode == BRAKE:
-            log.warn(f"no valid command for {self.command_timeout_s:g} s: braked (state frozen at rest)")
+            text = f"no valid command for {self.command_timeout_s:g} s: braked (state frozen at rest)"
+            speed = float(np.max(np.abs(self.plant.state.q_dot)))
+            if speed > MOVING_SPEED:  # the controller went silent while the robot moved
+                log.warn(f"{text}; it was moving at up to {speed:.3g} m/s or rad/s")
+            else:  # a controller that stops with the robot at rest: a normal stop
+                log.info(text)
         else:
             log.warn(f"no valid command for {self.command_timeout_s:g} s: zero torques")
 

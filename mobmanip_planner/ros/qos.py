@@ -14,6 +14,10 @@ the weakest request that still delivers what the topic needs:
 * ``/joint_states``, ``odom``, ``/effort_controller/commands`` (:data:`STREAM_INPUT`): best
   effort, volatile, so every publisher matches; depth 10, so that every sample of a second
   publisher next to the real one is seen (and checked) in order: the latest valid one wins.
+* ``/goal``: the volatile subscription above **and** a transient-local one (:func:`subscribe_goal`,
+  :data:`GOAL_LATCHED_INPUT`), each sample passed once: a goal from ``ros2 topic pub --once
+  --qos-durability transient_local`` is taken even when another subscriber (a recorder) was the
+  match the publisher waited for. The only exception to the one subscription per topic.
 * latched data (``/obstacles`` from the project's publishers, ``/robot_description``,
   :data:`LATCHED`): reliable, transient-local, depth 1. A volatile subscriber does not receive
   what was written before it joined, so the project's ``/obstacles`` publishers also publish
@@ -69,6 +73,15 @@ STREAM_INPUT = QoSProfile(
 MEASUREMENT_INPUT = STREAM_INPUT
 #: kept for older callers
 LATEST = STREAM_INPUT
+#: the goal from a transient-local publisher (``ros2 topic pub --once --qos-durability transient_local``, a
+#: latched goal): reliable, transient-local, keep last 1. Beside :data:`COMMAND_INPUT`, never alone: a
+#: transient-local subscription does not match a volatile publisher (the default of ``ros2 topic pub``)
+GOAL_LATCHED_INPUT = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 #: the recorder: reliable, volatile, deep queue (a burst is not lost)
 RECORDING = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
@@ -117,6 +130,59 @@ def subscribe(
         callback_group=callback_group,
         event_callbacks=SubscriptionEventCallbacks(incompatible_qos=incompatible),
     )
+
+
+class _Once:
+    """Passes each sample once, whichever of a node's two subscriptions of a topic delivers it first
+    (a transient-local publisher matches both): the key is the writer's source timestamp with the
+    publisher's sequence number (the same sample carries the same pair on every reader)."""
+
+    def __init__(self, callback: Callable, memory: int = 256):
+        import threading
+        from collections import deque
+
+        self.callback, self.duplicates = callback, 0
+        self._seen: set = set()
+        self._order: deque = deque()
+        self._memory = memory
+        self._lock = threading.Lock()
+
+    def __call__(self, msg, info) -> None:
+        key = (
+            info.get("source_timestamp"),
+            info.get("publication_sequence_number"),
+            bytes(info["publisher_gid"]) if info.get("publisher_gid") is not None else None,
+        )
+        with self._lock:
+            if key in self._seen:
+                self.duplicates += 1
+                return
+            self._seen.add(key)
+            self._order.append(key)
+            if len(self._order) > self._memory:
+                self._seen.discard(self._order.popleft())
+        self.callback(msg)
+
+
+def subscribe_goal(node, msg_type, topic: str, callback: Callable, *, raw: bool = False, callback_group=None):
+    """The goal input: two subscriptions, one ``callback``, each sample passed once.
+
+    * :data:`COMMAND_INPUT` (reliable, volatile) matches every reliable publisher: the default
+      ``ros2 topic pub`` and every volatile or transient-local one; a best-effort one is warned about;
+    * :data:`GOAL_LATCHED_INPUT` (reliable, transient-local, depth 1) also receives the last goal a
+      transient-local publisher wrote **before** this node matched it. ``ros2 topic pub --once`` waits
+      for one matching subscription, publishes and leaves 0.1 s later: with a recorder running, the
+      recorder's subscription may be the one it waited for, and a volatile planner subscription that
+      matches a few ms later never hears the goal (measured: ``test/test_record_node.py``).
+
+    Returns ``(volatile subscription, transient-local subscription)``; ``.callback.duplicates`` of
+    either counts the samples dropped as already passed."""
+    once = _Once(callback)
+    volatile = subscribe(node, msg_type, topic, once, COMMAND_INPUT, raw=raw, callback_group=callback_group)
+    latched = node.create_subscription(  # no QoS warning: a volatile publisher is the other's to match
+        msg_type, topic, once, GOAL_LATCHED_INPUT, raw=raw, callback_group=callback_group
+    )
+    return volatile, latched
 
 
 def republish_on_match(node, msg_type, topic: str, profile: QoSProfile, latest: Callable):

@@ -4,8 +4,11 @@ Subscriptions are raw (``raw=True``: the serialized bytes are written without de
 one per topic: reliable, volatile, depth 200 (``qos.RECORDING``), and transient-local for
 ``/robot_description`` so the latched URDF is recorded even when it was published before the
 recorder started (the project's ``/obstacles`` publishers publish their set again for every new
-subscriber). Message timestamps are the receive time (wall clock, ns since the epoch); the
-file's metadata says ``time_source: wall``. The file is written by
+subscriber). ``/goal`` is subscribed as the planner does (``qos.subscribe_goal``): volatile and
+transient-local, each goal written once, so a goal from a volatile publisher (``ros2 topic pub``'s
+default) and a latched one published before the recorder matched it are both recorded. Message
+timestamps are the receive time (wall clock, ns since the epoch); the file's metadata says
+``time_source: wall``. The file is written by
 :class:`~mobmanip_planner.recording.mcap_io.RunRecorder`, so ``read_run``, ``rosbags`` and
 ``mcap-ros2-support`` read it, and ``mobmanip-replay`` plays it back.
 
@@ -96,6 +99,7 @@ class RecordNode(Node):
         }
         self._latched = {self.resolve_topic_name(t) for t in LATCHED_TOPICS}
         self._tf_topic = self.resolve_topic_name("tf")
+        self._goal_topic = self.resolve_topic_name("goal")
         self._joint_topic = self.resolve_topic_name("joint_states")
         # /tf written from /joint_states when it cannot be subscribed
         self._synthesize_tf = tf_class is None and not topics
@@ -137,6 +141,11 @@ class RecordNode(Node):
             if synthesize:
                 self._write_tf(data, t)
 
+        if topic == self._goal_topic:  # volatile and transient-local publishers, each goal once
+            self._subs[topic] = qos.subscribe_goal(
+                self, msg_type, topic, write, raw=True, callback_group=self._group
+            )
+            return
         profile = qos.RECORDING_LATCHED if topic in self._latched else qos.RECORDING
         self._subs[topic] = qos.subscribe(
             self, msg_type, topic, write, profile, raw=True, callback_group=self._group

@@ -54,6 +54,20 @@ def guarded_setup(node, setup, *args) -> None:
         raise
 
 
+def guarded_callback(node, callback):
+    """``callback`` that logs instead of raising: bad input must never stop the executor."""
+
+    def guarded(msg):
+        try:
+            callback(msg)
+        except Exception as exc:  # noqa: BLE001 - last resort; the checks raise their own errors first
+            if node.context.ok():
+                name = getattr(callback, "__name__", "callback")
+                node.get_logger().error(f"{name}: input ignored after an error: {exc!r}")
+
+    return guarded
+
+
 def _flush() -> None:
     for stream in (sys.stdout, sys.stderr):
         try:

@@ -5,10 +5,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields, replace
+from enum import StrEnum
 from typing import Any
 
 from ..planning.settings import RouteSettings, StopCriterion, TrackingGains
-from .case_sections import PLANT_SECTION_KEYS, SECTIONS, number, read_section, refuse_unknown_keys
+from .case_sections import (
+    PLANT_SECTION_KEYS,
+    SECTIONS,
+    check_plant_engine,
+    number,
+    read_section,
+    refuse_unknown_keys,
+)
 from .scenario_error import ScenarioError, short
 
 MAX_CONTROL_STEPS = 1_000_000  #: time_limit_s * control_rate_hz of one run
@@ -29,6 +37,13 @@ CASE_RANGES: dict[str, tuple[float, float]] = {
 }
 
 
+class ControllerKind(StrEnum):
+    """The controller of a case (case key ``controller``)."""
+
+    PAJAK = "pajak"  # law (26)
+    GALICKI = "galicki"  # controller (32)
+
+
 @dataclass(frozen=True)
 class Case:
     """One named way of running a scenario (gains and switches)."""
@@ -41,7 +56,7 @@ class Case:
     disturbance: bool = False  # sim 3 disturbance D(q_dot, t) in the plant
     noise: bool = False  # measurement noise on the plant's published state
     collision_avoidance: bool = True  # perturbation (21) on/off
-    controller: str = "pajak"  # "pajak" (law (26)) or "galicki" (controller (32))
+    controller: ControllerKind = ControllerKind.PAJAK  # a name of ControllerKind
     online_scaling: bool = False  # choose gains from (31) at every control step
     global_layer: bool = True  # escape local minima with intermediate targets
     rho: float = 3000.0  # strength of the obstacle penalty (22)
@@ -51,6 +66,7 @@ class Case:
     time_limit_s: float = 120.0
     control_rate_hz: float = 100.0
     plant_step_s: float = 0.002
+    plant_engine: str = "builtin"  # what integrates the plant: builtin (8) or mujoco
     # sections (``stop:``, ``tracking:``, ``route:`` in a case; msg_docs/scenario.md)
     stop: StopCriterion = field(default_factory=StopCriterion)
     tracking: TrackingGains = field(default_factory=TrackingGains)
@@ -72,10 +88,12 @@ class Case:
                 raise ScenarioError(f"{where}: {key} must be positive, got {value!r}")
             if not low <= value <= high:
                 raise ScenarioError(f"{where}: {key} = {value!r} is outside the range [{low:g}, {high:g}]")
-        if self.controller not in ("pajak", "galicki"):
+        if self.controller not in tuple(ControllerKind):
             raise ScenarioError(
                 f"{where}: controller must be 'pajak' or 'galicki', got {short(self.controller)}"
             )
+        object.__setattr__(self, "controller", ControllerKind(self.controller))
+        check_plant_engine(self.plant_engine, where)
         if self.plant_step_s > 1.0 / self.control_rate_hz:
             raise ScenarioError(
                 f"{where}: plant_step_s = {self.plant_step_s:g} s must not exceed the control period "
@@ -98,12 +116,11 @@ class Case:
                 raise ScenarioError(
                     f"{where}: {name} must be a {cls.__name__}, got {short(getattr(self, name))}"
                 )
-        # the flat switch global_layer and the section's route.enabled: both must allow it
-        if hasattr(self.route, "enabled") and self.global_layer != self.route.enabled:
-            if self.route.enabled:
-                object.__setattr__(self, "route", replace(self.route, enabled=False))
-            else:
-                object.__setattr__(self, "global_layer", False)
+        # one switch under two keys (the flat global_layer, the section's route.enabled): off
+        # when either is off; the planner reads route.enabled alone
+        if self.global_layer != self.route.enabled:
+            object.__setattr__(self, "route", replace(self.route, enabled=False))
+            object.__setattr__(self, "global_layer", False)
 
     @property
     def steps_cap(self) -> int:

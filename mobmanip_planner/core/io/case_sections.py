@@ -56,7 +56,22 @@ PLANT_SECTION_KEYS: dict[str, str] = {
     "step_s": "plant_step_s",
     "disturbance": "disturbance",
     "noise": "noise",
+    "engine": "plant_engine",
 }
+#: values of ``plant.engine`` (``mobmanip-run --engine``, the plant node's ``engine``): the
+#: hand-written RK4 plant of (8) (the default and the reference) or MuJoCo (``core/sim/mujoco_plant.py``)
+PLANT_ENGINES = ("builtin", "mujoco")
+
+
+def check_plant_engine(value, where: str) -> str:
+    """``value`` if it names a plant engine, else an error naming the choices."""
+    if value not in PLANT_ENGINES:
+        raise ScenarioError(
+            f"{where}: plant engine must be one of {', '.join(PLANT_ENGINES)}, got {short(value)}"
+        )
+    return value
+
+
 #: (low, high) of section fields by name (fields not listed: finite, >= 0, <= 1e6; ints 0..2^32)
 SECTION_RANGES: dict[str, tuple[float, float]] = {
     "position_tolerance_m": (1e-6, 1.0),

@@ -50,15 +50,20 @@ def _disc_route_exists(start_xy, goal_xy, discs, clearance_m: float, cell_m: flo
     return False
 
 
-def random_scene(
+def random_scene(rng: np.random.Generator, **options) -> Scenario:
+    """One scene (see the module text); ``cases`` are the built-in cases of the paper."""
+    return parse_scenario(random_scene_data(rng, **options), source="<random scene>")
+
+
+def random_scene_data(
     rng: np.random.Generator,
     obstacles: int = 4,
     gap_m: float = 0.75,
     disc_m: float = 0.44,
     safety_zone_m: float = 0.5,
     tries: int = 2000,
-) -> Scenario:
-    """One scene (see the module text); ``cases`` are the built-in cases of the paper."""
+) -> dict:
+    """One scene (see the module text) as a scenario mapping (msg_docs/scenario.md), no cases."""
     start = np.zeros(2)
     for _ in range(tries):
         distance, bearing = rng.uniform(3.0, 4.5), rng.uniform(-0.6, 1.2)
@@ -109,7 +114,7 @@ def random_scene(
                 for s in specs
             ],
         }
-        return parse_scenario(data, source="<random scene>")
+        return data
     raise RuntimeError(f"no random scene with {obstacles} obstacles in {tries} tries")
 
 

@@ -20,14 +20,16 @@ from ..model.robots import home_configuration
 from ..obstacles.obstacle_set import ObstacleSet
 from ..obstacles.shapes import SHAPE_TYPES, shape_from_spec
 from ..planning.feasibility import MAX_COORDINATE_M
+from ..world.world import World
 from .case import BUILTIN_CASES, Case, parse_case
 from .case_sections import number, refuse_unknown_keys, vector
 from .scenario_error import ScenarioError, one_line, short
+from .scenario_events import ObstacleEvent, parse_events
 from .yaml_reading import load_yaml_text, read_text_file
 
 
 # --- limits of a scenario (msg_docs/limits.md; the file's size and YAML: yaml_reading, a case's: case) ---
-MAX_OBSTACLES = 256  #: obstacles in one scenario
+MAX_OBSTACLES = 10_000  #: obstacles in one scenario (the law sees only those near the robot)
 # MAX_COORDINATE_M (1000 m): |goal|, |obstacle centre|, |start x, y| at most, shared with the feasibility
 # checks
 MAX_SAFETY_ZONE_M = 100.0  #: safety_zone at most (m)
@@ -42,15 +44,21 @@ def default_scenario_path() -> Path:
 class ObstacleSpec:
     """An obstacle as written in a scenario: ``type`` plus its parameters (SI units).
 
-    Its behaviour is that of its :attr:`shape` (``core/obstacles``: Sphere, Cylinder,
+    Its behaviour is that of its :attr:`shape` (``core/obstacles``: Sphere, Cylinder, Box,
     RevolutionSolid), built on first use; :meth:`floor_footprint` and :meth:`contains` are the
-    shape's, so a spec serves wherever a shape does."""
+    shape's, so a spec serves wherever a shape does. A box has ``size`` (edge lengths in its
+    own frame) and ``yaw`` (rad). ``id`` is the obstacle's name (scenario ``id``, optional;
+    '' without one); it does not take part in comparisons (two specs of the same geometry are
+    equal)."""
 
     type: str
     center: tuple[float, float, float]
     radius: float = 0.0
     height: float = 0.0
     profile: tuple[tuple[float, float], ...] = ()
+    size: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    yaw: float = 0.0
+    id: str = field(default="", compare=False)
 
     @cached_property
     def shape(self):
@@ -66,8 +74,10 @@ class ObstacleSpec:
         return self.shape.contains(point_xyz, margin_m)
 
 
-#: scenario keys of each obstacle type (the shapes' ``written_keys``)
-OBSTACLE_KEYS = {name: {"type", *cls.written_keys} for name, cls in SHAPE_TYPES.items()}
+#: scenario keys of each obstacle type (the shapes' ``written_keys``, and ``id``)
+OBSTACLE_KEYS = {name: {"type", "id", *cls.written_keys} for name, cls in SHAPE_TYPES.items()}
+#: keys an entry may omit (``id``, and a shape's ``optional_keys``, e.g. a box's ``yaw``)
+OPTIONAL_OBSTACLE_KEYS = {name: {"id", *cls.optional_keys} for name, cls in SHAPE_TYPES.items()}
 
 
 @dataclass(frozen=True)
@@ -82,6 +92,7 @@ class Scenario:
     cases: dict[str, Case] = field(default_factory=dict)
     source: str = "<memory>"
     robot: str = "paper"  # "paper", "tiago" or the path of a robot file
+    events: tuple[ObstacleEvent, ...] = ()  # timed obstacle changes (``scenario_events.py``)
 
     def case(self, name: str) -> Case:
         if not isinstance(name, str) or name not in self.cases:
@@ -92,6 +103,20 @@ class Scenario:
 
     def with_goal(self, goal) -> "Scenario":
         return replace(self, goal=vector(goal, 3, "goal", self.source, bound=MAX_COORDINATE_M))
+
+    def world(self, rho: float = 1.0, stamp_s: float = 0.0) -> World:
+        """The scenario's obstacles as the world model (``core/world``): keyed by their ``id``, or
+        ``obstacles[i]`` without one, each with the scenario's safety zone."""
+        keys = [spec.id or f"obstacles[{i}]" for i, spec in enumerate(self.obstacles)]
+        return World.of_shapes(
+            [spec.shape for spec in self.obstacles],
+            self.safety_zone,
+            self.delta,
+            rho,
+            keys,
+            frame_id=self.world_frame,
+            stamp_s=stamp_s,
+        )
 
     def start_configuration(self, model) -> tuple[float, ...]:
         """``start_q``, or without it the robot's home configuration at the world origin
@@ -111,6 +136,7 @@ SCENARIO_KEYS = {
     "description",
     "cases",
     "robot",
+    "events",
 }
 #: robot names that need no file (another robot: the path of its robot file)
 ROBOT_NAMES = ("paper", "tiago")
@@ -147,19 +173,50 @@ def _obstacle(raw, i: int, source: str) -> ObstacleSpec:
     where = f"{source}: obstacles[{i}]"
     if not isinstance(raw, dict) or "type" not in raw:
         raise ScenarioError(
-            f"{where} must be a mapping with a 'type' (sphere, cylinder, revolution), got {raw!r}"
+            f"{where} must be a mapping with a 'type' ({', '.join(OBSTACLE_KEYS)}), got {short(raw)}"
         )
     kind = raw["type"]
     if kind not in OBSTACLE_KEYS:
         raise ScenarioError(f"{where}: unknown type {kind!r}; use one of {', '.join(OBSTACLE_KEYS)}")
     unknown = set(raw) - OBSTACLE_KEYS[kind]
-    missing = OBSTACLE_KEYS[kind] - set(raw)
+    missing = OBSTACLE_KEYS[kind] - OPTIONAL_OBSTACLE_KEYS[kind] - set(raw)
     if unknown:
         raise ScenarioError(f"{where}: unknown key(s) {', '.join(sorted(unknown))} for a {kind}")
     if missing:
         raise ScenarioError(f"{where}: missing key(s) {', '.join(sorted(missing))} for a {kind}")
-    values = {key: _OBSTACLE_FIELDS[key](raw[key], i, source) for key in SHAPE_TYPES[kind].written_keys}
+    values = {
+        key: _OBSTACLE_FIELDS[key](raw[key], i, source)
+        for key in SHAPE_TYPES[kind].written_keys
+        if key in raw
+    }
+    if "id" in raw:
+        values["id"] = _obstacle_id(raw["id"], i, source)
     return ObstacleSpec(type=kind, **values)
+
+
+def _obstacle_id(value, i: int, source: str) -> str:
+    """An obstacle's ``id``: a non-empty name (a number is taken as its text)."""
+    if isinstance(value, bool) or not isinstance(value, (str, int)) or not str(value).strip():
+        raise ScenarioError(f"{source}: obstacles[{i}].id must be a non-empty name, got {short(value)}")
+    if len(str(value)) > 256:
+        raise ScenarioError(f"{source}: obstacles[{i}].id is longer than 256 characters")
+    return str(value)
+
+
+def _obstacle_size(value, i: int, source: str) -> tuple[float, ...]:
+    size = vector(value, 3, f"obstacles[{i}].size", source)
+    if min(size) <= 0:
+        raise ScenarioError(
+            f"{source}: obstacles[{i}]: size must be three positive edge lengths, got {list(size)}"
+        )
+    return size
+
+
+def _obstacle_yaw(value, i: int, source: str) -> float:
+    yaw = number(value, f"{source}: obstacles[{i}].yaw")
+    if abs(yaw) > 1000.0:
+        raise ScenarioError(f"{source}: obstacles[{i}]: yaw {yaw:g} rad is not an angle (|yaw| <= 1000)")
+    return yaw
 
 
 def _obstacle_center(value, i: int, source: str) -> tuple[float, ...]:
@@ -193,6 +250,8 @@ _OBSTACLE_FIELDS = {
     "radius": _obstacle_length("radius"),
     "height": _obstacle_length("height"),
     "profile": _obstacle_profile,
+    "size": _obstacle_size,
+    "yaw": _obstacle_yaw,
 }
 
 
@@ -235,16 +294,12 @@ def parse_scenario(data, source: str = "<memory>") -> Scenario:
                 f"{source}: obstacles[{i}] cannot be read: {short(o, 120)} ({type(exc).__name__})"
             ) from None
     obstacles = tuple(obstacles)
+    ids = [o.id for o in obstacles if o.id]
+    if len(set(ids)) != len(ids):
+        twice = next(name for name in ids if ids.count(name) > 1)
+        raise ScenarioError(f"{source}: obstacle id {short(twice)} is given to more than one obstacle")
     for i, o in enumerate(obstacles):
-        if max(abs(v) for v in o.center) > MAX_COORDINATE_M:
-            raise ScenarioError(
-                f"{source}: obstacles[{i}].center {short(list(o.center))} lies beyond "
-                f"{MAX_COORDINATE_M:g} m of the world origin"
-            )
-        try:  # the shape's own checks (e.g. a profile must start at height 0) as one line
-            obstacle_from_spec(o)
-        except (TypeError, ValueError) as exc:
-            raise ScenarioError(f"{source}: obstacles[{i}] ({o.type}): {one_line(exc, 200)}") from None
+        _check_shape(o, f"{source}: obstacles[{i}]")
     safety_zone = number(data.get("safety_zone", 0.5), f"{source}: safety_zone")
     delta = number(data.get("delta", 0.005), f"{source}: delta")
     if delta < 0 or safety_zone <= 0:
@@ -255,12 +310,14 @@ def parse_scenario(data, source: str = "<memory>") -> Scenario:
             f"{MAX_SAFETY_ZONE_M:g} m and {MAX_DELTA_M:g} m"
         )
     for i, o in enumerate(obstacles):
-        size = obstacle_from_spec(o).characteristic_radius_m  # the shape's radius (largest of a profile)
-        if safety_zone <= size + delta:
-            raise ScenarioError(
-                f"{source}: safety_zone {safety_zone} m does not exceed the size of obstacles[{i}] "
-                f"({size} m) plus delta: the zone must surround the obstacle"
-            )
+        _check_zone(o, f"obstacles[{i}]", safety_zone, delta, source)
+    events = parse_events(
+        data.get("events"),
+        obstacles,
+        lambda raw, where: _event_obstacle(raw, where, source),
+        lambda spec, where: (_check_shape(spec, where), _check_zone(spec, where, safety_zone, delta, source)),
+        source,
+    )
     cases_raw = data.get("cases")
     if cases_raw is None:
         cases = {name: Case(name=name, **values) for name, values in BUILTIN_CASES.items()}
@@ -293,7 +350,40 @@ def parse_scenario(data, source: str = "<memory>") -> Scenario:
         cases=cases,
         source=source,
         robot=robot,
+        events=events,
     )
+
+
+def _check_shape(o: ObstacleSpec, where: str) -> None:
+    if max(abs(v) for v in o.center) > MAX_COORDINATE_M:
+        raise ScenarioError(
+            f"{where}.center {short(list(o.center))} lies beyond {MAX_COORDINATE_M:g} m of the world origin"
+        )
+    try:  # the shape's own checks (e.g. a profile must start at height 0) as one line
+        obstacle_from_spec(o)
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(f"{where} ({o.type}): {one_line(exc, 200)}") from None
+
+
+def _check_zone(o: ObstacleSpec, name: str, safety_zone: float, delta: float, source: str) -> None:
+    size = obstacle_from_spec(o).characteristic_radius_m  # the shape's radius (largest of a profile)
+    if safety_zone <= size + delta:
+        name = name.split(": ")[-1]
+        raise ScenarioError(
+            f"{source}: safety_zone {safety_zone} m does not exceed the size of {name} "
+            f"({size} m) plus delta: the zone must surround the obstacle"
+        )
+
+
+def _event_obstacle(raw, where: str, source: str) -> ObstacleSpec:
+    """An added obstacle of ``events`` (read as ``obstacles`` entries are; errors name the event)."""
+    try:
+        return _obstacle(raw, 0, source)
+    except ScenarioError as exc:
+        detail = str(exc).split("obstacles[0]", 1)[-1].lstrip(".: ")
+        raise ScenarioError(f"{where}: {detail}") from None
+    except (TypeError, ValueError, KeyError, AttributeError) as exc:
+        raise ScenarioError(f"{where} cannot be read: {short(raw, 120)} ({type(exc).__name__})") from None
 
 
 def load_scenario(path: str | Path | None = None) -> Scenario:
@@ -324,5 +414,6 @@ def obstacle_from_spec(spec: ObstacleSpec):
 
 
 def obstacle_set(specs, safety_zone_m: float, delta_m: float, rho: float) -> ObstacleSet:
-    """The ObstacleSet (clearances (20), penalty (22), perturbation (21)) of obstacle specs."""
+    """The ObstacleSet (clearances (20), penalty (22), perturbation (21)) of obstacle specs (the
+    same as ``Scenario.world(rho).obstacle_set`` for a scenario's own obstacles)."""
     return ObstacleSet([spec.shape for spec in specs], safety_zone_m=safety_zone_m, delta_m=delta_m, rho=rho)

@@ -13,7 +13,7 @@ import yaml
 from .scenario_error import ScenarioError, one_line, short
 
 MAX_FILE_BYTES = 1_000_000  #: a scenario file is at most 1 MB
-MAX_YAML_NODES = 50_000  #: YAML events (scalars, collections) in one file
+MAX_YAML_NODES = 200_000  #: YAML events (scalars, collections) in one file (10,000 obstacles)
 
 
 class StrictResolver(yaml.resolver.Resolver):

@@ -77,6 +77,11 @@ class PlanningLaw:
     ``kinematics(q) -> (f(q), j(q), A(q), N(q), projector 1 - A#A)``
     ``monitor(q, q_dot) -> (f(q), A q_dot, w(q))`` for reports, in one call
     ``actuated_lift(q) -> N N_act^-1``: constraint-consistent q_ddot from the actuated rows
+
+    Collision points: ``collision_points(q) -> (P (L, 3), dP/dq)``, ``collision_points_only``,
+    ``collision_vjp``; ``collision_body`` (L,) names their bodies and ``collision_radii`` (L,) (an
+    array, m) the radii of the spheres they are the centres of (``RobotModel.collision_radii``):
+    the clearance (20) is measured from those spheres' surfaces.
     """
 
     #: damping mu of the fallback inverse of [E^I_q; A] (``acceleration_damped``)
@@ -186,6 +191,15 @@ class PlanningLaw:
             ca.Function("mm_collision_points", [q], [points, ca.jacobian(ca.vec(points.T), q)])
         )
         self.n_collision_points = points.shape[0]
+        # radii r_l of the collision points' spheres: clearance (20) is c = S(P_l) - r_l - delta
+        radii = np.asarray(model.collision_radii(), dtype=float).reshape(-1)
+        if radii.shape != (self.n_collision_points,) or not np.all(np.isfinite(radii)) or np.any(radii < 0):
+            raise ValueError(
+                f"{type(model).__name__}.collision_radii() must give {self.n_collision_points} finite "
+                f"radii >= 0, got {radii.tolist()}"
+            )
+        self.collision_radii = radii
+        self.collision_radii.setflags(write=False)
         # for the compiled obstacle kernel: the points alone, and J^T g by reverse-mode AD
         forces = ca.SX.sym("g", 3, points.shape[0])
         self.collision_points_only = CompiledFunction(ca.Function("mm_points", [q], [points]))

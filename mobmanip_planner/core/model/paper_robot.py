@@ -56,28 +56,21 @@ class PaperRobotParameters:
             data[s] for s in ("kinematics", "limits", "masses", "inertias", "geometry")
         )
         return cls(
-            l2=k["l2"],
-            l3=k["l3"],
-            a=k["a"],
-            r=k["r"],
-            x_r=k["x_r"],
-            y_r=k["y_r"],
+            **_pick(k, "l2", "l3", "a", "r", "x_r", "y_r"),
             q_arm_min=tuple(lim["q_min"]),
             q_arm_max=tuple(lim["q_max"]),
-            u_min=tuple(lim["u_min"]),
-            u_max=tuple(lim["u_max"]),
-            platform_kg=mass["platform_kg"],
-            link2_kg=mass["link2_kg"],
-            link3_kg=mass["link3_kg"],
-            platform_yaw_kgm2=inertia["platform_yaw_kgm2"],
-            wheel_spin_kgm2=inertia["wheel_spin_kgm2"],
-            body_x_m=tuple(geo["body_x_m"]),
-            body_y_m=tuple(geo["body_y_m"]),
-            body_z_m=tuple(geo["body_z_m"]),
+            **_pick(lim, "u_min", "u_max", as_tuple=True),
+            **_pick(mass, "platform_kg", "link2_kg", "link3_kg"),
+            **_pick(inertia, "platform_yaw_kgm2", "wheel_spin_kgm2"),
+            **_pick(geo, "body_x_m", "body_y_m", "body_z_m", "ring_heights_m", as_tuple=True),
             point_spacing_m=geo["point_spacing_m"],
-            ring_heights_m=tuple(geo["ring_heights_m"]),
             arm_yaw_weight=data["posture"]["arm_yaw_weight"],
         )
+
+
+def _pick(section: dict, *keys: str, as_tuple: bool = False) -> dict:
+    """``{key: section[key]}`` of ``keys``; ``as_tuple``: the values as tuples (YAML gives lists)."""
+    return {key: tuple(section[key]) if as_tuple else section[key] for key in keys}
 
 
 def _samples(start: float, stop: float, spacing: float) -> np.ndarray:
@@ -226,9 +219,6 @@ class PaperRobot(RobotModel):
     def footprint_radius(self):
         p = self.params
         return float(max(np.hypot(x, y) for x in p.body_x_m for y in p.body_y_m))
-
-    def platform_half_width(self):
-        return float(max(abs(y) for y in self.params.body_y_m))
 
     def platform_box_m(self):
         p = self.params

@@ -103,10 +103,6 @@ class RobotModel(abc.ABC):
         """Radius of a disc around (x, y) that contains the platform (for the global layer)."""
         return 0.0
 
-    def platform_half_width(self) -> float:
-        """Half the platform's width across its direction of travel (global layer)."""
-        return self.footprint_radius()
-
     def platform_box_m(self) -> tuple[tuple[float, float], tuple[float, float]]:
         """The platform's footprint as a box in its own frame: ((x_min, x_max), (y_min, y_max)),
         x forward from the axle midpoint (route planning). Default: the footprint disc's square."""

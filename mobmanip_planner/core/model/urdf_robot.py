@@ -339,11 +339,6 @@ class UrdfRobot(RobotModel):
             return float(self.robot_file.platform["footprint_radius_m"])
         return float(max((np.hypot(c[0], c[1]) + r for c, r in self._platform_spheres()), default=0.0))
 
-    def platform_half_width(self):
-        if "half_width_m" in self.robot_file.platform:
-            return float(self.robot_file.platform["half_width_m"])
-        return float(max((abs(c[1]) + r for c, r in self._platform_spheres()), default=0.0))
-
     def platform_box_m(self):
         """The platform spheres' bounding box in the platform frame ((x_min, x_max), (y_min, y_max))."""
         if "box_m" in self.robot_file.platform:

@@ -6,9 +6,9 @@ unit vector pointing away from the obstacle (outward), also inside.
 
 Spheres and finite vertical cylinders are both *rounded cylinders* (one formula,
 :func:`rounded_cylinder_distance`); a solid of revolution has its own polyline distance
-(``revolution.py``). What a shape knows besides S (zone, footprint, markers, axis) is in
-``solid.py``. :data:`SHAPE_TYPES` maps a scenario's ``type`` to its class: the one place
-where an obstacle type name is looked up.
+(``revolution.py``), an oriented box its rounded-box distance (``box.py``). What a shape
+knows besides S (zone, footprint, markers, axis) is in ``solid.py``. :data:`SHAPE_TYPES` maps
+a scenario's ``type`` to its class: the one place where an obstacle type name is looked up.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from typing import Union
 
 import numpy as np
 
+from .box import Box
 from .checks import as_points, positive_float, vec3
 from .revolution import RevolutionSolid
 from .solid import AxisSegment, FloorFootprint, MarkerGeometry, Solid
@@ -25,6 +26,7 @@ from .solid import AxisSegment, FloorFootprint, MarkerGeometry, Solid
 __all__ = [
     "Sphere",
     "Cylinder",
+    "Box",
     "RevolutionSolid",
     "Obstacle",
     "SHAPE_TYPES",
@@ -186,10 +188,10 @@ class Cylinder(_RoundedCylinder):
         return MarkerGeometry("cylinder", self.center, (diameter, diameter, self.height_m))
 
 
-Obstacle = Union[Sphere, Cylinder, RevolutionSolid]
+Obstacle = Union[Sphere, Cylinder, Box, RevolutionSolid]
 
 #: scenario ``type`` -> shape class (msg_docs/scenario.md)
-SHAPE_TYPES: dict[str, type] = {cls.type_name: cls for cls in (Sphere, Cylinder, RevolutionSolid)}
+SHAPE_TYPES: dict[str, type] = {cls.type_name: cls for cls in (Sphere, Cylinder, Box, RevolutionSolid)}
 
 
 def shape_from_spec(spec) -> Obstacle:

@@ -1,11 +1,11 @@
 """What every obstacle shape knows about itself, besides its distance S(P) (19).
 
-Each shape (``shapes.Sphere``, ``shapes.Cylinder``, ``revolution.RevolutionSolid``) is a frozen
-dataclass deriving from :class:`Solid`. It owns its behaviour, so no caller branches on a type
-name: the safety zone of Sec. 4 and the eps of (22), whether it contains a point, the disc it
-occupies on the floor (global layer), its vertical axis (plots, Fig. 3 and top view), its
-RViz/Foxglove marker and that of its zone (``visual/markers.py``), and the bounding ellipsoid
-of its zone (prefilter of (21)).
+Each shape (``shapes.Sphere``, ``shapes.Cylinder``, ``box.Box``, ``revolution.RevolutionSolid``)
+is a frozen dataclass deriving from :class:`Solid`. It owns its behaviour, so no caller branches
+on a type name: the safety zone of Sec. 4 and the eps of (22), whether it contains a point, what
+it occupies on the floor (global layer: a disc, and an oriented rectangle), its vertical axis
+(plots, Fig. 3 and top view), its RViz/Foxglove marker and that of its zone
+(``visual/markers.py``), and the bounding ellipsoid of its zone (prefilter of (21)).
 
 Safety zone: the scenario gives a zone *radius* measured from the obstacle's centre/axis
 (paper Sec. 4: 0.5 for obstacles of radius 0.25). The zone's thickness beyond the surface is
@@ -32,6 +32,17 @@ class FloorFootprint(NamedTuple):
     radius_m: float
 
 
+class FloorRectangle(NamedTuple):
+    """The oriented rectangle an obstacle occupies on the floor: centre (x, y), half-lengths
+    along its own x and y, and its yaw about the vertical (rad)."""
+
+    x: float
+    y: float
+    half_x_m: float
+    half_y_m: float
+    yaw_rad: float
+
+
 class AxisSegment(NamedTuple):
     """An obstacle's vertical axis (a sphere's is its centre) and its largest radius (m)."""
 
@@ -43,12 +54,14 @@ class AxisSegment(NamedTuple):
 
 class MarkerGeometry(NamedTuple):
     """What a visualization_msgs/Marker of a shape needs: type name, pose position, scale, and for
-    a TRIANGLE_LIST solid of revolution its (h, r) profile (the mesh and the marker text)."""
+    a TRIANGLE_LIST solid of revolution its (h, r) profile (the mesh and the marker text), and
+    the pose's orientation (x, y, z, w) (a box's yaw)."""
 
     marker_type: str
     position: tuple[float, float, float]
     scale: tuple[float, float, float]
     profile: tuple[tuple[float, float], ...] = ()
+    orientation_xyzw: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
 
 
 class Solid:
@@ -58,12 +71,16 @@ class Solid:
     :meth:`from_spec`, ``characteristic_radius_m``, ``reference_point``, ``axis_z_range_m``,
     ``bottom_z_m``, :meth:`signed_distance` and :meth:`marker_geometry`; a sphere overrides the
     zone drawing and the zone's bounding ellipsoid, spheres and cylinders give their
-    :meth:`rounded_cylinder_parameters`.
+    :meth:`rounded_cylinder_parameters`, a box its :meth:`box_parameters` (the compiled
+    kernel's rows), its zone, footprints (:meth:`floor_footprint` disc, :meth:`floor_rectangle`)
+    and markers (``box.py``).
     """
 
-    #: the scenario's ``type`` of this shape, and the keys a scenario entry of it has
+    #: the scenario's ``type`` of this shape, the keys a scenario entry of it has, and which of
+    #: those may be omitted (every entry may also carry an ``id``)
     type_name: ClassVar[str] = ""
     written_keys: ClassVar[tuple[str, ...]] = ()
+    optional_keys: ClassVar[tuple[str, ...]] = ()
 
     @classmethod
     def from_spec(cls, spec) -> "Solid":  # pragma: no cover - every shape defines it
@@ -87,6 +104,19 @@ class Solid:
         """(core radius, core half-height, rounding radius) when the shape is a rounded cylinder
         (``rounded_cylinder.rounded_cylinder_distance``; the compiled pair kernel), else None."""
         return None
+
+    def box_parameters(self) -> tuple[float, float, float, float, float, float] | None:
+        """(core half x, y, z, cos yaw, sin yaw, rounding radius) when the shape is a rounded box
+        (``box.rounded_box_distance``; the compiled pair kernel), else None."""
+        return None
+
+    @property
+    def kernel_kind(self) -> int:
+        """Row kind of the shape in ``kernel_table``: KIND_ROUNDED_CYLINDER, KIND_BOX, or
+        KIND_OTHER (distance by :meth:`signed_distance` in numpy only)."""
+        if self.rounded_cylinder_parameters() is not None:
+            return 0
+        return 1 if self.box_parameters() is not None else -1
 
     # --- safety zone (Sec. 4) and the eps of (22) -----------------------------------------
     def zone_thickness(self, safety_zone_m: float) -> float:
@@ -144,6 +174,15 @@ class Solid:
             return None
         x, y, _ = self.reference_point
         return FloorFootprint(x, y, self.characteristic_radius_m)
+
+    def floor_rectangle(self, platform_top_m: float) -> FloorRectangle | None:
+        """The oriented rectangle the obstacle occupies on the floor (a box's own; for a round
+        shape the square around its :meth:`floor_footprint` disc, yaw 0), or None when its
+        bottom is above ``platform_top_m``."""
+        disc = self.floor_footprint(platform_top_m)
+        if disc is None:
+            return None
+        return FloorRectangle(disc.x, disc.y, disc.radius_m, disc.radius_m, 0.0)
 
     @property
     def bounding_radius_m(self) -> float:

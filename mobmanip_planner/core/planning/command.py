@@ -1,6 +1,7 @@
 """What the planner returns each control period: its :class:`State` (the contract's
-``/planner/status`` message), the :class:`Command` (controls, planned state, status) and the
-status values the nodes and recordings publish (:func:`status_values`)."""
+``/planner/status`` message), the :class:`Command` (controls, planned state, status; the core
+of ``step_io.StepOutput``) and the status values the nodes and recordings publish
+(:func:`status_values`)."""
 
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ class State(StrEnum):
     MOVING = "moving"
     REACHED = "reached"
     STUCK = "stuck"
+    WAITING = "waiting"  # a goal is active, no way is free now: at rest, searching again
     REJECTED = "rejected"
     FAULT = "fault"
 
@@ -29,6 +31,7 @@ STATE_LEVEL = {
     State.MOVING: 0,
     State.REACHED: 0,
     State.STUCK: 1,
+    State.WAITING: 1,
     State.REJECTED: 1,
     State.FAULT: 2,
 }
@@ -55,6 +58,7 @@ class Command:
     gains: tuple[float, float] = (float("nan"), float("nan"))
     acceleration_scale: float = 1.0
     following_route: bool = False
+    end_effector: np.ndarray | None = None  # f(q_measured), world frame
 
 
 def status_values(command: Command, goal) -> dict[str, str]:

@@ -9,17 +9,20 @@ the input is feasible, else the reason; none of them plans, so they take a few m
 
 What is checked:
 
-``check_goal(law, goal, obstacles=None, safety_m=0.0)``
+``check_goal(law, goal, obstacles=None, safety_m=0.0, surface_clearance_m=GOAL_SURFACE_CLEARANCE_M)``
     the goal is ``m`` finite numbers, within :data:`MAX_COORDINATE_M` of the world origin,
     its height inside the band (z_min, z_max) of
     :meth:`~..model.robot_model.RobotModel.end_effector_height_range` (for the paper robot
-    q2 -+ l3: 0.3 .. 2.2 m), and not inside an obstacle of ``obstacles`` (an
+    q2 -+ l3: 0.3 .. 2.2 m), not inside an obstacle of ``obstacles`` (an
     :class:`~..obstacles.shapes.ObstacleSet`; its clearance counts the enlargement delta of
-    (20)) by more than ``-safety_m``.
+    (20)) by more than ``-safety_m``, and at least ``surface_clearance_m``
+    (:data:`GOAL_SURFACE_CLEARANCE_M` = 0.15 m) from every obstacle's surface (the near-goal
+    rule: such a goal is reached even inside safety zones, ``ObstacleSet.for_goal``; one
+    closer than that is refused with the distance and the obstacle).
 ``check_start(law, q, obstacles=None)``
     q has ``n`` finite entries, its platform position within :data:`MAX_COORDINATE_M`, every
-    coordinate within its joint limits (to :data:`LIMIT_TOLERANCE`), and no collision point
-    P_l(q) of (20) inside an obstacle.
+    coordinate within its joint limits (to :data:`LIMIT_TOLERANCE`), and no collision sphere
+    of (20) (centre P_l(q), radius ``law.collision_radii``) inside an obstacle.
 ``check_task(law, q, goal, obstacles=None)``
     ``check_start`` then ``check_goal``.
 
@@ -35,6 +38,7 @@ __all__ = [
     "MAX_COORDINATE_M",
     "LIMIT_TOLERANCE",
     "HEIGHT_TOLERANCE_M",
+    "GOAL_SURFACE_CLEARANCE_M",
     "check_goal",
     "check_start",
     "check_task",
@@ -46,6 +50,9 @@ MAX_COORDINATE_M = 1000.0
 LIMIT_TOLERANCE = 1e-9
 #: a goal height outside the reachable band by more than this is refused (m)
 HEIGHT_TOLERANCE_M = 1e-6
+#: a goal closer than this to an obstacle's surface is refused (m); a goal at least this far from
+#: every surface is reachable, inside safety zones too (``ObstacleSet.for_goal`` shrinks them)
+GOAL_SURFACE_CLEARANCE_M = 0.15
 
 
 def _model(law):
@@ -68,7 +75,14 @@ def _vector(value, size: int, what: str) -> tuple[np.ndarray | None, str | None]
     return array, None
 
 
-def check_goal(law, goal, obstacles=None, safety_m: float = 0.0) -> str | None:
+def _describe(obstacles, j: int) -> str:
+    shape = obstacles.obstacles[j]
+    return f"obstacle {j} ({shape.type_name} at {_fmt(shape.reference_point)})"
+
+
+def check_goal(
+    law, goal, obstacles=None, safety_m: float = 0.0, surface_clearance_m: float = GOAL_SURFACE_CLEARANCE_M
+) -> str | None:
     """Why the end-effector goal cannot be reached, or None (see the module docstring)."""
     model = _model(law)
     goal, reason = _vector(goal, model.m, "goal")
@@ -97,6 +111,13 @@ def check_goal(law, goal, obstacles=None, safety_m: float = 0.0) -> str | None:
                 f"goal {_fmt(goal)} lies inside obstacle {j} (clearance {clearance[j]:.3g} m, "
                 f"enlargement delta {obstacles.delta_m:g} m included)"
             )
+        surface = clearance + obstacles.delta_m  # S(P_f) (19): the distance to each surface
+        j = int(np.argmin(surface))
+        if surface_clearance_m > 0.0 and surface[j] < surface_clearance_m:
+            return (
+                f"goal {_fmt(goal)} is {surface[j]:.3g} m from the surface of {_describe(obstacles, j)}, "
+                f"closer than the {surface_clearance_m:g} m a goal must keep from every obstacle"
+            )
     return None
 
 
@@ -123,13 +144,14 @@ def check_start(law, q, obstacles=None) -> str | None:
         )
     if obstacles is not None and len(obstacles) and hasattr(law, "collision_points_only"):
         points = np.asarray(law.collision_points_only(q)[0], dtype=float).reshape(-1, 3)
-        clearance = np.asarray(obstacles.clearance_values(points), dtype=float)  # (L, J)
+        radii = getattr(law, "collision_radii", None)
+        clearance = np.asarray(obstacles.clearance_values(points, radii), dtype=float)  # (L, J)
         if clearance.size and float(clearance.min()) < 0.0:
             l, j = np.unravel_index(int(np.argmin(clearance)), clearance.shape)
             body = law.collision_body[l] if hasattr(law, "collision_body") else "robot"
             return (
-                f"start configuration is inside obstacle {int(j)}: collision point {int(l)} ({body}) at "
-                f"{_fmt(points[l])} has clearance {clearance[l, j]:.3g} m"
+                f"start configuration is inside {_describe(obstacles, int(j))}: collision point {int(l)} "
+                f"({body}) at {_fmt(points[l])} has clearance {clearance[l, j]:.3g} m"
             )
     return None
 

@@ -8,51 +8,144 @@ divergence), never inside the control step (``route_worker.py`` runs it beside i
   segment from where it is to the goal, and the platform ends ``reach`` short of the goal,
   facing it. The direct motion is taken as free when that segment stays outside every safety
   zone and the platform's box, swept along the straight line to its final pose (turning in
-  place first), keeps ``footprint_margin_m`` from every obstacle it can meet (inside a safety
-  zone the push of (21) acts smoothly; only routes keep out of the zones where they can).
-* **Route.** Otherwise OMPL plans the platform's box in SE(2) with Dubins curves of a small
-  turning radius (a differential drive turns in place; forward motion keeps the end-effector
-  ahead), to one of the final poses from which the arm reaches the goal, preferring poses
-  outside every safety zone. Validity: the box, inflated by a margin, clear of the floor
-  footprint of every obstacle low enough to touch the platform. The margin is tried from the
-  whole safety zone down to ``footprint_margin_m``: the first that admits a route wins, so
-  routes keep as far from obstacles as the scene allows.
-* **End-effector path.** Along the route the end-effector target leads the platform by the
-  reach the index prefers, at heights blended from the start to the goal and lifted over (or
-  dropped under) the safety zone of any obstacle at arm level that the path would enter.
+  place first), keeps ``footprint_margin_m`` from every obstacle it can meet.
+* **Route.** Otherwise OMPL plans the platform's box in SE(2) (``route_ompl.py``) to a pose from
+  which the arm reaches the goal. Validity: the box clear of the floor items (discs and boxes'
+  oriented rectangles, ``route_geometry.py``) grown by a margin, along the whole swept motion.
+  The margin is tried from the whole safety zone down to ``footprint_margin_m``: the first
+  that admits a route wins, so routes keep as far from obstacles as the scene allows.
+* **The platform's kinematics** (issue 16): a differential drive turns in place and reverses.
+  A search runs in ``STAGES``, each a state space of OMPL with a turning radius, the next only
+  when the last found nothing at the required clearance: forward Dubins curves of 0.3 m, then
+  forward Dubins curves of 5 mm (in the limit r -> 0 a Dubins path is turn in place - straight -
+  turn in place: a turn by pi moves the axle by 1.6 cm), then Reeds-Shepp curves of 5 mm (the
+  same with straight stretches backwards). ``Route.directions`` marks each pose +1 (forward),
+  -1 (reverse) or 0 (turning in place). Measured with ``python -m mobmanip_planner.bench_route
+  --compare --seeds 10`` (RRT-Connect with shortcuts, best of 3 starts, unless said; the
+  validity check of ``route_geometry.py`` for all; ms p50/p95 on a shared 2-core machine, the
+  median length ratio to BIT* with Dubins 0.3 m on the same scenes, and routes found of 10):
 
-Why OMPL and not the grid A* this package had: on the paper's scene one Dubins route query
-(RRT-Connect + simplification) takes a few milliseconds, reasons about the box and its
-heading (a grid over positions cannot), and its memory does not grow with the scene's size;
-the A* grid was 61 ms per query, planar, and allocated in proportion to the scene's area.
+  (each cell: ms p50/p95, length ratio, found of 10)
+  option                       paper scene    wall ahead    doorway       clutter       corridor
+  ----------------------------------------------------------------------------------------------------
+  Dubins 0.3, BIT* (before)    36/49 1.00 10  106/125 - 0   59/324 1.00 9 38/120 1.00 10 206/273 1 5
+  Dubins 0.3                   22/40 0.98 10  22/24 - 0     30/54 1.01 9  83/146 .85 10 86/223 1.03 10
+  Dubins 5 mm (turn in place)  20/33 0.75 10  4/5 - 10      29/59 0.90 9  67/117 .79 10 170/409 1.01 8
+  Reeds-Shepp 0.3              18/29 0.76 10  4/5 - 10      27/120 .92 9  116/143 .73 10 149/488 1.03 10
+  Reeds-Shepp 5 mm             21/43 0.72 10  5/5 - 10      37/106 .88 9  115/160 .79 10 176/351 1.57 10
+  **kept: the three stages**   22/40 0.98 10  26/27 - 10    29/52 1.01 9  80/148 .85 10 84/195 1.03 10
+
+  (doorway: one scene of the ten has no route for any option.) Why these: only the stages find
+  routes in every family (the wall ahead needs a turn in place); the first stage keeps the
+  forward, curvature-bounded routes of before where they exist, because the law's control
+  ripple in the paper scene stays within 1 % with them (with Dubins 0.15 m it was 2.1 %, and
+  the tiny radii spin in place at the path's speed), while the shorter routes of the small radii
+  wait for the law to follow spins and reversals (``Route.directions``). The code before this
+  change took 409-632 / 522-817 ms in the paper scene (its validity check was 5x slower, and
+  BIT* spends its whole budget); its routes were 5.67 m (median of 10 seeds). The table's
+  searches shortcut once; with the kept ``route_ompl.SHORTCUT_ROUNDS`` = 6 the paper scene's
+  routes are 5.97 m (x 1.053, 20 seeds) in 31 / 41 ms (BIT* with this module's check of the
+  whole swept box reaches 5.6 m only with ten times the budget, 2.5 s).
+* **Near the goal** (issue 16, item 2). The rule: a goal whose distance to every obstacle
+  surface is at least ``APPROACH_CLEARANCE_M`` is reached even inside safety zones. When the
+  goal lies in a zone (``goal_in_zones``) the route ends with an *approach*: the search's goals
+  are the poses ``APPROACH_M`` behind the final poses, and the platform drives straight into a
+  final pose whose box keeps ``footprint_margin_m`` from the real floor geometry, so that the
+  end-effector moves on the straight horizontal segment from A = goal - ``APPROACH_M`` along the
+  final heading to the goal, and that segment keeps ``APPROACH_CLEARANCE_M`` from every obstacle
+  *surface* (balls, boxes, and the floor items as vertical prisms over their height). Along the
+  approach the end-effector path keeps only that clearance (not the zones) from the obstacles
+  whose zone contains the goal. A goal closer to a surface than ``APPROACH_CLEARANCE_M`` gets no
+  route, with the reason (the planner rejects it).
+* **End-effector path.** Along the route the end-effector target is at the platform's position
+  + reach * heading (it leads when the platform drives forward, trails when it backs up, sweeps
+  a circle of radius reach when it turns in place), at heights blended from the start to the
+  goal and lifted over (or dropped under) the safety zone of any obstacle at arm level.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .route_geometry import (
+    ArmObstacle,
+    Disc,
+    FloorIndex,
+    Rect,
+    PlatformIndex,
+    box_clearance,
+    cores,
+    overhead_mask,
+    platform_clearance,
+    point_items_distance,
+    segment_points,
+)
+from .route_final import (
+    APPROACH_CLEARANCE_M,
+    arm_surface_distances,
+    APPROACH_M,
+    FINAL_POSE_CANDIDATES,
+    SAMPLE_SPACING_M,
+    _approach_start,
+    _drive_in_is_valid,
+    _final_candidates,
+    approach_clearances,
+    end_effector_path,
+    final_poses,
+    sample_straight,
+    segment_clearance,
+    surface_clearance,
+)
+from .route_ompl import Budget, directions, ompl_modules, search_se2
 from .settings import RouteSettings
 
-#: the Dubins turning radius of routes (m): a differential drive could turn in place, but the
-#: end-effector leads the platform by its reach and sweeps wide in tight turns
-TURNING_RADIUS_M = 0.3
-#: spacing of the poses at which a route's validity and end-effector path are sampled (m)
-SAMPLE_SPACING_M = 0.05
-#: final poses tried around the goal (headings, evenly spaced)
-FINAL_POSE_CANDIDATES = 48
-#: how far a final pose should keep outside the safety zones, where it can (m)
-FINAL_ZONE_MARGIN_M = 0.1
-#: the OMPL planner: asymptotically optimal (RRT-Connect's routes were 30-170 % longer and
-#: varied as much between runs; PRM* deadlocks with a Python validity checker, its roadmap
-#: thread needs the GIL)
-PLANNER = "BITstar"
-#: the search area: the scene's bounding box grown by this (m), capped at ``MAX_AREA_SIDE_M``
+__all__ = [
+    "APPROACH_CLEARANCE_M",
+    "APPROACH_M",
+    "ArmObstacle",
+    "Disc",
+    "Footprint",
+    "Rect",
+    "Route",
+    "RouteRequest",
+    "SearchOptions",
+    "box_clearance",
+    "direct_is_free",
+    "end_effector_path",
+    "final_poses",
+    "path_length_m",
+    "plan_route",
+    "request_for",
+    "sample_straight",
+    "segment_clearance",
+]
+
+_ompl = ompl_modules  # the worker's warm-up imports OMPL through this name
+
+#: the stages of a search, each a state space and its turning radius (m), tried in turn at the
+#: required clearance (the safety-zone levels try the first only): forward Dubins curves of
+#: 0.3 m (smooth: the law's control ripple stays within 1 % in the paper scene; 0.15 m gave
+#: 2.1 %), then forward with turns in place, then Reeds-Shepp, reversing, with turns in place
+STAGES = (("dubins", 0.3), ("dubins", 0.005), ("reeds_shepp", 0.005))
+#: the OMPL planner, with path simplification (shortcuts) after each solution, and how many
+#: times it starts afresh (within the budget) for a shorter way round
+PLANNER = "RRTConnect"
+RESTARTS = 3
+#: the share of ``planning_checks`` a search keeping (part of) the safety zones gets
+ZONE_LEVEL_BUDGET_SHARE = 0.3
+#: final poses handed to one search as its goals
+SEARCH_GOALS = 8
+#: the search area: start and goal's bounding box grown by this and half their distance (m),
+#: capped at ``MAX_AREA_SIDE_M``
 AREA_BORDER_M = 2.0
 MAX_AREA_SIDE_M = 100.0
+#: indexed scenes kept across requests (the static scene is indexed once)
+INDEX_CACHE = 8
 
 
 @dataclass(frozen=True)
@@ -64,36 +157,23 @@ class Footprint:
     platform_top_m: float  # obstacles whose bottom is above meet only the arm
     reach_m: float  # platform centre -> end-effector, horizontally, at rest
     end_effector_z_m: tuple[float, float] = (-math.inf, math.inf)  # reachable height band
+    #: where the arm's column rises from the platform (its frame); None: unknown, and then
+    #: obstacles above the platform keep the whole box out from under them (module text)
+    column_xy_m: tuple[float, float] | None = None
 
     @classmethod
     def of(cls, model) -> "Footprint":
         band = model.end_effector_height_range() if hasattr(model, "end_effector_height_range") else None
         (x0, x1), (y0, y1) = model.platform_box_m()
+        x_r = getattr(getattr(model, "params", None), "x_r", None)  # the paper robot's column
         return cls(
             (x0, x1),
             (y0, y1),
             float(model.platform_top_m()),
             float(model.nominal_reach_m()),
             tuple(float(v) for v in band) if band is not None else (-math.inf, math.inf),
+            (float(x_r), 0.0) if x_r is not None else None,
         )
-
-
-@dataclass(frozen=True)
-class Disc:
-    """An obstacle's footprint on the floor: centre (x, y) and radius (m)."""
-
-    x: float
-    y: float
-    radius_m: float
-
-
-@dataclass(frozen=True)
-class ArmObstacle:
-    """An obstacle above the platform, as the end-effector path sees it: a ball (centre,
-    radius of its safety zone)."""
-
-    center: tuple[float, float, float]
-    zone_radius_m: float
 
 
 @dataclass(frozen=True)
@@ -103,8 +183,8 @@ class RouteRequest:
     platform_pose: tuple[float, float, float]  # (x, y, heading) now
     end_effector: tuple[float, float, float]  # f(q) now
     goal: tuple[float, float, float]
-    floor: tuple[Disc, ...]  # obstacle footprints that can touch the platform
-    floor_zone_m: tuple[float, ...]  # their safety-zone radii (from the axis)
+    floor: tuple  # Disc | Rect: obstacle footprints that can touch the platform
+    floor_zone_m: tuple[float, ...]  # their safety zones as rounding radii of their cores
     arm: tuple[ArmObstacle, ...]  # obstacles the end-effector path must pass
     footprint: Footprint
     settings: RouteSettings = field(default_factory=RouteSettings)
@@ -114,7 +194,8 @@ class RouteRequest:
 @dataclass(frozen=True)
 class Route:
     """The decision of a search: ``direct`` (law (26) alone), ``route`` (follow the waypoints)
-    or ``none`` (no way found; ``reason`` says why)."""
+    or ``none`` (no way found; ``reason`` says why). ``directions`` (K,): per platform pose +1
+    forward, -1 reverse, 0 turning in place."""
 
     kind: str
     platform_path: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # (K, 3) poses
@@ -122,133 +203,67 @@ class Route:
     margin_m: float = float("nan")
     reason: str = ""
     search_s: float = 0.0
+    directions: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+
+
+@dataclass(frozen=True)
+class SearchOptions:
+    """How a route is searched (the measured alternatives of the module text)."""
+
+    stages: tuple[tuple[str, float], ...] = STAGES
+    planner: str = PLANNER
+    simplify: bool = True
+    restarts: int = RESTARTS
 
 
 # --- geometry ---------------------------------------------------------------------------------
-def box_clearance(footprint: Footprint, pose, discs: tuple[Disc, ...], radii: np.ndarray) -> float:
-    """Least distance from the platform's box at ``pose`` to the discs of ``radii`` (negative:
-    overlap)."""
-    if not discs:
-        return math.inf
-    x, y, heading = pose
-    c, s = math.cos(heading), math.sin(heading)
-    centres = np.array([(d.x, d.y) for d in discs])
-    dx, dy = centres[:, 0] - x, centres[:, 1] - y
-    local_x, local_y = c * dx + s * dy, -s * dx + c * dy  # disc centres in the box frame
-    (x0, x1), (y0, y1) = footprint.box_x_m, footprint.box_y_m
-    gap_x = np.maximum(np.maximum(x0 - local_x, local_x - x1), 0.0)
-    gap_y = np.maximum(np.maximum(y0 - local_y, local_y - y1), 0.0)
-    inside = (gap_x == 0) & (gap_y == 0)
-    depth = np.minimum.reduce([local_x - x0, x1 - local_x, local_y - y0, y1 - local_y])
-    distance = np.where(inside, -depth, np.hypot(gap_x, gap_y))
-    return float(np.min(distance - radii))
-
-
-def segment_clearance(a, b, center, radius_m: float) -> float:
-    """Distance from the segment a-b to a ball's surface (negative: the segment enters it)."""
-    a, b, center = (np.asarray(v, dtype=float) for v in (a, b, center))
-    ab = b - a
-    t = float(np.clip(np.dot(center - a, ab) / max(np.dot(ab, ab), 1e-12), 0.0, 1.0))
-    return float(np.linalg.norm(a + t * ab - center) - radius_m)
-
-
-def final_poses(request: RouteRequest, radii: np.ndarray) -> list[tuple[float, float, float]]:
-    """Platform poses from which the arm reaches the goal (the goal ``reach`` ahead), valid
-    for the disc ``radii``, best first: clear of the safety zones by ``FINAL_ZONE_MARGIN_M``
-    (the law settles the platform a few centimetres from where the route leaves it), then
-    outside them, then the heading closest to the straight way from the platform to the goal."""
-    gx, gy, _ = request.goal
-    px, py, _ = request.platform_pose
-    straight = math.atan2(gy - py, gx - px)
-    reach = request.footprint.reach_m
-    zones = np.array(request.floor_zone_m)
-    candidates = []
-    for heading in np.linspace(-math.pi, math.pi, FINAL_POSE_CANDIDATES, endpoint=False) + straight:
-        pose = (
-            gx - reach * math.cos(heading),
-            gy - reach * math.sin(heading),
-            math.remainder(heading, 2 * math.pi),
-        )
-        if box_clearance(request.footprint, pose, request.floor, radii) <= 0:
-            continue
-        zone_clearance = box_clearance(request.footprint, pose, request.floor, zones)
-        turn = abs(math.remainder(heading - straight, 2 * math.pi))
-        candidates.append((zone_clearance <= FINAL_ZONE_MARGIN_M, zone_clearance <= 0, turn, pose))
-    return [pose for *_, pose in sorted(candidates, key=lambda c: c[:3])]
-
-
-def sample_straight(start, end, spacing_m: float = SAMPLE_SPACING_M) -> np.ndarray:
-    """Poses of a differential drive going from ``start`` to ``end`` position: turn in place to
-    the line, drive along it, turn in place to the final heading. (K, 3)."""
-    (x0, y0, h0), (x1, y1, h1) = start, end
-    length = math.hypot(x1 - x0, y1 - y0)
-    line = math.atan2(y1 - y0, x1 - x0) if length > 1e-9 else h0
-    poses = []
-    for h_from, h_to in ((h0, line),):
-        turn = math.remainder(h_to - h_from, 2 * math.pi)
-        for t in np.linspace(0, 1, max(int(abs(turn) / 0.1), 1) + 1):
-            poses.append((x0, y0, h_from + t * turn))
-    for t in np.linspace(0, 1, max(int(length / spacing_m), 1) + 1):
-        poses.append((x0 + t * (x1 - x0), y0 + t * (y1 - y0), line))
-    turn = math.remainder(h1 - line, 2 * math.pi)
-    for t in np.linspace(0, 1, max(int(abs(turn) / 0.1), 1) + 1):
-        poses.append((x1, y1, line + t * turn))
-    return np.array(poses)
+def _index(request: RouteRequest, radii, _cache=OrderedDict()) -> FloorIndex | PlatformIndex:
+    """The floor items grown to ``radii``, indexed (overhead items against the column); kept
+    across requests of the same scene."""
+    rows = cores(request.floor)
+    radii = np.asarray(radii, dtype=float)
+    above = overhead_mask(request.footprint, request.floor)
+    key = (request.footprint, rows.tobytes(), radii.tobytes(), above.tobytes())
+    index = _cache.get(key)
+    if index is None:
+        if above.any():
+            index = PlatformIndex(request.footprint, rows, radii, above)
+        else:
+            index = FloorIndex(request.footprint, rows, radii)
+        _cache[key] = index
+        while len(_cache) > INDEX_CACHE:
+            _cache.popitem(last=False)
+    _cache.move_to_end(key)
+    return index
 
 
 def direct_is_free(request: RouteRequest) -> bool:
     """The direct motion of law (26) is free: the end-effector's segment outside every safety zone,
     the platform's box clear of every obstacle it can meet (see the module text)."""
-    for obstacle in request.arm:
-        if (
-            segment_clearance(request.end_effector, request.goal, obstacle.center, obstacle.zone_radius_m)
-            <= 0
-        ):
+    points = segment_points(request.end_effector, request.goal, 0.02)
+    if request.arm:
+        thickness = np.array([o.thickness_m for o in request.arm])
+        if np.any(arm_surface_distances(request.arm, points).min(axis=0) <= thickness):
             return False
-    zones = np.array(request.floor_zone_m)
-    for disc, zone in zip(request.floor, zones):
-        if (
-            segment_clearance(
-                (*request.end_effector[:2], 0.0), (*request.goal[:2], 0.0), (disc.x, disc.y, 0.0), zone
-            )
-            <= 0
-        ):
+    if request.floor:
+        hard = np.array([d.radius_m for d in request.floor])
+        surface = point_items_distance(points, request.floor, horizontal=True).min(axis=0)
+        if np.any(surface <= np.array(request.floor_zone_m) - hard):  # inside a zone
             return False
-    # the platform: its box clear of the obstacles by the required margin (inside a zone the
-    # push of (21) acts smoothly, which is the paper's method; only a route needs the zones kept)
     required = np.array([d.radius_m for d in request.floor]) + request.settings.footprint_margin_m
     finals = final_poses(request, required)
     if not finals:
         return False
-    poses = sample_straight(request.platform_pose, finals[0])
-    return all(box_clearance(request.footprint, pose, request.floor, required) > 0 for pose in poses)
-
-
-# --- the search -------------------------------------------------------------------------------
-def _ompl():
-    """OMPL's modules, quiet."""
-    from ompl import base as ob, geometric as og, util as ou
-
-    ou.setLogLevel(ou.LOG_ERROR)
-    return ob, og
-
-
-def _seed_ompl(seed: int) -> None:
-    """Re-seed OMPL's seed generator, so that the random number generators of the next search
-    (its planner's and samplers', created after this call) draw the same numbers whatever the
-    process searched before: a request's route depends on the request alone. (OMPL logs an
-    error for a re-seed after the first numbers were drawn; here that is the intent.)"""
-    from ompl import util as ou
-
-    ou.setLogLevel(ou.LOG_NONE)
-    ou.RNG.setSeed(int(seed) % (2**31 - 1) + 1)  # 0 is not a valid seed
-    ou.setLogLevel(ou.LOG_ERROR)
+    index = _index(request, required)
+    return all(index.clearance(*pose) > 0 for pose in sample_straight(request.platform_pose, finals[0]))
 
 
 def _search_area(request: RouteRequest) -> tuple[np.ndarray, np.ndarray]:
-    points = [request.platform_pose[:2], request.goal[:2]] + [(d.x, d.y) for d in request.floor]
-    points = np.array(points, dtype=float)
-    lo, hi = points.min(axis=0) - AREA_BORDER_M, points.max(axis=0) + AREA_BORDER_M
+    """The box around the start and the goal, grown by ``AREA_BORDER_M`` and half their distance
+    (not the whole scene: among thousands of obstacles the samples stay where the way is)."""
+    points = np.array([request.platform_pose[:2], request.goal[:2]], dtype=float)
+    border = AREA_BORDER_M + 0.5 * float(np.linalg.norm(points[1] - points[0]))
+    lo, hi = points.min(axis=0) - border, points.max(axis=0) + border
     centre = 0.5 * (lo + hi)
     half = np.minimum(0.5 * (hi - lo), MAX_AREA_SIDE_M / 2)
     return centre - half, centre + half
@@ -258,130 +273,100 @@ def _never() -> bool:
     return False
 
 
-def _dubins_route(
-    request: RouteRequest,
-    radii: np.ndarray,
-    planner: str,
-    checks: int,
-    time_s: float,
-    seed: int,
-    superseded=_never,
-) -> np.ndarray | None:
-    """A Dubins route (K, 3) of the box, valid for the disc ``radii``, by OMPL's ``planner``
-    within ``checks`` validity checks (so that a search does not depend on the machine's
-    load) and at most ``time_s``, its random numbers seeded with ``seed``, or None; it stops
-    as soon as ``superseded()`` is true."""
-    finals = final_poses(request, radii)
-    if not finals:
-        return None
-    ob, og = _ompl()
-    _seed_ompl(seed)
-    space = ob.DubinsStateSpace(TURNING_RADIUS_M)
-    lo, hi = _search_area(request)
-    bounds = ob.RealVectorBounds(2)
-    for axis in range(2):
-        bounds.setLow(axis, float(lo[axis]))
-        bounds.setHigh(axis, float(hi[axis]))
-    space.setBounds(bounds)
-    setup = og.SimpleSetup(space)
-    footprint, floor = request.footprint, request.floor
-
-    calls = [0]
-
-    def valid(state) -> bool:
-        calls[0] += 1
-        return box_clearance(footprint, (state.getX(), state.getY(), state.getYaw()), floor, radii) > 0
-
-    setup.setStateValidityChecker(valid)
-    info = setup.getSpaceInformation()
-    info.setStateValidityCheckingResolution(SAMPLE_SPACING_M / space.getMaximumExtent())
-    start = space.allocState()
-    start.setX(request.platform_pose[0])
-    start.setY(request.platform_pose[1])
-    start.setYaw(request.platform_pose[2])
-    if not valid(start):
-        return None
-    goals = ob.GoalStates(info)
-    for pose in finals[:8]:
-        state = space.allocState()
-        state.setX(pose[0])
-        state.setY(pose[1])
-        state.setYaw(pose[2])
-        goals.addState(state)
-    setup.setStartState(start)
-    setup.setGoal(goals)
-    setup.setPlanner(getattr(og, planner)(info))
-    deadline = time.perf_counter() + time_s
-    done = ob.PlannerTerminationCondition(
-        lambda: calls[0] >= checks or time.perf_counter() > deadline or superseded()
-    )
-    if not setup.solve(done) or not setup.haveExactSolutionPath():
-        return None
-    setup.simplifySolution()
-    path = setup.getSolutionPath()
-    path.interpolate(max(int(path.length() / SAMPLE_SPACING_M), 2))
-    poses = np.array(
-        [(s.getX(), s.getY(), s.getYaw()) for s in (path.getState(i) for i in range(path.getStateCount()))]
-    )
-    if any(box_clearance(footprint, pose, floor, radii) <= 0 for pose in poses):
-        return None
-    return poses
-
-
 def path_length_m(poses: np.ndarray) -> float:
     return float(np.sum(np.linalg.norm(np.diff(poses[:, :2], axis=0), axis=1))) if len(poses) > 1 else 0.0
 
 
-def end_effector_path(request: RouteRequest, platform_path: np.ndarray) -> np.ndarray:
-    """End-effector points (K, 3) leading the platform's poses by the reach, at heights blended
-    from the start to the goal, moved out of the safety zone of any obstacle at arm level.
-    Starts at the end-effector's position now and ends at the goal."""
-    reach = request.footprint.reach_m
-    z_lo, z_hi = request.footprint.end_effector_z_m
+def goal_in_zones(request: RouteRequest) -> bool:
+    """The goal lies within a safety zone (plus the arm's clearance) of an obstacle at arm level,
+    or within the zone of a floor item: the route then ends with the arm's approach."""
+    goal = np.array([request.goal])
     clearance = request.settings.arm_clearance_m
-    start, goal = np.array(request.end_effector), np.array(request.goal)
-    steps = np.linalg.norm(np.diff(platform_path[:, :2], axis=0), axis=1)
-    s = np.concatenate([[0.0], np.cumsum(steps)])
-    share = s / s[-1] if s[-1] > 0 else np.linspace(0, 1, len(s))
-    points = []
-    for (x, y, heading), t in zip(platform_path, share):
-        point = np.array(
-            [
-                x + reach * math.cos(heading),
-                y + reach * math.sin(heading),
-                start[2] + t * (goal[2] - start[2]),
-            ]
+    if any(o.surface_distance(goal)[0] < o.thickness_m + clearance for o in request.arm):
+        return True
+    if not request.floor:
+        return False
+    distance = point_items_distance(goal, request.floor)[0]
+    hard = np.array([item.radius_m for item in request.floor])
+    return bool(np.any(distance < np.array(request.floor_zone_m) - hard))
+
+
+def _route_at(request, radii, options: SearchOptions, budget: Budget, seed: int, approach, stages):
+    """Platform poses and directions of a route valid for ``radii``; with ``approach_m`` > 0 the
+    route ends with the arm's approach (a straight drive of that length into the final pose)."""
+    index = _index(request, radii)
+    approach_m = APPROACH_M if goal_in_zones(request) else 0.0
+    finals = [
+        pose
+        for pose, clear in _final_candidates(request, radii, approach)
+        if not approach_m or (clear and _drive_in_is_valid(request, pose, index))
+    ]
+    if not finals:
+        return None
+    finals = finals[:SEARCH_GOALS]
+    goals = [_approach_start(request, pose, approach_m) for pose in finals]
+    lo, hi = _search_area(request)
+    found = None
+    for space_kind, radius_m in stages:
+        if found is not None:
+            break
+        found = search_se2(
+            index,
+            lo,
+            hi,
+            request.platform_pose,
+            goals,
+            space_kind=space_kind,
+            turning_radius_m=radius_m,
+            planner=options.planner,
+            budget=budget.renewed(),
+            seed=seed,
+            simplify=options.simplify,
+            restarts=options.restarts,
         )
-        for obstacle in request.arm:
-            c = np.array(obstacle.center)
-            horizontal = math.hypot(point[0] - c[0], point[1] - c[1])
-            zone = obstacle.zone_radius_m + clearance
-            if horizontal < zone and abs(point[2] - c[2]) < math.sqrt(zone**2 - horizontal**2):
-                rise = math.sqrt(zone**2 - horizontal**2)
-                above, below = c[2] + rise, c[2] - rise
-                options = [z for z in (above, below) if z_lo <= z <= z_hi]
-                if options:
-                    point[2] = min(options, key=lambda z: abs(z - point[2]))
-        points.append(point)
-    points = np.array(points)
-    # blend from the actual end-effector over the first 20 % of the way (it starts wherever it is)
-    weight = np.clip(share / 0.2, 0.0, 1.0)[:, None]
-    points = (1 - weight) * start + weight * points
-    points[-1] = goal
-    return points
+    if found is None:
+        return None
+    poses, _ = found
+    if approach_m:
+        end = poses[-1]
+        final = finals[int(np.argmin([np.hypot(g[0] - end[0], g[1] - end[1]) for g in goals]))]
+        steps = max(int(math.ceil(approach_m / SAMPLE_SPACING_M)), 1)
+        tail = [
+            (end[0] + t * (final[0] - end[0]), end[1] + t * (final[1] - end[1]), final[2])
+            for t in np.linspace(0.0, 1.0, steps + 1)[1:]
+        ]
+        poses = np.vstack([poses, tail])
+    return poses, directions(poses), approach_m
 
 
-def plan_route(request: RouteRequest, superseded=_never) -> Route:
+def plan_route(request: RouteRequest, superseded=_never, options: SearchOptions | None = None) -> Route:
     """The decision for a goal: direct, a route, or none (with the reason). A search whose
     request ``superseded()`` says was replaced stops at once (its answer is then never used)."""
+    options = options or SearchOptions()
     started = time.perf_counter()
     if request.allow_direct and direct_is_free(request):
         return Route("direct", search_s=time.perf_counter() - started)
+    goal_clearance = surface_clearance(request, np.array([request.goal]))
+    if goal_clearance < APPROACH_CLEARANCE_M:
+        return Route(
+            "none",
+            reason=(
+                f"the goal is {goal_clearance:.3f} m from an obstacle's surface, closer than the "
+                f"approach clearance {APPROACH_CLEARANCE_M:.2f} m"
+            ),
+            search_s=time.perf_counter() - started,
+        )
     hard = np.array([d.radius_m for d in request.floor])
     zones = np.array(request.floor_zone_m)
     settings = request.settings
+    straight = math.atan2(
+        request.goal[1] - request.platform_pose[1], request.goal[0] - request.platform_pose[0]
+    )
+    approach = approach_clearances(
+        request, np.linspace(-math.pi, math.pi, FINAL_POSE_CANDIDATES, endpoint=False) + straight
+    )
     required = hard + settings.footprint_margin_m
-    start_clearance = box_clearance(request.footprint, request.platform_pose, request.floor, hard)
+    start_clearance = platform_clearance(request.footprint, request.platform_pose, request.floor, hard)
     # from outside every safety zone down to the required clearance (or what the start has)
     radii_of = [required + level * np.maximum(zones - required, 0.0) for level in (1.0, 0.5, 0.0)]
     if 0.0 < start_clearance < settings.footprint_margin_m:
@@ -391,24 +376,31 @@ def plan_route(request: RouteRequest, superseded=_never) -> Route:
             return Route(
                 "none", reason="superseded by a newer request", search_s=time.perf_counter() - started
             )
-        path = _dubins_route(
+        # the zones are worth a share of the budget, the required clearance all of it, and only
+        # there the later stages (turns in place, reversing)
+        at_zone = level < 2
+        share = ZONE_LEVEL_BUDGET_SHARE if at_zone else 1.0
+        budget = Budget(int(share * settings.planning_checks), settings.planning_time_s, superseded)
+        found = _route_at(
             request,
             radii,
-            PLANNER,
-            settings.planning_checks,
-            settings.planning_time_s,
-            seed=settings.seed + level,
-            superseded=superseded,
+            options,
+            budget,
+            settings.seed + level,
+            approach,
+            options.stages[: 1 if at_zone else None],
         )
-        if path is None:
+        if found is None:
             continue
+        path, heading_of, approach_m = found
         margin = float(np.min(radii - hard)) if len(hard) else math.inf
         return Route(
             "route",
             platform_path=path,
-            end_effector_path=end_effector_path(request, path),
+            end_effector_path=end_effector_path(request, path, approach_m),
             margin_m=margin,
             search_s=time.perf_counter() - started,
+            directions=heading_of,
         )
     x, y, _ = request.platform_pose
     return Route(
@@ -421,34 +413,60 @@ def plan_route(request: RouteRequest, superseded=_never) -> Route:
     )
 
 
+def _zones(safety_zone_m, count: int) -> list[float]:
+    if np.ndim(safety_zone_m) == 0:
+        return [float(safety_zone_m)] * count
+    zones = [float(z) for z in safety_zone_m]
+    if len(zones) != count:
+        raise ValueError(f"safety_zone_m has {len(zones)} values for {count} obstacles")
+    return zones
+
+
 def request_for(
     footprint: Footprint,
     q,
     end_effector,
     goal,
     obstacles,
-    safety_zone_m: float,
+    safety_zone_m,
     settings: RouteSettings,
     allow_direct: bool = True,
 ) -> RouteRequest:
     """The route request of a robot at configuration ``q`` (x, y, heading first) among
-    ``obstacles`` (shapes or scenario obstacles: ``floor_footprint(platform_top_m)``,
-    ``reference_point``, ``characteristic_radius_m``)."""
+    ``obstacles`` (shapes or scenario obstacles: ``floor_footprint(platform_top_m)`` or
+    ``floor_rectangle(platform_top_m)``, ``reference_point``, ``characteristic_radius_m``);
+    ``safety_zone_m``: one zone radius, or one per obstacle."""
     floor, zones, arm = [], [], []
     top = footprint.platform_top_m
-    for obstacle in obstacles:
+    obstacles = list(obstacles)
+    for obstacle, zone in zip(obstacles, _zones(safety_zone_m, len(obstacles))):
         obstacle = getattr(obstacle, "shape", obstacle)  # a scenario's obstacle -> its shape
+        z_range = tuple(float(v) for v in getattr(obstacle, "axis_z_range_m", (-math.inf, math.inf)))
+        radius = float(obstacle.characteristic_radius_m)
         disc = obstacle.floor_footprint(top)
+        rectangle_of = getattr(obstacle, "floor_rectangle", None)
+        rectangle = rectangle_of(top) if rectangle_of is not None and disc is not None else None
+        if rectangle is not None and 4.0 * rectangle[2] * rectangle[3] < math.pi * disc[2] ** 2:
+            # the tighter footprint: a box's own rectangle, a round shape's disc (not its square)
+            floor.append(Rect(*(float(v) for v in rectangle), z_range_m=z_range))
+            zones.append(max(zone - radius, 0.0))
+            continue
         if disc is not None:  # the platform can touch it
-            floor.append(Disc(*(float(v) for v in disc)))
-            zones.append(max(safety_zone_m, float(disc[2])))
+            floor.append(Disc(*(float(v) for v in disc), z_range_m=z_range))
+            zones.append(max(zone, float(disc[2])))
             continue
         center = tuple(float(v) for v in obstacle.reference_point)
-        arm.append(ArmObstacle(center, float(safety_zone_m)))
+        halves = getattr(obstacle, "half_sizes_m", None)
+        yaw = float(getattr(obstacle, "yaw_rad", 0.0))
+        arm.append(ArmObstacle(center, zone, radius, halves and tuple(float(v) for v in halves), yaw))
         # above the platform: the arm's column rises from the platform's top through the arm's
         # heights, so the platform keeps the column out from under it (its zone, if it can)
-        floor.append(Disc(center[0], center[1], float(obstacle.characteristic_radius_m)))
-        zones.append(float(safety_zone_m))
+        if halves is not None:
+            floor.append(Rect(center[0], center[1], float(halves[0]), float(halves[1]), yaw, z_range, True))
+            zones.append(max(zone - radius, 0.0))
+        else:
+            floor.append(Disc(center[0], center[1], radius, z_range, True))
+            zones.append(float(zone))
     heading = math.remainder(float(q[2]), 2 * math.pi)  # OMPL's SE(2) yaw is in [-pi, pi]
     return RouteRequest(
         platform_pose=(float(q[0]), float(q[1]), heading),

@@ -9,6 +9,7 @@ on the law (26) meanwhile. Both hand over a :class:`~.route_search.Route`.
 
 from __future__ import annotations
 
+import gc
 import multiprocessing
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -146,10 +147,19 @@ class ProcessRouteWorker:
         self._latest.value += 1
 
     def close(self) -> None:
-        """Stop at once: a search in flight is abandoned, the worker process terminated."""
+        """Stop at once: a search in flight is abandoned, the worker process terminated, and the
+        pool's queues released now (the node leaves with ``os._exit``, which runs no clean-up: the
+        resource tracker then reported "5 leaked semaphore objects" at every stop)."""
+        if self._pool is None:
+            return
         self.cancel()
-        processes = list((getattr(self._pool, "_processes", None) or {}).values())  # no public handle
-        self._pool.shutdown(wait=False, cancel_futures=True)
+        pool, self._pool = self._pool, None
+        processes = list((getattr(pool, "_processes", None) or {}).values())  # no public handle
         for process in processes:
             if process.is_alive():
                 process.kill()  # the worker ignores SIGTERM (see ``_init_worker``)
+        pool.shutdown(wait=True, cancel_futures=True)
+        for process in processes:
+            process.join(1.0)
+        del pool, processes
+        gc.collect()  # unlinks the queues' semaphores

@@ -57,3 +57,32 @@ class RouteSettings:
     path_accel_m_s2: float = 0.8  # ceiling of its acceleration (above it the control ripple nears 1 %)
     control_headroom: float = 0.85  # the route slows down when planned controls pass this share of a limit
     seed: int = 0  # OMPL, re-seeded for every search (a route depends on the request alone); kicks
+
+
+@dataclass(frozen=True)
+class SupervisionSettings:
+    """When a measurement cannot be used (``supervision.py``): none yet, refused as implausible
+    less than ``resume_after_s`` ago, or older than ``state_timeout_s`` (or ``stream_periods``
+    periods of the measured stream, when that is longer). ``source`` names the stream in reasons."""
+
+    state_timeout_s: float = 0.25
+    resume_after_s: float = 0.3
+    stream_periods: float = 5.0
+    source: str = "/joint_states"
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    """Everything a :class:`~.planner.Planner` is configured with besides its law and strategies."""
+
+    control_rate_hz: float = 100.0
+    time_limit_s: float = 120.0
+    clip_controls: bool = True  # saturate the controls at the limits
+    stop: StopCriterion = StopCriterion()
+    tracking: TrackingGains = TrackingGains()
+    route: RouteSettings = RouteSettings()
+    supervision: SupervisionSettings = SupervisionSettings()
+
+    @property
+    def period_s(self) -> float:
+        return 1.0 / self.control_rate_hz

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 
@@ -26,11 +27,19 @@ from .settings import TrackingGains
 BRAKE_RATE = 5.0
 
 
+class Action(StrEnum):
+    """What the planner does about the measured state: go on, plan from it, or hold."""
+
+    FOLLOW = "follow"
+    REPLAN = "replan"
+    FAULT = "fault"
+
+
 @dataclass(frozen=True)
 class Verdict:
-    """What the monitor found: ``action`` is 'follow', 'replan' or 'fault'; ``text`` says why."""
+    """What the monitor found (``action``) and why (``text``)."""
 
-    action: str
+    action: Action
     text: str = ""
 
 
@@ -59,7 +68,7 @@ class TrackingMonitor:
             and base_error <= s.replan_base_m
             and heading_error <= s.replan_heading_rad
         ):
-            return Verdict("follow")
+            return Verdict(Action.FOLLOW)
         self.divergences += 1
         off = f"end-effector {ee_error:.3f} m, base {base_error:.3f} m, heading {heading_error:.3f} rad"
         recent = self._recent
@@ -68,11 +77,13 @@ class TrackingMonitor:
             recent.popleft()
         if len(recent) > s.max_replans:
             return Verdict(
-                "fault",
+                Action.FAULT,
                 f"the robot does not follow its plan: the measured state left it {len(recent)} "
                 f"times in {s.replan_window_s:g} s (now {off} off); braking",
             )
-        return Verdict("replan", f"measured state left the plan ({off}): planning from the measured state")
+        return Verdict(
+            Action.REPLAN, f"measured state left the plan ({off}): planning from the measured state"
+        )
 
 
 def brake_controls(law, dynamics, actuated_rows, q, q_dot, rate: float = BRAKE_RATE) -> np.ndarray:
@@ -84,8 +95,13 @@ def brake_controls(law, dynamics, actuated_rows, q, q_dot, rate: float = BRAKE_R
     model = law.model
     NM, NF = dynamics.control_map(q, np.zeros_like(q))
     du = NM @ (law.actuated_lift(q)[0] @ (-rate * np.asarray(q_dot)[actuated_rows]))
+    return NF + largest_scale_within(NF, du, model.u_min, model.u_max) * du
+
+
+def largest_scale_within(u0, du, lo, hi) -> float:
+    """The largest s in [0, 1] with lo <= u0 + s du <= hi (0 when u0 itself is outside): how
+    far along du controls affine in s may go within the limits."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        upper = np.where(du > 0, (model.u_max - NF) / du, np.inf)
-        lower = np.where(du < 0, (model.u_min - NF) / du, np.inf)
-    scale = float(np.clip(min(1.0, upper.min(), lower.min()), 0.0, 1.0))
-    return NF + scale * du
+        upper = np.where(du > 0, (hi - u0) / du, np.inf)
+        lower = np.where(du < 0, (lo - u0) / du, np.inf)
+    return float(np.clip(min(1.0, upper.min(), lower.min()), 0.0, 1.0))

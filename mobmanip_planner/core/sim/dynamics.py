@@ -178,6 +178,14 @@ class Dynamics:
         """u = (N^T B)^{-1} N^T (M q_ddot + F), eq. (29), (n-k,), paper sign convention."""
         return self._function("controls")(q, q_dot, q_ddot)[0]
 
+    @staticmethod
+    def affine_controls(control_map, q_ddot) -> np.ndarray:
+        """(29) from its affine form ``control_map`` = (N^# M, N^# F) at (q, q_dot) (see
+        :meth:`control_map`): u = N^# M q_ddot + N^# F, the same u as :meth:`controls`, for
+        callers that evaluate several accelerations at one state."""
+        NM, NF = control_map
+        return NM @ q_ddot + NF
+
     def energy(self, q, q_dot) -> float:
         """Total mechanical energy T + V [J]."""
         return float(self._function("energy")(q, q_dot)[0][0])

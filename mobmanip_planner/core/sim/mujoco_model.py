@@ -1,4 +1,4 @@
-"""A MuJoCo model of a URDF robot on a planar base (tests and benchmark only: ``mujoco``).
+"""A MuJoCo model of a URDF robot on a planar base (``mujoco``: tests, benchmark, ``engine: mujoco``).
 
 The dynamics (8) are checked against an independent engine: this module writes MJCF from the
 same URDF the planner reads (for the paper robot, the URDF generated from
@@ -15,6 +15,10 @@ same URDF the planner reads (for the paper robot, the URDF generated from
   MuJoCo's M(q) (``mj_fullM``) and bias forces (``qfrc_bias`` = C(q, q_dot) q_dot + G(q))
   are then those of (8) without friction.
 
+The planar base joints are free: the model has no nonholonomic rolling constraint A(q) q_dot = 0
+(MuJoCo's equality constraints are holonomic). As the plant (``core/sim/mujoco_plant.py``) MuJoCo
+integrates this model with the constraint forces A^T lambda of (8) applied at every RK4 stage.
+
 MuJoCo requires the mass and inertia of every moving body to exceed mjMINVAL (1e-15): a massless
 link (the paper robot's column) gets 1e-12 kg and 1e-12 kg m^2, and a slender rod's zero axial
 inertia is raised to ``MIN_INERTIA`` (1e-12 kg m^2), far below the tolerance of the comparison.
@@ -27,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.model.robot_file import floats, rpy_matrix
+from ..model.robot_file import floats, rpy_matrix
 
 #: floor for the principal inertias handed to MuJoCo (kg m^2)
 MIN_INERTIA = 1e-12

@@ -12,7 +12,7 @@ pytest.importorskip("mujoco")
 
 from mobmanip_planner.bench_robots import dynamics_against_mujoco, paper_dynamics_against_mujoco  # noqa: E402
 from mobmanip_planner.core.model.paper_robot import PaperRobot  # noqa: E402
-from mobmanip_planner.description.mujoco_model import mujoco_robot  # noqa: E402
+from mobmanip_planner.core.sim.mujoco_model import mujoco_robot  # noqa: E402
 from mobmanip_planner.description.paper_urdf import paper_robot_urdf  # noqa: E402
 
 REL_TOL = 1e-6
