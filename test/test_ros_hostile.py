@@ -300,7 +300,8 @@ def test_hostile_live_input_gets_its_expected_outcome(live, row):
 # --- 10,000 obstacle markers ------------------------------------------------------------------------
 def test_ten_thousand_markers_keep_the_control_rate_and_deleteall_is_prompt(live):
     """10,000 small spheres in one array: commands stay >= 90 Hz with no gap over 50 ms while the
-    array is processed; the nearest 256 of those not culled are kept; a DELETEALL empties it as soon as it is processed."""
+    array is processed; the nearest 256 of those not culled are kept; a DELETEALL empties it as
+    soon as it is processed."""
     probe, _ = live
     rng = np.random.default_rng(12)
     xy = rng.uniform(-15.0, 15.0, size=(10_000, 2))

@@ -356,6 +356,34 @@ def test_a_goal_above_the_reach_is_rejected_within_one_second(robot):
     print(f"\nz = 5 m rejected after {1e3 * took:.0f} ms: {values['reason']}")
 
 
+def test_a_goal_in_base_link_is_reached_at_its_world_point(robot, law):
+    """0.5 m ahead of the platform, 0.3 m to its left, 1.0 m high, in ``base_link``: the planner
+    places it with the measured base pose (the status shows the world point) and the measured
+    end-effector reaches that world point."""
+    assert robot.wait(lambda: robot.joint_states and _at_rest(robot.joint_states[-1][1]), 10.0)
+    q = np.array(robot.joint_states[-1][1].position)[: law.model.n]
+    x, y, heading = q[:3]
+    local = np.array([0.5, 0.3, 1.0])
+    c, s = math.cos(heading), math.sin(heading)
+    expected = np.array([x + c * local[0] - s * local[1], y + s * local[0] + c * local[1], local[2]])
+    n = robot.publish_goal(local, frame="base_link")
+    values = robot.wait_status("reached", 30.0, after=n)
+    assert values, f"not reached: {robot.last_values()}"
+    shown = np.array([float(values[f"goal_{k}"]) for k in "xyz"])
+    np.testing.assert_allclose(shown, expected, atol=2e-3)  # the base pose moved < 2 mm meanwhile
+    q_end = np.array(robot.joint_states[-1][1].position)[: law.model.n]
+    error = float(np.linalg.norm(np.asarray(law.kinematics(q_end)[0]).ravel() - shown))
+    print(
+        f"\nbase_link goal {local.tolist()} -> world {shown.round(3).tolist()}: "
+        f"measured error {1e3 * error:.1f} mm"
+    )
+    assert error < 0.01
+
+
+def _at_rest(msg, speed: float = 0.02) -> bool:
+    return bool(np.all(np.abs(np.array(msg.velocity)[:3]) < speed))
+
+
 def test_live_run_to_the_paper_goal_streams_commands_without_gaps(robot):
     """While it plans the route to the paper's goal and starts along it, no command interval
     (DDS source timestamps at the planner) exceeds 2 control periods."""

@@ -28,6 +28,8 @@ from std_msgs.msg import ColorRGBA, Float64MultiArray
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..core.planning.command import STATE_LEVEL
+
+from .goal_frames import GoalFrameError, goal_in_world
 from ..core.planning.step_io import ObstacleUpdate
 from ..recording.mcap_io import MARKER_TYPES, MarkerSpec
 
@@ -226,24 +228,28 @@ def measurement_from_joint_state(
     return position, velocity
 
 
-def goal_from_point_stamped(msg: PointStamped, world_frame: str) -> np.ndarray:
-    """The goal P_f (3,) of a PointStamped in the world frame; no TF lookup is made.
+def goal_from_point_stamped(
+    msg: PointStamped, world_frame: str, base_frames=(), base_pose=None
+) -> np.ndarray:
+    """The goal P_f (3,) of a PointStamped in the world frame.
 
-    An empty ``header.frame_id`` is taken as the world frame (``msg_docs/topics.md``, as for
-    obstacle markers). Raises :class:`InputError` when the frame is another one or a
-    coordinate is not finite.
+    An empty ``header.frame_id`` is the world frame (``msg_docs/topics.md``, as for obstacle
+    markers); ``odom`` is the planner's world frame too; a goal in one of ``base_frames`` is
+    transformed with the measured ``base_pose`` (x_c, y_c, theta) (``goal_frames.py``). Raises
+    :class:`InputError` for another frame, a base-frame goal before any measurement, or a
+    coordinate that is not finite.
     """
     frame = msg.header.frame_id
     p = msg.point
     goal = np.array([p.x, p.y, p.z], dtype=float)
-    if frame not in ("", world_frame):
-        raise InputError(
-            f"goal frame '{frame}' is not the world frame '{world_frame}' "
-            f"(the planner does no TF lookup; publish the goal in '{world_frame}')"
-        )
     if not np.all(np.isfinite(goal)):
         raise InputError(f"goal ({p.x}, {p.y}, {p.z}) is not finite")
-    return goal
+    try:
+        return goal_in_world(goal, frame, world_frame, base_frames, base_pose)
+    except GoalFrameError as exc:
+        if frame in tuple(base_frames):
+            raise InputError(str(exc)) from None
+        raise InputError(f"goal frame '{frame}' is not the world frame '{world_frame}': {exc}") from None
 
 
 def controls_from_float64_array(msg: Float64MultiArray, size: int) -> np.ndarray:

@@ -47,6 +47,7 @@ from .conversions import InputError, command_msgs, float64_array_msg, goal_from_
 from .conversions import marker_array_msg, planner_status_values, safe_controls, status_msgs
 from .measurement import MeasurementStream
 from .planner_params import ObstacleFeed, StatusFields, declare_planner_parameters, node_case, node_planner
+from .robot_choice import base_frames
 from .runtime import guarded_callback, guarded_setup, run_node
 
 STATUS_NAME = "mobmanip_planner"
@@ -72,6 +73,7 @@ class PlannerNode(Node):
         self.law = law_of(p.robot or self.scenario)
         self.planner = node_planner(p, self.scenario, self.case, self.law)
         self._names = tuple(self.law.model.joint_names)  # the contract's for the paper robot
+        self._base_frames = base_frames(self.law.model)  # goals there are placed at the measured base
         self._stream = MeasurementStream(p.plausibility(self.law.model), p.base_from_odom)
         self._goals: deque = deque()  # (goal, error) from the goal callback, one per control step
         self._t0, self._last_tick, self._last_u = time.monotonic(), None, None
@@ -141,7 +143,9 @@ class PlannerNode(Node):
     def _on_goal(self, msg: PointStamped) -> None:
         shown = np.array([msg.point.x, msg.point.y, msg.point.z], dtype=float)
         try:
-            self._goals.append((goal_from_point_stamped(msg, self.settings.world_frame), ""))
+            base = None if self._stream.latest is None else self._stream.latest.q[:3]
+            goal = goal_from_point_stamped(msg, self.settings.world_frame, self._base_frames, base)
+            self._goals.append((goal, ""))
         except InputError as exc:
             self._goals.append((shown, str(exc)))
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.model.robots import home_configuration, robot_model
+from ..core.model.robots import home_configuration, robot_model, robot_urdf, urdf_root_link
 
 
 def start_configuration(scenario, robot: str, model) -> np.ndarray:
@@ -35,3 +35,14 @@ def _same_robot(a: str, b: str) -> bool:
         return robot_model(a) is robot_model(b)
     except Exception:  # noqa: BLE001 - an unknown robot is not the same robot
         return False
+
+
+def base_frames(model) -> tuple[str, ...]:
+    """The names of the robot's base frame a goal may be given in: ``base_link`` (the contract's
+    platform frame) and the URDF's root link (``base_footprint`` for TIAGo), which ``/tf`` places
+    at the measured base pose."""
+    try:
+        root = urdf_root_link(robot_urdf(model))
+    except Exception:  # noqa: BLE001 - no URDF: the contract's name only
+        root = "base_link"
+    return tuple(dict.fromkeys(("base_link", root)))
