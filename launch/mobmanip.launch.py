@@ -23,6 +23,13 @@ from launch_ros.actions import Node, PushRosNamespace
 PACKAGE = "mobmanip_planner"
 
 
+def _node(executable: str, **options) -> Node:
+    """The package's console script ``executable``, run as the node of its name, logging to the screen."""
+    return Node(
+        package=PACKAGE, executable=executable, name=executable.replace("-", "_"), output="screen", **options
+    )
+
+
 def generate_launch_description():
     share = get_package_share_directory(PACKAGE)
     params_default = os.path.join(share, "config", "params.yaml")
@@ -35,42 +42,21 @@ def generate_launch_description():
     nodes = GroupAction(
         [
             PushRosNamespace(namespace),
-            Node(
-                package=PACKAGE,
-                executable="mobmanip-plant",
-                name="mobmanip_plant",
-                output="screen",
-                parameters=[params_file, overrides],
-            ),
-            Node(
-                package=PACKAGE,
-                executable="mobmanip-planner",
-                name="mobmanip_planner",
-                output="screen",
-                parameters=[params_file, overrides],
-            ),
-            Node(
-                package=PACKAGE,
+            _node(executable="mobmanip-plant", parameters=[params_file, overrides]),
+            _node(executable="mobmanip-planner", parameters=[params_file, overrides]),
+            _node(
                 executable="mobmanip-scenario",
-                name="mobmanip_scenario",
-                output="screen",
                 parameters=[{"scenario": scenario}],
                 arguments=["--goal"],
                 condition=IfCondition(LaunchConfiguration("goal")),
             ),
-            Node(
-                package=PACKAGE,
+            _node(
                 executable="mobmanip-scenario",
-                name="mobmanip_scenario",
-                output="screen",
                 parameters=[{"scenario": scenario}],
                 condition=UnlessCondition(LaunchConfiguration("goal")),
             ),
-            Node(
-                package=PACKAGE,
+            _node(
                 executable="mobmanip-record",
-                name="mobmanip_record",
-                output="screen",
                 arguments=["--output", record],
                 condition=IfCondition(PythonExpression(["'", record, "' != ''"])),
             ),

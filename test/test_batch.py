@@ -7,16 +7,12 @@ import json
 from types import SimpleNamespace
 
 import pytest
+from sweep_jobs import FAST
+from sweep_jobs import jobs as _jobs
 
 from mobmanip_planner import sweep
 from mobmanip_planner.core import batch
 from mobmanip_planner.core.io import scene_families as sf
-
-FAST = {"kinematic": True, "overrides": {"time_limit_s": 20.0}}
-
-
-def _jobs(families=("between", "doorway"), scenes=2, seed=0):
-    return sweep.family_jobs(list(families), scenes, seed, ["sweep"], **FAST)
 
 
 @pytest.fixture(scope="module")

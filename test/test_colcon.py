@@ -54,6 +54,11 @@ def _env() -> dict[str, str]:
     return env
 
 
+def _run(cmd: list[str], cwd: Path, timeout: float) -> subprocess.CompletedProcess:
+    """``cmd`` run in ``cwd`` with the package's environment, its output captured as text."""
+    return subprocess.run(cmd, cwd=cwd, env=_env(), capture_output=True, text=True, timeout=timeout)
+
+
 def _copy_sources(target: Path) -> None:
     listed = subprocess.run(
         ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
@@ -111,14 +116,7 @@ def workspace(tmp_path_factory):
     _copy_sources(ws / "src" / "mobmanip_planner")
     # the README's selection where colcon-package-selection is installed
     select = [] if _missing_extensions() else ["--packages-select", "mobmanip_planner"]
-    build = subprocess.run(
-        [*colcon, "build", *select, "--event-handlers", "console_direct-"],
-        cwd=ws,
-        env=_env(),
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+    build = _run([*colcon, "build", *select, "--event-handlers", "console_direct-"], ws, 600)
     assert build.returncode == 0, build.stdout[-4000:] + build.stderr[-4000:]
     return colcon, ws
 
@@ -151,22 +149,12 @@ def test_colcon_build_installs_every_command_the_urdfs_and_launch(workspace):
 
 def test_colcon_test_runs_the_package_tests(workspace):
     colcon, ws = workspace
-    run = subprocess.run(
+    run = _run(
         [*colcon, "test", "--event-handlers", "console_direct-", "--pytest-args", *COLCON_PYTEST_ARGS],
-        cwd=ws,
-        env=_env(),
-        capture_output=True,
-        text=True,
-        timeout=900,
+        ws,
+        900,
     )
-    results = subprocess.run(
-        [*colcon, "test-result", "--all", "--verbose"],
-        cwd=ws,
-        env=_env(),
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    results = _run([*colcon, "test-result", "--all", "--verbose"], ws, 120)
     report = ws / "build" / "mobmanip_planner" / "pytest.xml"
     assert report.is_file(), run.stdout[-4000:] + run.stderr[-4000:]
     suite = ET.parse(report).getroot()
@@ -193,14 +181,7 @@ def test_the_readmes_colcon_lines_work_as_written(workspace):
         'python -c "import mobmanip_planner, os; print(mobmanip_planner.__file__); '
         "print(os.environ['AMENT_PREFIX_PATH'])\""
     )
-    run = subprocess.run(
-        ["bash", "-c", f"{line} && {check}"],
-        cwd=ws,
-        env=_env(),
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+    run = _run(["bash", "-c", f"{line} && {check}"], ws, 600)
     assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-4000:]
     module, prefix = run.stdout.strip().splitlines()[-2:]
     assert module.startswith(str(ws / "install" / "mobmanip_planner")), module

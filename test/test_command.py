@@ -1,21 +1,11 @@
 """core/planning/command.py: the states of the contract, their diagnostic levels, and the status
 values every ``/planner/status`` carries."""
 
-import numpy as np
+from contract import CONTRACT_VALUES, command_of
 
-from mobmanip_planner.core.planning.command import FINAL_STATES, STATE_LEVEL, Command, State, status_values
+from mobmanip_planner.core.planning.command import FINAL_STATES, STATE_LEVEL, State, status_values
 
 CONTRACT_STATES = {"idle", "moving", "reached", "stuck", "waiting", "rejected", "fault"}  # waiting: issue 17
-CONTRACT_VALUES = {
-    "state",
-    "goal_x",
-    "goal_y",
-    "goal_z",
-    "error_norm",
-    "min_clearance",
-    "manipulability",
-    "reason",
-}
 
 
 def test_the_states_are_the_contracts_and_each_has_a_level():
@@ -25,19 +15,7 @@ def test_the_states_are_the_contracts_and_each_has_a_level():
 
 
 def test_status_values_carry_the_contract_keys_as_strings():
-    zero = np.zeros(8)
-    command = Command(
-        t_s=0.0,
-        u=np.zeros(5),
-        u_planned=np.zeros(5),
-        u_requested=np.zeros(5),
-        q_ref=zero,
-        q_dot_ref=zero,
-        q_ddot_ref=zero,
-        state=State.STUCK,
-        reason="no route",
-        error_norm=0.25,
-    )
+    command = command_of(State.STUCK, "no route", error_norm=0.25)
     values = status_values(command, (3.5, 2.0, 1.0))
     assert CONTRACT_VALUES <= set(values) and all(isinstance(v, str) for v in values.values())
     assert values["state"] == "stuck" and values["reason"] == "no route" and float(values["goal_x"]) == 3.5

@@ -2,37 +2,16 @@
 ``waiting`` while no way is free, and scenario ``events`` played by the offline runner."""
 
 import numpy as np
-import pytest
+from event_scene import GOAL, Q0, WALL, cyl, scenario
 
 from mobmanip_planner.core.assemble import dynamics_of, obstacle_set
-from mobmanip_planner.core.io.scenario import ObstacleSpec, parse_scenario
-from mobmanip_planner.core.io.scenario_error import ScenarioError
+from mobmanip_planner.core.io.scenario import ObstacleSpec
 from mobmanip_planner.core.law.planning_law import Gains
 from mobmanip_planner.core.planning.command import FINAL_STATES, STATE_LEVEL, State
 from mobmanip_planner.core.planning.planner import Planner
 from mobmanip_planner.core.planning.settings import PlannerSettings
 from mobmanip_planner.core.planning.step_io import ObstacleUpdate, StepInput
-from mobmanip_planner.core.planning.world_change import WorldChange, keys_of, swept_path
 from mobmanip_planner.core.runner import RunObserver, run_case
-from mobmanip_planner.core.world_events import WorldPlayer
-
-Q0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.3])  # heading +x
-GOAL = (3.5, 0.5, 1.0)
-CASES = {"lim": {"lambda_v": 2.2, "lambda_l": 1.1, "lambda_ll": 1.0, "control_limits": True}}
-WALL = {"type": "box", "center": [1.5, 0.0, 1.0], "size": [0.2, 30.0, 2.0], "id": "wall"}
-
-
-def scenario(obstacles=(), events=(), goal=GOAL):
-    return parse_scenario(
-        {
-            "start_q": Q0.tolist(),
-            "goal": list(goal),
-            "obstacles": list(obstacles),
-            "events": list(events),
-            "safety_zone": 0.5,
-            "cases": CASES,
-        }
-    )
 
 
 def update(specs, zone=0.5, keys=None):
@@ -53,18 +32,6 @@ def moving_planner(law, specs):
     return planner, q, q_dot
 
 
-def cyl(x, y, r=0.2, h=1.8, id=""):
-    return ObstacleSpec("cylinder", (x, y, h / 2), radius=r, height=h, id=id)
-
-
-# --- only real changes count (item 4) -------------------------------------------------------
-def test_keys_are_ids_then_caller_keys_then_geometry():
-    a, b = cyl(5.0, 3.0, id="a"), cyl(6.0, 3.0)
-    assert keys_of([a, b])[0] == "a" and keys_of([b, a])[1] == "a"
-    assert keys_of([b])[0] == keys_of([b])[0] and keys_of([b]) != keys_of([cyl(6.5, 3.0)])
-    assert keys_of([a, b], keys=[("ns", 1), ("ns", 2)]) == [("ns", 1), ("ns", 2)]
-
-
 def test_re_sorting_or_jitter_is_no_change_and_re_plans_nothing(law):
     specs = [cyl(1.0, -1.5), cyl(2.0, 2.0), cyl(-1.0, 1.0, id="far"), cyl(4.5, -2.0)]
     planner, q, q_dot = moving_planner(law, specs)
@@ -74,7 +41,9 @@ def test_re_sorting_or_jitter_is_no_change_and_re_plans_nothing(law):
         order = np.random.default_rng(k).permutation(len(specs))
         jitter = 0.005 * np.sin(k)
         shuffled = [
-            ObstacleSpec(s.type, (s.center[0] + jitter, s.center[1], s.center[2]), s.radius, s.height, id=s.id)
+            ObstacleSpec(
+                s.type, (s.center[0] + jitter, s.center[1], s.center[2]), s.radius, s.height, id=s.id
+            )
             for s in (specs[i] for i in order)
         ]
         out = planner.step(StepInput.of(t, q, q_dot, obstacles=update(shuffled)))
@@ -94,21 +63,6 @@ def test_a_change_off_the_plan_keeps_it_and_one_on_the_way_re_plans(law):
     planner.step(StepInput.of(0.51, q, q_dot, obstacles=update([cyl(-2.0, -2.0, id="a"), ahead])))
     assert planner.route_requests == requests + 1
     assert any("obstacles changed on the way (1 added" in e for _, e in planner.events)
-
-
-def test_swept_path_of_the_direct_motion_runs_to_the_goal():
-    swept = swept_path(Q0, (0.2, 0.0, 0.8), GOAL)
-    assert np.allclose(swept.end_effector[-1], GOAL) and np.allclose(swept.platform_xy[0], (0, 0))
-    change = WorldChange()
-    change.update([], 0.0)
-    from mobmanip_planner.core.planning.route_search import Footprint
-
-    footprint = Footprint((-0.18, 0.38), (-0.2, 0.2), 0.3, 0.5)
-    on = change.update([cyl(1.7, 0.2)], 0.1)
-    assert change.touches(on, swept, 0.5, footprint)
-    change.update([], 0.2)
-    off = change.update([cyl(1.7, 4.0)], 0.3)
-    assert not change.touches(off, swept, 0.5, footprint)
 
 
 # --- waiting (item 2) ----------------------------------------------------------------------
@@ -142,57 +96,33 @@ def test_a_goal_that_stays_blocked_ends_at_the_time_limit_as_waiting():
     assert 4.9 <= summary.final_time <= 5.1
 
 
-# --- scenario events (item 3) --------------------------------------------------------------
-def test_events_are_read_in_time_order():
-    sc = scenario(
-        [{"type": "sphere", "center": [5.0, 3.0, 1.0], "radius": 0.2, "id": "a"}],
-        [
-            {"t": 4.0, "remove": "p"},
-            {"t": 1.0, "move": "a", "velocity": [0.5, 0.0, 0.0]},
-            {"t": 2.0, "add": {"type": "cylinder", "center": [2, 1, 0.9], "radius": 0.25, "height": 1.8, "id": "p"}},
-        ],
-    )  # fmt: skip
-    assert [(e.t_s, e.kind, e.id) for e in sc.events] == [(1.0, "move", "a"), (2.0, "add", "p"), (4.0, "remove", "p")]
-    assert sc.events[0].velocity == (0.5, 0.0, 0.0) and sc.events[1].obstacle.radius == 0.25
+# --- the offline runs of issue 17 (heading +x, goal 5 m ahead; undisturbed T = 13.7 s) -------------
+FAR = (5.0, 0.3, 1.0)
 
 
-@pytest.mark.parametrize(
-    "events, words",
-    [
-        ([{"t": 1.0, "remove": "ghost"}], "events[0] (remove at t = 1 s): unknown obstacle id 'ghost'"),
-        ([{"t": 1.0, "add": {"type": "sphere", "center": [1, 1, 1], "radius": 0.2}}], "needs an 'id'"),
-        ([{"t": 1.0, "add": {"type": "sphere", "center": [1, 1, 1], "radius": 0.2, "id": "wall"}}], "already"),
-        ([{"t": 1.0, "move": "wall"}], "events[0]: missing key(s) velocity for a move event"),
-        ([{"t": 1.0, "remove": "wall", "velocity": [0, 0, 0]}], "unknown key(s) velocity"),
-        ([{"t": -1.0, "remove": "wall"}], "events[0].t must be a time"),
-        ([{"t": 1.0}], "exactly one of add, remove, move"),
-        ([{"t": 2.0, "remove": "wall"}, {"t": 3.0, "move": "wall", "velocity": [1, 0, 0]}], "events[1] (move"),
-        ([{"t": 1.0, "move": "wall", "velocity": [100, 0, 0]}], "exceeds"),
-        ({"t": 1.0}, "events must be a list"),
-    ],
-)
-def test_bad_events_are_clear_errors_naming_the_event(events, words):
-    with pytest.raises(ScenarioError) as info:
-        scenario([WALL], events) if isinstance(events, list) else parse_scenario(
-            {"goal": list(GOAL), "obstacles": [WALL], "events": events}
-        )
-    assert words in str(info.value)
+def run_events(events):
+    sc = scenario((), events, goal=FAR)
+    controls = []
+    observer = RunObserver(on_step=lambda c, q, q_dot: controls.append((str(c.state), c.u.copy())))
+    return sc, run(sc, observer), controls
 
 
-def test_the_player_moves_obstacles_and_tells_the_planner_at_10_hz(law):
-    sphere = {"type": "sphere", "center": [5.0, 3.0, 1.0], "radius": 0.2, "id": "s"}
-    sc = scenario([sphere], [{"t": 0.5, "move": "s", "velocity": [0.5, 0.0, 0.0]}, {"t": 1.5, "remove": "s"}])
-    world = WorldPlayer(sc, 3000.0)
-    sent = []
-    for i in range(200):
-        t = 0.01 * i
-        world.advance(t)
-        if (u := world.update_for_planner(t)) is not None:
-            sent.append((t, [s.center for s in u.specs], u.keys))
-    assert sent[0][0] == pytest.approx(0.5) and sent[0][1] == [(5.0, 3.0, 1.0)]
-    moving = [s for s in sent if 0.5 < s[0] < 1.5]
-    assert 9 <= len(moving) <= 10 and all(k == ("s",) for _, _, k in moving)
-    assert moving[-1][1][0][0] == pytest.approx(5.0 + 0.5 * (moving[-1][0] - 0.5), abs=1e-9)
-    assert sent[-1][0] == pytest.approx(1.5) and sent[-1][1] == []
-    clearance = world.clearance_per_obstacle(law, Q0)
-    assert clearance.tolist() == [np.inf]  # removed: not measured
+def test_an_obstacle_added_ahead_at_3_s_is_avoided_and_the_goal_reached():
+    person = {"type": "cylinder", "center": [4.3, -0.35, 0.9], "radius": 0.25, "height": 1.8, "id": "person"}
+    sc, summary, _ = run_events([{"t": 3.0, "add": person}])
+    assert summary.reached, summary.reason
+    assert summary.min_clearance > 0.05  # the only obstacle: to it
+    assert any(abs(t - 3.0) < 0.02 and "obstacles changed on the way" in e for t, e in summary.events)
+    assert summary.final_time < 2 * 13.7
+
+
+def test_a_way_blocked_for_5_s_waits_then_the_goal_is_reached_without_sending_it_again():
+    wall = {"type": "box", "center": [4.6, 0.0, 1.0], "size": [0.2, 30.0, 2.0], "id": "wall"}
+    sc, summary, controls = run_events([{"t": 3.0, "add": wall}, {"t": 8.0, "remove": "wall"}])
+    assert summary.reached, summary.reason
+    assert summary.min_clearance > 0.05
+    states = [s for s, _ in controls]
+    assert "waiting" in states and states.index("waiting") >= 299  # from t = 3 s
+    assert summary.final_time < 2 * 13.7 + 5.0
+    # braking into waiting along the plan, within the limits (item 1): no full-range jumps
+    assert summary.max_control_jump < 0.15 and summary.max_planned_control_ratio <= 1.0 + 1e-9

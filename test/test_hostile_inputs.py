@@ -25,6 +25,7 @@ from typing import Callable
 
 import pytest
 import yaml
+from scenario_text import PAPER_SCENE_HEAD
 
 from mobmanip_planner import plot, run
 from mobmanip_planner.core.io.scenario import load_scenario
@@ -32,15 +33,7 @@ from mobmanip_planner.core.io.scenario import load_scenario
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE_BAG = ROOT / "bags" / "paper_sim2.mcap"
 
-BASE = """start_q: [0.0, 0.0, 1.5707963267948966, 0.0, 0.0, 0.0, 0.5, 0.3]
-goal: [3.5, 2.0, 1.0]
-obstacles:
-  - {type: cylinder, center: [0.7, 0.4, 0.1], radius: 0.25, height: 0.2}
-  - {type: sphere,   center: [0.5, 1.3, 0.7], radius: 0.25}
-safety_zone: 0.5
-cases:
-  c: {lambda_v: 2.2, lambda_l: 1.1, time_limit_s: 1.0}
-"""
+BASE = PAPER_SCENE_HEAD + "  c: {lambda_v: 2.2, lambda_l: 1.1, time_limit_s: 1.0}\n"
 
 
 def _base(**changes) -> str:

@@ -7,8 +7,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 from conftest import Q0
+from contract import command_of
 
-from mobmanip_planner.core.planning.command import Command, State
+from mobmanip_planner.core.planning.command import State
 from mobmanip_planner.core.planning.step_io import Status, StepInput, StepOutput
 from mobmanip_planner.ros.control_loop import ControlLoop, StatusSchedule
 from mobmanip_planner.ros.conversions import (
@@ -114,17 +115,7 @@ def test_with_odometry_the_base_comes_from_the_odometry_of_the_same_stamp(law):
 
 # --- StepOutput -> messages -------------------------------------------------------------------
 def output(state=State.MOVING, reason="", q_ref=Q0):
-    command = Command(
-        t_s=0.0,
-        u=np.arange(5.0),
-        u_planned=np.zeros(5),
-        u_requested=np.zeros(5),
-        q_ref=q_ref,
-        q_dot_ref=np.zeros(8),
-        q_ddot_ref=np.zeros(8),
-        state=state,
-        reason=reason,
-    )
+    command = command_of(state, reason, u=np.arange(5.0), q_ref=q_ref)
     return StepOutput(command, Status(state, reason), goal=np.array([1.0, 2.0, 3.0]))
 
 
@@ -170,10 +161,13 @@ def test_published_controls_are_finite_and_within_the_limits(law):
     assert repaired and np.all(u == np.clip(np.zeros(5), lo, hi))
 
 
-def test_an_obstacle_update_becomes_the_steps_obstacles():
-    update = SimpleNamespace(specs=["a"], obstacle_set="set", zone=0.4)
+def test_an_obstacle_update_becomes_the_steps_obstacles_keyed_by_marker():
+    update = SimpleNamespace(specs=["a", "b"], obstacle_set="set", zone=0.4, keys=(("o", 1), ("o", 2)))
     inp = obstacle_input(update)
-    assert inp.specs == ("a",) and inp.obstacle_set == "set" and inp.safety_zone_m == 0.4
+    assert inp.specs == ("a", "b") and inp.obstacle_set == "set" and inp.safety_zone_m == 0.4
+    assert inp.keys == (("o", 1), ("o", 2))
+    inp = obstacle_input(SimpleNamespace(specs=["a"], obstacle_set="set", zone=0.4, keys=()))
+    assert inp.keys is None  # no keys: the planner tracks the obstacles by their geometry
 
 
 # --- timing -----------------------------------------------------------------------------------

@@ -12,27 +12,14 @@ import pytest
 rclpy = pytest.importorskip("rclpy", reason="rclpy (ROS 2 Jazzy) is not installed")
 
 from std_msgs.msg import Float64MultiArray  # noqa: E402
+from dds_context import dds_context  # noqa: E402
 
 DOMAIN_ID = 200 + os.getpid() % 30
 
 
 @pytest.fixture(scope="module")
 def ros_context():
-    saved = {k: os.environ.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
-    os.environ["ROS_DOMAIN_ID"] = str(DOMAIN_ID)
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    context = rclpy.Context()
-    try:
-        rclpy.init(context=context, domain_id=DOMAIN_ID)
-    except Exception as exc:  # noqa: BLE001 - any reason DDS cannot start here
-        pytest.skip(f"rclpy cannot initialise DDS: {exc!r}")
-    yield context
-    rclpy.try_shutdown(context=context)
-    for key, value in saved.items():
-        if value is None:
-            os.environ.pop(key, None)
-        else:
-            os.environ[key] = value
+    yield from dds_context(DOMAIN_ID)
 
 
 class Capture:

@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from mobmanip_planner.core.model.paper_robot import PaperRobot
 from mobmanip_planner import plot
 from mobmanip_planner.plotting import figures, run_data
 from mobmanip_planner.core.runner import RunObserver, run_case
@@ -13,16 +14,22 @@ from mobmanip_planner.core.io.scenario import load_scenario
 from mobmanip_planner.recording import RunRecorder
 from mobmanip_planner.visual.markers import obstacle_markers
 
-JOINTS = (
-    "base_x",
-    "base_y",
-    "base_theta",
-    "wheel_right",
-    "wheel_left",
-    "arm_joint1",
-    "arm_joint2",
-    "arm_joint3",
-)
+JOINTS = PaperRobot.joint_names
+
+
+def recording_observer(rec: RunRecorder, goal, scene, names, then) -> RunObserver:
+    """An observer that records the goal, the obstacles of ``scene`` and ``/joint_states`` (under
+    ``names``) of a run, and then calls ``then(command, q, q_dot)`` at each step."""
+
+    def on_start(scenario, case_, planner):
+        rec.point("/goal", 0.0, goal)
+        rec.markers("/obstacles", 0.0, obstacle_markers(scene.obstacles, scene.safety_zone))
+
+    def on_step(command, q, q_dot):
+        rec.joint_state("/joint_states", command.t_s, names, q, q_dot)
+        then(command, q, q_dot)
+
+    return RunObserver(on_start=on_start, on_step=on_step)
 
 
 def record_case(path: Path, case: str, config_dir: Path) -> dict:
@@ -33,12 +40,7 @@ def record_case(path: Path, case: str, config_dir: Path) -> dict:
     log = {"t": [], "q": [], "q_dot": [], "u": []}
     with RunRecorder(path) as rec:
 
-        def on_start(scenario, case_, planner):
-            rec.point("/goal", 0.0, free.goal)
-            rec.markers("/obstacles", 0.0, obstacle_markers(paper.obstacles, paper.safety_zone))
-
         def on_step(command, q, q_dot):
-            rec.joint_state("/joint_states", command.t_s, JOINTS, q, q_dot)
             rec.joint_state(
                 "/planner/reference",
                 command.t_s,
@@ -51,7 +53,7 @@ def record_case(path: Path, case: str, config_dir: Path) -> dict:
             for key, value in (("t", command.t_s), ("q", q), ("q_dot", q_dot), ("u", command.u)):
                 log[key].append(np.array(value, dtype=float))
 
-        summary = run_case(free, free.case(case), RunObserver(on_start=on_start, on_step=on_step))
+        summary = run_case(free, free.case(case), recording_observer(rec, free.goal, paper, JOINTS, on_step))
     log = {k: np.array(v) for k, v in log.items()}
     log.update(
         summary=summary, obstacles=list(paper.obstacles), zone=paper.safety_zone, goal=np.array(free.goal)
@@ -349,18 +351,14 @@ def record_tiago(path: Path, config_dir: Path, time_limit_s: float = 2.0) -> dic
     log = {"q": [], "u": []}
     with RunRecorder(path) as rec:
 
-        def on_start(scenario_, case_, planner):
-            rec.point("/goal", 0.0, scenario.goal)
-            rec.markers("/obstacles", 0.0, obstacle_markers(scenario.obstacles, scenario.safety_zone))
-
         def on_step(command, q, q_dot):
-            rec.joint_state("/joint_states", command.t_s, names, q, q_dot)
             rec.float64_array("/effort_controller/commands", command.t_s, command.u)
             log["q"].append(np.array(q, dtype=float))
             log["u"].append(np.array(command.u, dtype=float))
 
         case = replace(scenario.case("sim2"), time_limit_s=time_limit_s)
-        summary = run_case(scenario, case, RunObserver(on_start=on_start, on_step=on_step), law=law)
+        observer = recording_observer(rec, scenario.goal, scenario, names, on_step)
+        summary = run_case(scenario, case, observer, law=law)
     return {
         "q": np.array(log["q"]),
         "u": np.array(log["u"]),

@@ -13,19 +13,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from mobmanip_planner.core.model.paper_robot import PaperRobot
 from mobmanip_planner.recording import MarkerSpec, RunRecorder, read_run
 from mobmanip_planner.recording import cdr, mcap_reading
 
-JOINTS = [
-    "base_x",
-    "base_y",
-    "base_theta",
-    "wheel_right",
-    "wheel_left",
-    "arm_joint1",
-    "arm_joint2",
-    "arm_joint3",
-]
+JOINTS = list(PaperRobot.joint_names)
 N_STEPS = 25
 DT = 0.01
 

@@ -33,6 +33,8 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray, String  # noqa: E402
+from contract import CONTRACT_VALUES  # noqa: E402
+from dds_context import dds_context  # noqa: E402
 
 from mobmanip_planner.ros import qos  # noqa: E402
 from mobmanip_planner.ros.conversions import JOINT_NAMES, point_stamped_msg  # noqa: E402
@@ -240,21 +242,7 @@ def command_gaps(commands, start_s: float, end_s: float) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def ros_context():
-    saved = {k: os.environ.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
-    os.environ["ROS_DOMAIN_ID"] = str(DOMAIN_ID)
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    context = rclpy.Context()
-    try:
-        rclpy.init(context=context, domain_id=DOMAIN_ID)
-    except Exception as exc:  # noqa: BLE001 - any reason DDS cannot start here
-        pytest.skip(f"rclpy cannot initialise DDS: {exc!r}")
-    yield context
-    rclpy.try_shutdown(context=context)
-    for key, value in saved.items():
-        if value is None:
-            os.environ.pop(key, None)
-        else:
-            os.environ[key] = value
+    yield from dds_context(DOMAIN_ID)
 
 
 class Stack:
@@ -471,16 +459,7 @@ def test_planner_and_plant_show_up_on_diagnostics(robot):
     ), {s.name for d in robot.diagnostics for s in d.status}
     entry = next(s for d in robot.diagnostics for s in d.status if "planner" in s.name)
     keys = {kv.key for kv in entry.values}
-    assert {
-        "state",
-        "goal_x",
-        "goal_y",
-        "goal_z",
-        "error_norm",
-        "min_clearance",
-        "manipulability",
-        "reason",
-    } <= keys
+    assert CONTRACT_VALUES <= keys
     stamped = [d for d in robot.diagnostics if d.header.stamp.sec > 0]
     assert stamped and abs(stamped[-1].header.stamp.sec - time.time()) < 60, "diagnostics are not stamped"
 

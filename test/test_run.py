@@ -35,24 +35,17 @@ def _summary_in_file(path: Path):
         return make_reader(f).get_summary()
 
 
+def _run_short(scenario: Path, bag: Path, js: Path) -> int:
+    """``run`` of the ``short`` case into a bag and a summary file, quietly: its exit code."""
+    return run.main(
+        ["--scenario", str(scenario), "--case", "short", "--bag", str(bag)]
+        + ["--summary-json", str(js), "--quiet"]
+    )
+
+
 def test_a_run_records_robot_description_and_tf_at_the_base_pose(short_scenario, tmp_path, law):
     bag, js = tmp_path / "run.mcap", tmp_path / "run.json"
-    assert (
-        run.main(
-            [
-                "--scenario",
-                str(short_scenario),
-                "--case",
-                "short",
-                "--bag",
-                str(bag),
-                "--summary-json",
-                str(js),
-                "--quiet",
-            ]
-        )
-        == 1
-    )  # time limit: not reached
+    assert _run_short(short_scenario, bag, js) == 1  # time limit: not reached
     summary = json.loads(js.read_text())
     assert summary["reached"] is False and summary["steps"] > 100
     assert _summary_in_file(bag) is not None
@@ -145,22 +138,7 @@ def test_an_error_mid_run_still_closes_the_recording_and_writes_the_summary(
 
     monkeypatch.setattr(Plant, "step", failing_step)
     bag, js = tmp_path / "fault.mcap", tmp_path / "fault.json"
-    assert (
-        run.main(
-            [
-                "--scenario",
-                str(short_scenario),
-                "--case",
-                "short",
-                "--bag",
-                str(bag),
-                "--summary-json",
-                str(js),
-                "--quiet",
-            ]
-        )
-        == 1
-    )
+    assert _run_short(short_scenario, bag, js) == 1
     summary = json.loads(js.read_text())
     assert summary["state"] == "fault" and not summary["reached"] and "not finite" in summary["reason"]
     assert _summary_in_file(bag) is not None

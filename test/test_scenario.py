@@ -5,20 +5,14 @@ import dataclasses
 
 import pytest
 import yaml
+from scenario_text import PAPER_SCENE_HEAD
 
 from mobmanip_planner.core.io.case_sections import PLANT_SECTION_KEYS, SECTIONS
 from mobmanip_planner.core.io.scenario import BUILTIN_CASES, ScenarioError, load_scenario, parse_scenario
 
-MINIMAL = """
-start_q: [0.0, 0.0, 1.5707963267948966, 0.0, 0.0, 0.0, 0.5, 0.3]
-goal: [3.5, 2.0, 1.0]
-obstacles:
-  - {type: cylinder, center: [0.7, 0.4, 0.1], radius: 0.25, height: 0.2}
-  - {type: sphere,   center: [0.5, 1.3, 0.7], radius: 0.25}
-safety_zone: 0.5
-cases:
-  sim1: {lambda_v: 3.6, lambda_l: 3.0, lambda_ll: 1.0, control_limits: false, disturbance: false}
-"""
+MINIMAL = PAPER_SCENE_HEAD + (
+    "  sim1: {lambda_v: 3.6, lambda_l: 3.0, lambda_ll: 1.0, control_limits: false, disturbance: false}\n"
+)
 
 
 def test_contract_minimal_schema_is_accepted():

@@ -5,8 +5,9 @@ import math
 import numpy as np
 import pytest
 from conftest import Q0
+from contract import command_of
 
-from mobmanip_planner.core.planning.command import Command, State
+from mobmanip_planner.core.planning.command import State
 from mobmanip_planner.core.planning.step_io import Measured, Status, StepInput, StepOutput, input_problem
 
 
@@ -37,18 +38,7 @@ def test_the_status_level_follows_the_state():
 
 
 def test_the_output_carries_the_contract_status_values():
-    command = Command(
-        t_s=0.0,
-        u=np.zeros(5),
-        u_planned=np.zeros(5),
-        u_requested=np.zeros(5),
-        q_ref=Q0,
-        q_dot_ref=np.zeros(8),
-        q_ddot_ref=np.zeros(8),
-        state=State.FAULT,
-        reason="stale",
-        error_norm=0.25,
-    )
+    command = command_of(State.FAULT, "stale", q_ref=Q0, error_norm=0.25)
     out = StepOutput(command, Status(State.FAULT, "stale"), goal=np.array([1.0, 2.0, 3.0]), replans=2)
     values = out.diagnostics
     for key in ("state", "goal_x", "goal_y", "goal_z", "error_norm", "min_clearance", "manipulability"):

@@ -14,6 +14,7 @@ import numpy as np
 
 from .assemble import build_planner, build_plant, law_of, obstacle_set
 from .io.scenario import Case, Scenario
+from .io.world_events import WorldPlayer
 from .io.summary import RunStatistics, RunSummary, control_ratio, control_smoothness
 from .law.planning_law import PlanningLaw
 from .obstacles.avoidance import Avoidance
@@ -22,7 +23,6 @@ from .planning.command import FINAL_STATES, Command, State
 from .planning.planner import Planner
 from .planning.step_io import StepInput
 from .sim.plant import PlantFault
-from .world_events import WorldPlayer
 
 
 class KinematicPlant:
@@ -126,7 +126,9 @@ def run_case(
         if world is not None:
             clearance = world.clearance_per_obstacle(law, q_true)
         else:
-            clearance = referee.clearance_per_obstacle(q_true) + scenario.delta if referee is not None else None
+            clearance = (
+                referee.clearance_per_obstacle(q_true) + scenario.delta if referee is not None else None
+            )
         stats.add(t, command.u, clearance, residual, w, excess)
         observer.on_step(command, q_meas, q_dot_meas)
         if command.state in FINAL_STATES:
@@ -226,32 +228,31 @@ def unfinished_summary(
 ) -> RunSummary:
     """The summary of a run without its statistics: a task refused before any motion
     (``feasibility.check_task``), a run stopped by a signal or an error (``run.py``). What is
-    known (the end-effector's error at ``q``, None: unknown; before any step, no motion: zero
-    residual, controls and joint-limit excess); NaN (JSON null) for the rest."""
+    known (the end-effector's error at ``q``, None: unknown); NaN (JSON null) for the statistics
+    only a finished run has (``msg_docs/limits.md``)."""
     model = law.model
     q = None if q is None else np.asarray(q, dtype=float)
     finite = q is not None and bool(np.all(np.isfinite(q)))
     nan = float("nan")
-    still = 0.0 if steps == 0 else nan
     return RunSummary(
-        reached=False,
-        state=str(state),
-        reason=reason,
         case=case.name,
         scenario=scenario.source,
         goal=list(scenario.goal),
+        reached=False,
+        state=str(state),
+        reason=reason,
         final_time=final_time,
         final_error=float(np.linalg.norm(law.kinematics(q)[0] - np.array(scenario.goal))) if finite else nan,
         min_clearance=nan,
-        max_constraint_residual=still,
-        max_control_ratio=still,
-        peak_control_ratio=[still] * (model.n - model.k),
-        peak_abs_control=[still] * (model.n - model.k),
+        max_constraint_residual=nan,
+        max_control_ratio=nan,
+        peak_control_ratio=[nan] * (model.n - model.k),
+        peak_abs_control=[nan] * (model.n - model.k),
         manipulability_initial=nan,
         manipulability_final=nan,
         manipulability_max=nan,
         manipulability_max_possible=model.manipulability_max(),
-        max_joint_limit_violation=still,
+        max_joint_limit_violation=nan,
         collided_obstacles=[],
         steps=steps,
         wall_time_s=wall_time_s,

@@ -113,6 +113,12 @@ def _control_label(run, k: int, name: str, multi: bool) -> str:
     return _label(run, f"{_u(k)} ({name})", multi)
 
 
+def _plot_control(ax, run, k: int, name: str, multi: bool, color, ls: str) -> None:
+    """u_k of a run over time, labelled and tagged ``<run>/u/<k>``."""
+    label = _control_label(run, k, name, multi)
+    ax.plot(run.t_u, run.u[:, k], color=color, ls=ls, lw=1.3, label=label, gid=f"{run.name}/u/{k}")
+
+
 def _controls_wheels_figure(runs, model):
     fig, (ax,) = _new_figure()
     colors = _colors()
@@ -121,15 +127,7 @@ def _controls_wheels_figure(runs, model):
     for r, run in enumerate(runs):
         for k in (0, 1):
             color, ls = (colors[r % 10], ("-", "--")[k]) if multi else (colors[k], "-")
-            ax.plot(
-                run.t_u,
-                run.u[:, k],
-                color=color,
-                ls=ls,
-                lw=1.3,
-                label=_control_label(run, k, names[k], multi),
-                gid=f"{run.name}/u/{k}",
-            )
+            _plot_control(ax, run, k, names[k], multi, color, ls)
     if np.allclose([u_min[0], u_max[0]], [u_min[1], u_max[1]]):
         ax.axhspan(u_min[0], u_max[0], color="tab:green", alpha=0.06, lw=0)
         _limit_lines(
@@ -184,15 +182,7 @@ def _controls_arm_figure(runs, model):
         for r, run in enumerate(runs):
             for pos, k in enumerate(members):
                 color, ls = (colors[r % 10], _SERIES_STYLES[pos % 4]) if multi else (colors[k % 10], "-")
-                ax.plot(
-                    run.t_u,
-                    run.u[:, k],
-                    color=color,
-                    ls=ls,
-                    lw=1.3,
-                    label=_control_label(run, k, names[k], multi),
-                    gid=f"{run.name}/u/{k}",
-                )
+                _plot_control(ax, run, k, names[k], multi, color, ls)
         limits: dict[tuple[float, float], list[int]] = {}
         for k in members:
             limits.setdefault((float(u_min[k]), float(u_max[k])), []).append(k)

@@ -204,7 +204,6 @@ def load_run(path: str | Path, name: str | None = None, model: RobotModel | None
 
     goals = data.get("/goal", [])
     goal_t = np.array([ts for ts, _ in goals]) - t0
-    goal_xyz = np.array([[m.point.x, m.point.y, m.point.z] for _, m in goals]).reshape(-1, 3)
 
     current: dict = {}
     for _, msg in data.get("/obstacles", []):
@@ -221,7 +220,7 @@ def load_run(path: str | Path, name: str | None = None, model: RobotModel | None
         t_u=t_u - t0,
         u=u.reshape(-1, n_u),
         goal_t=goal_t,
-        goals=goal_xyz,
+        goals=np.array([[m.point.x, m.point.y, m.point.z] for _, m in goals]).reshape(-1, 3),
         obstacles=obstacles,
         safety_zone_m=zone,
         lost=lost,

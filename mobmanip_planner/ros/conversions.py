@@ -302,8 +302,10 @@ def finite_controls(u, last_u, size: int) -> tuple[np.ndarray, bool]:
 # ---------------------------------------------------------------------------------------
 # the planner's step: StepOutput -> messages
 def obstacle_input(update) -> ObstacleUpdate:
-    """An obstacle intake's update (``obstacle_intake.ObstacleUpdate``) as the step's input."""
-    return ObstacleUpdate(tuple(update.specs), update.obstacle_set, update.zone)
+    """An obstacle intake's update (``obstacle_intake.ObstacleUpdate``) as the step's input, with
+    each marker's (ns, id) as its key, so the planner tracks obstacles by key across updates."""
+    keys = tuple(update.keys) if len(update.keys) == len(update.specs) else None
+    return ObstacleUpdate(tuple(update.specs), update.obstacle_set, update.zone, keys=keys or None)
 
 
 def command_msgs(out, names: Sequence[str], u, stamp) -> tuple[Float64MultiArray, JointState | None]:

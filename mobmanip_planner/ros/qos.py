@@ -31,44 +31,27 @@ from typing import Callable
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+
+def _keep_last(depth: int, reliability: ReliabilityPolicy, durability: DurabilityPolicy) -> QoSProfile:
+    """A keep-last profile of ``depth`` samples."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=reliability, durability=durability
+    )
+
+
 #: ordinary outputs (what a default ``ros2 topic pub`` offers): reliable, volatile, keep last 10
-RELIABLE = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=10,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
+RELIABLE = _keep_last(10, ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE)
 #: status outputs (``planner/status``, ``diagnostics``): reliable, volatile, keep last 100, so that
 #: a subscriber that is slow to acknowledge still gets every goal's answer
-STATUS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=100,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
+STATUS = _keep_last(100, ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE)
 #: latched outputs (``/obstacles``, ``/robot_description``): reliable, transient-local, keep last 1
-LATCHED = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=1,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)
+LATCHED = _keep_last(1, ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL)
 #: best effort, volatile (matches every publisher)
-PERMISSIVE = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=10,
-    reliability=ReliabilityPolicy.BEST_EFFORT,
-    durability=DurabilityPolicy.VOLATILE,
-)
+PERMISSIVE = _keep_last(10, ReliabilityPolicy.BEST_EFFORT, DurabilityPolicy.VOLATILE)
 #: inputs that must not be lost: ``/goal``, ``/obstacles`` (reliable, volatile)
 COMMAND_INPUT = RELIABLE
 #: fast streams (measurements, commands): best effort, volatile, depth 10
-STREAM_INPUT = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=10,
-    reliability=ReliabilityPolicy.BEST_EFFORT,
-    durability=DurabilityPolicy.VOLATILE,
-)
+STREAM_INPUT = _keep_last(10, ReliabilityPolicy.BEST_EFFORT, DurabilityPolicy.VOLATILE)
 #: measurements (``joint_states``, ``odom``)
 MEASUREMENT_INPUT = STREAM_INPUT
 #: kept for older callers
@@ -76,26 +59,11 @@ LATEST = STREAM_INPUT
 #: the goal from a transient-local publisher (``ros2 topic pub --once --qos-durability transient_local``, a
 #: latched goal): reliable, transient-local, keep last 1. Beside :data:`COMMAND_INPUT`, never alone: a
 #: transient-local subscription does not match a volatile publisher (the default of ``ros2 topic pub``)
-GOAL_LATCHED_INPUT = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=1,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)
+GOAL_LATCHED_INPUT = _keep_last(1, ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL)
 #: the recorder: reliable, volatile, deep queue (a burst is not lost)
-RECORDING = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=200,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
+RECORDING = _keep_last(200, ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE)
 #: the recorder on latched topics
-RECORDING_LATCHED = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=10,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)
+RECORDING_LATCHED = _keep_last(10, ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def subscribe(

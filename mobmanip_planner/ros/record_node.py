@@ -48,7 +48,7 @@ from visualization_msgs.msg import MarkerArray
 from ..recording.mcap_io import RunRecorder
 from . import qos
 from .conversions import message_class, type_name
-from .runtime import guarded_setup, run_node, spin_until
+from .runtime import guarded_setup, run_file_node, spin_until
 
 #: the contract topics (relative names) and their types; /tf is added where tf2_msgs is installed
 CONTRACT_TOPICS = {
@@ -229,13 +229,7 @@ def main(args=None) -> int:
 
     record.executor_aware = True
 
-    return run_node(
-        lambda: RecordNode(options.output, options.topics),
-        "mobmanip_record",
-        args,
-        run=record,
-        errors=(OSError, ValueError),
-    )
+    return run_file_node(lambda: RecordNode(options.output, options.topics), "mobmanip_record", args, record)
 
 
 if __name__ == "__main__":

@@ -27,6 +27,7 @@ import argparse
 import sys
 import threading
 import time
+from functools import partial
 from pathlib import Path
 
 import rclpy
@@ -36,7 +37,7 @@ from rclpy.utilities import remove_ros_args
 
 from . import qos
 from .conversions import message_class
-from .runtime import guarded_setup, run_node
+from .runtime import guarded_setup, run_file_node
 
 
 def _latched(metadata: dict) -> bool:
@@ -180,17 +181,13 @@ class _OneLineParser(argparse.ArgumentParser):
 def _parse(argv):
     parser = _OneLineParser(prog="mobmanip-replay", description=__doc__.split("\n")[0])
     parser.add_argument("input", help="MCAP file (mobmanip-run --bag or mobmanip-record --output)")
-    parser.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
     parser.add_argument("--topics", nargs="+", help="replay only these topics")
-    parser.add_argument(
-        "--wait", type=float, default=2.0, help="longest wait for subscribers before starting, s"
-    )
-    parser.add_argument(
-        "--linger",
-        type=float,
-        default=1.0,
-        help="keep publishing latched data S s after the end; -1: until Ctrl-C",
-    )
+    for flag, default, text in (
+        ("--rate", 1.0, "playback speed factor (default 1)"),
+        ("--wait", 2.0, "longest wait for subscribers before starting, s"),
+        ("--linger", 1.0, "keep publishing latched data S s after the end; -1: until Ctrl-C"),
+    ):
+        parser.add_argument(flag, type=float, default=default, help=text)
     return parser.parse_args(argv)
 
 
@@ -209,13 +206,8 @@ def main(args=None) -> int:
         while time.monotonic() < end:
             rclpy.spin_once(node, timeout_sec=0.1)
 
-    return run_node(
-        lambda: ReplayNode(options.input, options.rate, options.topics),
-        "mobmanip_replay",
-        args,
-        run=replay,
-        errors=(OSError, ValueError),
-    )
+    factory = partial(ReplayNode, options.input, options.rate, options.topics)
+    return run_file_node(factory, "mobmanip_replay", args, replay)
 
 
 if __name__ == "__main__":

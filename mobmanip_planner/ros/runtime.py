@@ -255,3 +255,9 @@ def _finish(node, executor, shutdown: ShutdownRequest) -> None:
             _flush()
             os._exit(0)
         shutdown.restore()
+
+
+def run_file_node(node_factory, logger_name: str, args, run) -> int:
+    """:func:`run_node` of a node that reads or writes a file (``mobmanip-record``,
+    ``mobmanip-replay``): a file it cannot open or read at the start is a clean exit status 2."""
+    return run_node(node_factory, logger_name, args, run=run, errors=(OSError, ValueError))

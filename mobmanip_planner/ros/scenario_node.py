@@ -104,18 +104,11 @@ def _parse(argv):
     parser.add_argument("--scenario", help="scenario YAML file (default: the paper's scenario)")
     parser.add_argument("--goal", action="store_true", help="also publish the scenario's goal on /goal once")
     parser.add_argument("--once", action="store_true", help="exit after publishing instead of spinning")
-    parser.add_argument(
-        "--timeout",
-        type=float,
-        default=10.0,
-        help="with --once: longest wait for subscribers, s (default 10)",
-    )
-    parser.add_argument(
-        "--linger",
-        type=float,
-        default=1.0,
-        help="with --once: wait after delivery so reliable/latched data arrives, s (default 1)",
-    )
+    for flag, default, text in (
+        ("--timeout", 10.0, "longest wait for subscribers, s (default 10)"),
+        ("--linger", 1.0, "wait after delivery so reliable/latched data arrives, s (default 1)"),
+    ):
+        parser.add_argument(flag, type=float, default=default, help="with --once: " + text)
     return parser.parse_args(argv)
 
 

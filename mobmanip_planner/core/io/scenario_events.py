@@ -71,7 +71,9 @@ def _event(entry, j: int, parse_obstacle, check_obstacle, source: str) -> Obstac
     kind = kinds[0]
     unknown, missing = set(entry) - EVENT_KEYS[kind], EVENT_KEYS[kind] - set(entry)
     if unknown:
-        raise ScenarioError(f"{where}: unknown key(s) {', '.join(sorted(map(str, unknown)))} for a {kind} event")
+        raise ScenarioError(
+            f"{where}: unknown key(s) {', '.join(sorted(map(str, unknown)))} for a {kind} event"
+        )
     if missing:
         raise ScenarioError(f"{where}: missing key(s) {', '.join(sorted(missing))} for a {kind} event")
     t = number(entry["t"], f"{where}.t")

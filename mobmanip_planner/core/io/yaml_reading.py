@@ -101,13 +101,7 @@ class StrictLoader(
 
     def compose_node(self, parent, index):
         event = self.peek_event()
-        if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
-            raise yaml.constructor.ConstructorError(
-                None,
-                None,
-                f"anchors and aliases (&{event.anchor}, *{event.anchor}) are not allowed",
-                event.start_mark,
-            )
+        _refuse_anchor(event)
         return super().compose_node(parent, index)
 
 
@@ -126,16 +120,21 @@ else:  # pragma: no cover - PyYAML without libyaml
     _EVENT_LOADER, _LOADER = yaml.SafeLoader, StrictLoader
 
 
+def _refuse_anchor(event) -> None:
+    """Raise on an alias or an anchored node: neither is allowed."""
+    if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
+        raise yaml.constructor.ConstructorError(
+            None,
+            None,
+            f"anchors and aliases (&{event.anchor}, *{event.anchor}) are not allowed",
+            event.start_mark,
+        )
+
+
 def _scan_events(text: str) -> None:
     """Refuse anchors, aliases and more than :data:`MAX_YAML_NODES` nodes before anything is built."""
     for count, event in enumerate(yaml.parse(text, Loader=_EVENT_LOADER)):
-        if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
-            raise yaml.constructor.ConstructorError(
-                None,
-                None,
-                f"anchors and aliases (&{event.anchor}, *{event.anchor}) are not allowed",
-                event.start_mark,
-            )
+        _refuse_anchor(event)
         if count > MAX_YAML_NODES:
             raise yaml.constructor.ConstructorError(
                 None,

@@ -82,17 +82,8 @@ def _samples(start: float, stop: float, spacing: float) -> np.ndarray:
 class PaperRobot(RobotModel):
     """The mobile manipulator of Pajak & Pajak (2016), Sec. 4."""
 
-    joint_names = (
-        "base_x",
-        "base_y",
-        "base_theta",
-        "wheel_right",
-        "wheel_left",
-        "arm_joint1",
-        "arm_joint2",
-        "arm_joint3",
-    )
     actuator_names = ("wheel_right", "wheel_left", "arm_joint1", "arm_joint2", "arm_joint3")
+    joint_names = ("base_x", "base_y", "base_theta", *actuator_names)
     m = 3
     k = 3
     # J^F: the wheel-angle columns. J^R (x, y, theta, q1, q2, q3) is then block triangular

@@ -36,6 +36,7 @@ class Plan:
         self.target = None  # (P, P_dot, P_ddot) the law tracks
         self.path: PathTarget | None = None  # a route's end-effector path, when one is followed
         self.speed_cap = 0.0  # the route's speed from the control limits (m/s)
+        self.stopping = None  # (point, speed, direction, deceleration) of a braking target
 
     @property
     def empty(self) -> bool:
@@ -55,7 +56,21 @@ class Plan:
 
     def wait_at(self, point) -> None:
         """Hold the target at rest at ``point`` (no path): until a route decision arrives."""
-        self.path, self.target = None, (np.asarray(point, dtype=float), _ZERO3, _ZERO3)
+        self.path, self.stopping = None, None
+        self.target = (np.asarray(point, dtype=float), _ZERO3, _ZERO3)
+
+    def brake_along(self, point, velocity, deceleration_m_s2: float) -> None:
+        """A target that starts at ``point`` with ``velocity`` and comes to rest on the line of
+        its motion at ``deceleration_m_s2`` (no path): a planned stop along the plan, not a
+        target pinned at once (which asked for several times the control limits)."""
+        velocity = np.asarray(velocity, dtype=float)
+        speed = float(np.linalg.norm(velocity))
+        if speed < 1e-6:
+            self.wait_at(point)
+            return
+        self.path = None
+        self.stopping = (np.asarray(point, dtype=float), speed, velocity / speed, float(deceleration_m_s2))
+        self.target = (self.stopping[0], velocity, -self.stopping[2] * deceleration_m_s2)
 
     def follow_path(self, path: PathTarget, end_effector_velocity=None) -> None:
         """Follow ``path``; with the planned ``end_effector_velocity`` (a re-plan while moving)
@@ -68,12 +83,19 @@ class Plan:
             along = float(np.dot(np.asarray(end_effector_velocity, dtype=float), tangent))
             speed = float(np.clip(along, 0.0, segment.speed_limit(segment.s)))
             segment.s_dot = speed
-        self.path, self.speed_cap, self.target = path, speed, path.target()
+        self.path, self.speed_cap, self.target, self.stopping = path, speed, path.target(), None
 
     def advance_target(self, period_s: float, lag_factor: float) -> None:
         """Move a route's target on by one period (the goal stays where it is)."""
         if self.path is not None:
             self.target = self.path.advance(period_s, self.speed_cap * lag_factor)
+        elif self.stopping is not None:
+            point, speed, direction, decel = self.stopping
+            new_speed = max(speed - decel * period_s, 0.0)
+            point = point + direction * 0.5 * (speed + new_speed) * period_s
+            self.stopping = (point, new_speed, direction, decel) if new_speed > 0 else None
+            accel = -direction * decel if new_speed > 0 else _ZERO3
+            self.target = (point, direction * new_speed, accel)
 
     def update_speed_cap(self, u_planned, control_map, model, settings: RouteSettings, period_s) -> None:
         """The route's speed from the control limits: the share of each actuator's remaining

@@ -272,7 +272,7 @@ class Planner:
             return self._hold_command(t_s, measured)
         if sup.waiting and not self.route.pending and (self._search_again or sup.search_due(t_s)):
             self._search_again, sup.searched_s = False, t_s
-            self._request_route(allow_direct=True)  # the plan brakes to rest meanwhile
+            self._request_route(allow_direct=True, keep_plan=True)  # the plan brakes on meanwhile
         self._take_route(t_s)
         if sup.waiting and not self.route.pending and np.linalg.norm(self.plan.q_dot) < WAIT_REST_SPEED:
             return self._hold_command(t_s, measured)  # braked to rest along the plan: hold there
@@ -366,6 +366,10 @@ class Planner:
         elif self.supervision.goal is not None:
             if not self.supervision.waiting:
                 self.events.append((t_s, f"no way is free now ({route.reason}): waiting"))
+                ee_velocity = self.law.kinematics(self.plan.q)[1] @ self.plan.q_dot
+                self.plan.brake_along(
+                    self._planned_end_effector(), ee_velocity, self.settings.route.path_accel_m_s2
+                )
             self.supervision.wait(route.reason, t_s)
         else:
             self._stuck(route.reason)

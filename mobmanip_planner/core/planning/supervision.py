@@ -4,7 +4,8 @@ cannot be used — one of the planner's parts (``planner.py``), the same offline
 States (``command.State``): ``idle`` -> ``moving`` -> ``reached``; ``waiting`` (a goal is active
 but no way is free now: the plan brakes to rest along itself and the route search runs again when
 the obstacles change and every :data:`WAIT_RETRY_S`; a way found resumes ``moving``, not a final
-state); ``stuck`` (stopped short, given up), ``rejected`` (a goal that cannot be reached, with the reason) and ``fault`` (a hold).
+state); ``stuck`` (stopped short, given up), ``rejected`` (a goal that cannot be reached, with
+the reason) and ``fault`` (a hold).
 
 A measurement cannot be used (:meth:`Supervision.judge`) when there is none yet, when the
 stream's latest message was refused as implausible less than ``resume_after_s`` ago, or when the

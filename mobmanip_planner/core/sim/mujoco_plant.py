@@ -43,10 +43,9 @@ import numpy as np
 
 from ..model.robot_model import RobotModel
 from .plant import (
+    StepChecks,
     Disturbance,
     MeasurementNoise,
-    PlantDiverged,
-    PlantInputFault,
     PlantState,
     actuated_mask,
 )
@@ -74,7 +73,7 @@ def _ceilings(u_min: np.ndarray, u_max: np.ndarray, ratio: float) -> tuple[np.nd
     return low, high
 
 
-class MujocoPlant:
+class MujocoPlant(StepChecks):
     """The robot integrated by MuJoCo, with the rolling constraints as applied forces.
 
     ``MujocoPlant(model, step_s=0.002, disturbance=None, noise=None, saturate=True)``; the same
@@ -228,36 +227,13 @@ class MujocoPlant:
         A = np.asarray(self._constraint_fn(q, q_dot)[0], dtype=float)
         return float(np.linalg.norm(A @ q_dot))
 
-    def saturate_controls(self, u) -> tuple[np.ndarray, np.ndarray]:
-        """(u clipped to [u_min, u_max], mask of the clipped entries)."""
-        u = np.asarray(u, dtype=float)
-        clipped = np.minimum(np.maximum(u, self.u_min), self.u_max)
-        return clipped, clipped != u
-
     # --- simulation -------------------------------------------------------------------------
     def step(self, u, duration_s: float | None = None) -> PlantState:
         """Apply u (held constant) for ``duration_s`` (default one ``step_s``); the new true state."""
-        try:
-            u = np.array(u, dtype=float).reshape(-1)
-        except (TypeError, ValueError, OverflowError):
-            raise PlantInputFault(f"u must be {self.nu} finite values") from None
-        if u.size != self.nu or not math.isfinite(u.sum()):
-            raise PlantInputFault(
-                f"u must be {self.nu} finite values, got {np.array2string(u[:8], precision=4)}"
-            )
-        if self.saturate:
-            u, self.last_clipped = self.saturate_controls(u)
-            self.clip_count += int(self.last_clipped.any())
-        else:
-            self.last_clipped = np.zeros(self.nu, dtype=bool)
-        u = np.minimum(np.maximum(u, self.u_ceiling_min), self.u_ceiling_max)
-        self.last_u_applied = u
-        duration = self.step_s if duration_s is None else float(duration_s)
-        if duration < 0:
-            raise ValueError("duration_s must be >= 0")
-        if duration == 0:
+        u = self._take_controls(u)
+        duration, count = self._substeps(duration_s)
+        if count == 0:
             return self.state
-        count = max(1, math.ceil(duration / self.step_s - 1e-9))
         self._u = u
         m, d = self.mj_model, self.mj_data
         m.opt.timestep = duration / count
@@ -274,15 +250,8 @@ class MujocoPlant:
             mj.set_mjcb_control(None)
         d.time = t_end
         q_dot = d.qvel[self._dof]
-        if not (math.isfinite(float(np.sum(d.qpos))) and math.isfinite(float(np.sum(d.qvel)))):
-            raise PlantDiverged(f"plant state is not finite at t = {t_end:.4g} s")
-        speed = float(np.max(np.abs(q_dot)))
-        if speed > self.max_speed:
-            i = int(np.argmax(np.abs(q_dot)))
-            raise PlantDiverged(
-                f"plant diverged at t = {t_end:.4g} s: speed of "
-                f"{self.model.joint_names[i]} {q_dot[i]:.3g} beyond {self.max_speed:g}"
-            )
+        finite = math.isfinite(float(np.sum(d.qpos))) and math.isfinite(float(np.sum(d.qvel)))
+        self._check_state(finite, q_dot, t_end)
         return self.state
 
     def _apply_stops(self) -> None:

@@ -137,7 +137,62 @@ class PlantState:
     t_s: float  # simulated time
 
 
-class Plant:
+class StepChecks:
+    """What both plants check before and after they integrate u (needs ``nu``, ``u_min``,
+    ``u_max``, ``u_ceiling_min``, ``u_ceiling_max``, ``saturate``, ``step_s``, ``clip_count``,
+    ``max_speed`` and ``model``)."""
+
+    def saturate_controls(self, u) -> tuple[np.ndarray, np.ndarray]:
+        """(u clipped to [u_min, u_max], mask of the clipped entries)."""
+        u = np.asarray(u, dtype=float)
+        clipped = np.minimum(np.maximum(u, self.u_min), self.u_max)
+        return clipped, clipped != u
+
+    def _take_controls(self, u) -> np.ndarray:
+        """u checked (:class:`PlantInputFault`), clipped if ``saturate`` (counted) and held within
+        the ceilings: the u that is applied."""
+        try:
+            u = np.array(u, dtype=float).reshape(-1)
+        except (TypeError, ValueError, OverflowError):
+            raise PlantInputFault(f"u must be {self.nu} finite values") from None
+        if u.size != self.nu or not math.isfinite(u.sum()):
+            raise PlantInputFault(
+                f"u must be {self.nu} finite values, got {np.array2string(u[:8], precision=4)}"
+            )
+        if self.saturate:
+            u, self.last_clipped = self.saturate_controls(u)
+            self.clip_count += int(self.last_clipped.any())
+        else:
+            self.last_clipped = np.zeros(self.nu, dtype=bool)
+        u = np.minimum(np.maximum(u, self.u_ceiling_min), self.u_ceiling_max)
+        self.last_u_applied = u
+        return u
+
+    def _substeps(self, duration_s: float | None) -> tuple[float, int]:
+        """(duration, number of integration steps) of a step of ``duration_s`` (default one
+        ``step_s``); no step for a zero duration."""
+        duration = self.step_s if duration_s is None else float(duration_s)
+        if duration < 0:
+            raise ValueError("duration_s must be >= 0")
+        if duration == 0:
+            return 0.0, 0
+        return duration, max(1, math.ceil(duration / self.step_s - 1e-9))
+
+    def _check_state(self, finite: bool, q_dot: np.ndarray, t_s: float) -> None:
+        """:class:`PlantDiverged` if the state at ``t_s`` is not ``finite`` or a speed in ``q_dot``
+        is beyond ``max_speed``."""
+        if not finite:
+            raise PlantDiverged(f"plant state is not finite at t = {t_s:.4g} s")
+        speed = float(np.max(np.abs(q_dot)))
+        if speed > self.max_speed:
+            i = int(np.argmax(np.abs(q_dot)))
+            raise PlantDiverged(
+                f"plant diverged at t = {t_s:.4g} s: speed of "
+                f"{self.model.joint_names[i]} {q_dot[i]:.3g} beyond {self.max_speed:g}"
+            )
+
+
+class Plant(StepChecks):
     """Fixed-step RK4 simulation of (8) with optional disturbance, noise and saturation.
 
     ``Plant(model, dynamics, step_s=0.001, disturbance=None, noise=None, saturate=True)``;
@@ -283,36 +338,13 @@ class Plant:
     def t_s(self) -> float:
         return self._t
 
-    def saturate_controls(self, u) -> tuple[np.ndarray, np.ndarray]:
-        """(u clipped to [u_min, u_max], mask of the clipped entries)."""
-        u = np.asarray(u, dtype=float)
-        clipped = np.minimum(np.maximum(u, self.u_min), self.u_max)
-        return clipped, clipped != u
-
     # --- simulation ------------------------------------------------------------------------
     def step(self, u, duration_s: float | None = None) -> PlantState:
         """Apply u (held constant) for ``duration_s`` (default one ``step_s``); new true state."""
-        try:
-            u = np.array(u, dtype=float).reshape(-1)
-        except (TypeError, ValueError, OverflowError):
-            raise PlantInputFault(f"u must be {self.nu} finite values") from None
-        if u.size != self.nu or not math.isfinite(u.sum()):
-            raise PlantInputFault(
-                f"u must be {self.nu} finite values, got {np.array2string(u[:8], precision=4)}"
-            )
-        if self.saturate:
-            u, self.last_clipped = self.saturate_controls(u)
-            self.clip_count += int(self.last_clipped.any())
-        else:
-            self.last_clipped = np.zeros(self.nu, dtype=bool)
-        u = np.minimum(np.maximum(u, self.u_ceiling_min), self.u_ceiling_max)
-        self.last_u_applied = u
-        duration = self.step_s if duration_s is None else float(duration_s)
-        if duration < 0:
-            raise ValueError("duration_s must be >= 0")
-        if duration == 0:
+        u = self._take_controls(u)
+        duration, count = self._substeps(duration_s)
+        if count == 0:
             return self.state
-        count = max(1, math.ceil(duration / self.step_s - 1e-9))
         p = self._p
         p[: self.nu] = u
         p[self.nu] = duration / count
@@ -320,15 +352,7 @@ class Plant:
         if self.stops and self._beyond_stop(x):
             # a joint would pass its stop during this call: again, one sub-step at a time
             x, q_dot = self._advance_with_stops(self._x, self._q_dot, p, count)
-        if not math.isfinite(x.sum()) or not math.isfinite(q_dot.sum()):
-            raise PlantDiverged(f"plant state is not finite at t = {self._t + duration:.4g} s")
-        speed = float(np.max(np.abs(q_dot)))
-        if speed > self.max_speed:
-            i = int(np.argmax(np.abs(q_dot)))
-            raise PlantDiverged(
-                f"plant diverged at t = {self._t + duration:.4g} s: speed of "
-                f"{self.model.joint_names[i]} {q_dot[i]:.3g} beyond {self.max_speed:g}"
-            )
+        self._check_state(math.isfinite(x.sum()) and math.isfinite(q_dot.sum()), q_dot, self._t + duration)
         self._t += duration
         x[-1] = self._t
         self._x, self._q_dot = x, q_dot

@@ -1,4 +1,5 @@
-"""A scenario's timed obstacle changes (``events``) played in simulated time, for offline runs.
+"""A scenario's timed obstacle changes (``events``) played in simulated time, for offline runs
+(``core/runner.py``).
 
 :class:`WorldPlayer` holds the true obstacles of the run: it applies each event when its time has
 come (add, remove, a velocity from then on) and advances every moving obstacle's centre each control
@@ -14,9 +15,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from .io.scenario import Scenario, obstacle_set
-from .obstacles.avoidance import Avoidance
-from .planning.step_io import ObstacleUpdate
+from ..obstacles.avoidance import Avoidance
+from ..planning.step_io import ObstacleUpdate
+from .scenario import Scenario, obstacle_set
 
 #: moving obstacles reach the planner at most this often (s): 10 Hz, as perception would
 PERCEPTION_PERIOD_S = 0.1
