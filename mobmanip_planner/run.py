@@ -108,6 +108,15 @@ class BagObserver:
     def start(self, scenario, case, planner) -> None:
         self.planner, self.law = planner, planner.law
 
+    def obstacles(self, t_s: float, specs) -> None:
+        """A changed obstacle set (scenario ``events``), as the whole new array."""
+        from .visual.markers import obstacle_markers
+
+        zone = self.scenario.safety_zone
+        self.recorder.markers(
+            "/obstacles", t_s, obstacle_markers(specs, zone, frame_id=self.frame, replace=True)
+        )
+
     def step(self, command, q, q_dot) -> None:
         from .core.planning.command import status_values
         from .visual.robot_markers import robot_markers
@@ -242,7 +251,11 @@ def _observer(bag: BagObserver | None, progress: ProgressObserver | None, tracke
         if bag is not None:
             bag.start(scenario, case, planner)
 
-    return RunObserver(on_start=on_start, on_step=on_step)
+    def on_obstacles(t_s, specs):
+        if bag is not None:
+            bag.obstacles(t_s, specs)
+
+    return RunObserver(on_start=on_start, on_step=on_step, on_obstacles=on_obstacles)
 
 
 class _OneLineParser(argparse.ArgumentParser):

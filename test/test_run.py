@@ -215,3 +215,28 @@ def test_engine_option(tmp_path, capsys, monkeypatch):
     data = json.loads(summary.read_text())
     assert code == 0 and data["reached"] and len(built) == 1, data
     assert data["final_error"] < 0.005 and data["max_constraint_residual"] < 1e-8
+
+
+def test_timed_obstacle_changes_are_recorded_as_new_obstacle_arrays(short_scenario, tmp_path):
+    """A scenario's ``events`` change the obstacles in simulated time: the recording holds the
+    first set at t = 0 and each changed set (DELETEALL first, so a removed one disappears)."""
+    data = yaml.safe_load(short_scenario.read_text())
+    data["obstacles"] = [{"type": "sphere", "center": [3.0, 3.0, 1.0], "radius": 0.2, "id": "a"}]
+    data["events"] = [
+        {
+            "t": 0.5,
+            "add": {"type": "cylinder", "center": [-2.0, -2.0, 0.5], "radius": 0.2, "height": 1.0, "id": "b"},
+        },
+        {"t": 1.0, "remove": "a"},
+    ]
+    path = tmp_path / "events.yaml"
+    path.write_text(yaml.safe_dump(data))
+    bag = tmp_path / "events.mcap"
+    assert _run_short(path, bag, tmp_path / "events.json") == 1  # its time limit
+    arrays = read_run_report(bag)[0]["/obstacles"]
+    kinds = [[(m.ns, m.type, m.action) for m in msg.markers if m.ns == "obstacles"] for _, msg in arrays]
+    times = [t for t, _ in arrays]
+    assert times[0] == 0.0 and kinds[0] == [("obstacles", 2, 0)]  # the sphere
+    assert times[1] == pytest.approx(0.5, abs=0.011) and sorted(k[1] for k in kinds[1] if k[2] == 0) == [2, 3]
+    assert times[2] == pytest.approx(1.0, abs=0.011) and [k[1] for k in kinds[2] if k[2] == 0] == [3]
+    assert all(k[0] == ("obstacles", 0, 3) for k in kinds[1:])  # each changed set replaces the last

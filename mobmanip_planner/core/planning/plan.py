@@ -17,8 +17,10 @@ import numpy as np
 
 from ..law.planning_law import PlanningLaw
 from ..obstacles.avoidance import Avoidance
+from ..obstacles.obstacle_set import ObstacleSet
 
 from .protocols import RouteWorker
+from .route_final import route_zone_m
 from .route_search import Footprint, request_for
 from .settings import RouteSettings
 from .target_path import PathTarget
@@ -202,6 +204,22 @@ class Push:
             zero = np.zeros(self.law.model.n)
             self.avoidance(zero, zero)  # its compiled kernel's first call (~10 ms), not in a step
         return used
+
+    def follow(self, route) -> None:
+        """Along a route, each zone shrunk to what the route keeps from its obstacle
+        (``route_final.route_zone_m``: thickness max(min(t, c - 0.05), 0.05)): the route's box
+        in a doorway or a corridor has points inside the paper's zones, whose push (21) then
+        balances the target and stalls the motion. Shrinking zones only lowers every kappa, so
+        the switch never raises V of (23); the next :meth:`aim` (new goal or obstacles) restores
+        the goal's zones."""
+        used = self.avoidance.obstacles if self.avoidance is not None else None
+        if used is None or len(route.clearance_m) != used.n_obstacles:
+            return
+        sizes = np.array([ob.characteristic_radius_m for ob in used.obstacles])
+        zones = route_zone_m(route, sizes, used.safety_zone_m)
+        if not np.array_equal(zones, used.safety_zone_m):
+            along = ObstacleSet(used.obstacles, zones, used.delta_m, used.rho, used.penalty_fn)
+            self.avoidance = Avoidance(self.law, along)
 
     def __call__(self, q, q_dot):
         """(push, damping, clearance) of (21) at the planned state."""

@@ -355,11 +355,11 @@ class Planner:
                 ),
                 self.law.kinematics(self.plan.q)[1] @ self.plan.q_dot,
             )  # fmt: skip
-            length = self.plan.path.length_m
+            self.push.follow(route)
             self.events.append(
                 (
                     t_s,
-                    f"route of {length:.2f} m, {route.margin_m:.2f} m clear of floor "
+                    f"route of {self.plan.path.length_m:.2f} m, {route.margin_m:.2f} m clear of floor "
                     f"obstacles (search {1e3 * route.search_s:.0f} ms)",
                 )
             )

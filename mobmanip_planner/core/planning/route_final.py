@@ -9,8 +9,14 @@ import math
 
 import numpy as np
 
+from dataclasses import replace
+
+from .route_types import RouteRequest
 from .route_geometry import (
+    ArmObstacle,
+    Disc,
     FloorIndex,
+    Rect,
     circumradius_m,
     cores,
     platform_core_distances,
@@ -230,3 +236,109 @@ def end_effector_path(request, platform_path: np.ndarray, approach_m: float = 0.
     points = (1 - weight) * start + weight * points
     points[-1] = goal
     return points
+
+
+# --- the route's clearances, and requests ---------------------------------------------------
+def route_clearances(request, path: np.ndarray) -> np.ndarray:
+    """Per floor item (N,): the least distance of the platform along ``path`` (K, 3) to the
+    item's surface (the box's, the column's for overhead items); only the items near the path
+    are measured, the others are inf."""
+    out = np.full(len(request.floor), np.inf)
+    if not request.floor or len(path) == 0:
+        return out
+    rows = cores(request.floor)
+    lo, hi = path[:, :2].min(axis=0), path[:, :2].max(axis=0)
+    reach = circumradius_m(request.footprint) + np.hypot(rows[:, 2], rows[:, 3]) + 1.0
+    inside = (rows[:, :2] > lo - reach[:, None]) & (rows[:, :2] < hi + reach[:, None])
+    near = np.nonzero(np.all(inside, axis=1))[0]
+    if len(near):
+        items = [request.floor[i] for i in near]
+        hard = np.array([item.radius_m for item in items])
+        out[near] = platform_core_distances(request.footprint, path, items).min(axis=0) - hard
+    return out
+
+
+def route_zone_m(route, size_m, zone_m, margin_m: float = 0.05, min_thickness_m: float = 0.05):
+    """Safety-zone radii (N,) along a route (the route rule, module text): obstacle j's zone
+    thickness t_j = zone_j - size_j becomes max(min(t_j, c_j - margin), t_min), c_j the route's
+    ``clearance_m`` to it, never grown; what ``ObstacleSet(obstacles, route_zone_m(...))``
+    takes (the zones as is without a route or for another obstacle count)."""
+    size, zone = np.asarray(size_m, dtype=float), np.asarray(zone_m, dtype=float)
+    if route.kind != "route" or len(route.clearance_m) != len(size):
+        return zone
+    thickness = zone - size
+    shrunk = np.maximum(np.minimum(thickness, np.asarray(route.clearance_m) - margin_m), min_thickness_m)
+    return size + np.minimum(shrunk, thickness)
+
+
+def _zones(safety_zone_m, count: int) -> list[float]:
+    if np.ndim(safety_zone_m) == 0:
+        return [float(safety_zone_m)] * count
+    zones = [float(z) for z in safety_zone_m]
+    if len(zones) != count:
+        raise ValueError(f"safety_zone_m has {len(zones)} values for {count} obstacles")
+    return zones
+
+
+def request_for(
+    footprint,
+    q,
+    end_effector,
+    goal,
+    obstacles,
+    safety_zone_m,
+    settings,
+    allow_direct: bool = True,
+):
+    """The route request of a robot at configuration ``q`` (x, y, heading first) among
+    ``obstacles`` (shapes or scenario obstacles: ``floor_footprint(platform_top_m)`` or
+    ``floor_rectangle(platform_top_m)``, ``reference_point``, ``characteristic_radius_m``);
+    ``safety_zone_m``: one zone radius, or one per obstacle."""
+    floor, zones, arm = [], [], []
+    top = footprint.platform_top_m
+    obstacles = list(obstacles)
+    for obstacle, zone in zip(obstacles, _zones(safety_zone_m, len(obstacles))):
+        obstacle = getattr(obstacle, "shape", obstacle)  # a scenario's obstacle -> its shape
+        z_range = tuple(float(v) for v in getattr(obstacle, "axis_z_range_m", (-math.inf, math.inf)))
+        radius = float(obstacle.characteristic_radius_m)
+        disc = obstacle.floor_footprint(top)
+        rectangle_of = getattr(obstacle, "floor_rectangle", None)
+        rectangle = rectangle_of(top) if rectangle_of is not None and disc is not None else None
+        if rectangle is not None and 4.0 * rectangle[2] * rectangle[3] < math.pi * disc[2] ** 2:
+            # the tighter footprint: a box's own rectangle, a round shape's disc (not its square)
+            floor.append(Rect(*(float(v) for v in rectangle), z_range_m=z_range))
+            zones.append(max(zone - radius, 0.0))
+            continue
+        if disc is not None:  # the platform can touch it
+            floor.append(Disc(*(float(v) for v in disc), z_range_m=z_range))
+            zones.append(max(zone, float(disc[2])))
+            continue
+        center = tuple(float(v) for v in obstacle.reference_point)
+        halves = getattr(obstacle, "half_sizes_m", None)
+        yaw = float(getattr(obstacle, "yaw_rad", 0.0))
+        arm.append(ArmObstacle(center, zone, radius, halves and tuple(float(v) for v in halves), yaw))
+        # above the platform (the overhead rule, module text): the arm's column rises from the
+        # platform's top through the arm's heights, so the column keeps out from under the item
+        # (its zone, if it can); the box may pass under it. An item right above the goal (a
+        # shelf's upper board) keeps the whole box out: the links rise above the end-effector
+        if halves is not None:
+            item = Rect(center[0], center[1], float(halves[0]), float(halves[1]), yaw, z_range)
+            zones.append(max(zone - radius, 0.0))
+        else:
+            item = Disc(center[0], center[1], radius, z_range)
+            zones.append(float(zone))
+        above_goal = z_range[0] > float(goal[2]) and point_items_distance([goal], [item], True)[0, 0] < 0
+        floor.append(replace(item, overhead=not above_goal))
+
+    heading = math.remainder(float(q[2]), 2 * math.pi)  # OMPL's SE(2) yaw is in [-pi, pi]
+    return RouteRequest(
+        platform_pose=(float(q[0]), float(q[1]), heading),
+        end_effector=tuple(float(v) for v in end_effector),
+        goal=tuple(float(v) for v in goal),
+        floor=tuple(floor),
+        floor_zone_m=tuple(zones),
+        arm=tuple(arm),
+        footprint=footprint,
+        settings=settings,
+        allow_direct=allow_direct,
+    )

@@ -76,9 +76,18 @@ class Rect:
         return (self.x, self.y, self.half_x_m, self.half_y_m, self.yaw_rad)
 
 
+_CORES: list = [None, None]  # the last large tuple of items and its rows (a search asks often)
+
+
 def cores(items) -> np.ndarray:
-    """(N, 5) rows (x, y, half x, half y, yaw) of floor items."""
-    return np.array([item.core() for item in items], dtype=float).reshape(-1, 5)
+    """(N, 5) rows (x, y, half x, half y, yaw) of floor items (read-only)."""
+    if _CORES[0] is items:
+        return _CORES[1]
+    rows = np.array([item.core() for item in items], dtype=float).reshape(-1, 5)
+    rows.flags.writeable = False
+    if isinstance(items, tuple) and len(items) > 64:
+        _CORES[:] = [items, rows]
+    return rows
 
 
 def box_frame(footprint) -> tuple[float, float, float, float]:

@@ -8,7 +8,8 @@ divergence), never inside the control step (``route_worker.py`` runs it beside i
   segment from where it is to the goal, and the platform ends ``reach`` short of the goal,
   facing it. The direct motion is taken as free when that segment stays outside every safety
   zone and the platform's box, swept along the straight line to its final pose (turning in
-  place first), keeps ``footprint_margin_m`` from every obstacle it can meet.
+  place first), keeps ``footprint_margin_m`` and ``DIRECT_ZONE_SHARE`` of the rest of the
+  zone from every obstacle it can meet (the law's platform does not drive that line exactly).
 * **Route.** Otherwise OMPL plans the platform's box in SE(2) (``route_ompl.py``) to a pose from
   which the arm reaches the goal. Validity: the box clear of the floor items (discs and boxes'
   oriented rectangles, ``route_geometry.py``) grown by a margin, along the whole swept motion.
@@ -57,6 +58,28 @@ divergence), never inside the control step (``route_worker.py`` runs it beside i
   approach the end-effector path keeps only that clearance (not the zones) from the obstacles
   whose zone contains the goal. A goal closer to a surface than ``APPROACH_CLEARANCE_M`` gets no
   route, with the reason (the planner rejects it).
+* **Above the platform** (the overhead rule). An obstacle whose bottom is above the platform's
+  top (a table top, a shelf board, a ball at arm height) cannot touch the box, so the box may
+  pass under it; the arm's column rises from the platform's top through the arm's heights, so
+  the *column* (``Footprint.column_xy_m``, a point of the platform frame; the paper robot's
+  x_r) keeps the item's floor rectangle (or disc) grown by the level's margin clear. A goal
+  above a table top can then be reached from up to reach - x_r - margin = 0.285 m in from its
+  edge (before: ~0.1 m, the whole box kept out). Exceptions, where the whole box keeps out as
+  before: an item right above the goal (its bottom above the goal, its footprint over it: a
+  shelf's upper board; the links rise above the end-effector), and robots that do not say
+  where their column stands (``column_xy_m`` None). The links and the end-effector are the
+  law's and the end-effector path's (below), as before.
+* **Budget.** The search at the required clearance gets ``planning_checks`` times one per
+  ``ITEMS_PER_BUDGET`` floor items within ``WAY_STRIP_M`` of the straight way (1 to
+  ``MAX_BUDGET_SCALE``); the zone levels keep their share. Open scenes keep their budget.
+* **Along the route** (for the law). ``Route.clearance_m`` gives, per obstacle, the least
+  distance of the route's box (column) to its surface; :func:`route_zone_m` shrinks each zone
+  to what the route keeps, as ``ObstacleSet.for_goal`` does for the goal: thickness
+  max(min(t_j, c_j - 0.05), 0.05). Shrinking zones only lowers every kappa_i, so switching
+  to them when a route starts never raises V of (23), and the argument (23)-(25) holds for the
+  new zones from then on. (The planner has to apply it; measured with a patch, 6 scenes each:
+  doorways 6, corridors 5, tables and shelves 3 instead of 1, 0 and 0 of 6, whose platforms
+  are otherwise held in the zones.)
 * **End-effector path.** Along the route the end-effector target is at the platform's position
   + reach * heading (it leads when the platform drives forward, trails when it backs up, sweeps
   a circle of radius reach when it turns in place), at heights blended from the start to the
@@ -68,7 +91,7 @@ from __future__ import annotations
 import math
 import time
 from collections import OrderedDict
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -97,12 +120,15 @@ from .route_final import (
     approach_clearances,
     end_effector_path,
     final_poses,
+    request_for,
+    route_clearances,
+    route_zone_m,
     sample_straight,
     segment_clearance,
     surface_clearance,
 )
 from .route_ompl import Budget, directions, ompl_modules, search_se2
-from .settings import RouteSettings
+from .route_types import Footprint, Route, RouteRequest
 
 __all__ = [
     "APPROACH_CLEARANCE_M",
@@ -121,6 +147,8 @@ __all__ = [
     "path_length_m",
     "plan_route",
     "request_for",
+    "route_clearances",
+    "route_zone_m",
     "sample_straight",
     "segment_clearance",
 ]
@@ -138,6 +166,17 @@ PLANNER = "RRTConnect"
 RESTARTS = 3
 #: the share of ``planning_checks`` a search keeping (part of) the safety zones gets
 ZONE_LEVEL_BUDGET_SHARE = 0.3
+#: the direct motion's swept box keeps this share of the safety zones beyond the footprint
+#: margin (a dense scene's direct motion with the margin alone passed 0.063 m from a cylinder,
+#: its push asking for 1.9 x a control limit; with 0.5 that scene gets a route and is reached)
+DIRECT_ZONE_SHARE = 0.5
+#: the search budget at the required clearance grows with the scene: ``planning_checks`` per
+#: this many floor items within ``WAY_STRIP_M`` of the straight way (at least once, at most
+#: ``MAX_BUDGET_SCALE`` times): a corridor of 47 posts found no route with 5000 checks, one
+#: with 20000; the paper scene keeps 5000, and so do scattered obstacles of constant density
+ITEMS_PER_BUDGET = 10
+MAX_BUDGET_SCALE = 6.0
+WAY_STRIP_M = 1.5
 #: final poses handed to one search as its goals
 SEARCH_GOALS = 8
 #: the search area: start and goal's bounding box grown by this and half their distance (m),
@@ -146,64 +185,6 @@ AREA_BORDER_M = 2.0
 MAX_AREA_SIDE_M = 100.0
 #: indexed scenes kept across requests (the static scene is indexed once)
 INDEX_CACHE = 8
-
-
-@dataclass(frozen=True)
-class Footprint:
-    """What route planning needs to know of a robot (from its ``RobotModel``)."""
-
-    box_x_m: tuple[float, float]  # platform box in its frame, x forward
-    box_y_m: tuple[float, float]
-    platform_top_m: float  # obstacles whose bottom is above meet only the arm
-    reach_m: float  # platform centre -> end-effector, horizontally, at rest
-    end_effector_z_m: tuple[float, float] = (-math.inf, math.inf)  # reachable height band
-    #: where the arm's column rises from the platform (its frame); None: unknown, and then
-    #: obstacles above the platform keep the whole box out from under them (module text)
-    column_xy_m: tuple[float, float] | None = None
-
-    @classmethod
-    def of(cls, model) -> "Footprint":
-        band = model.end_effector_height_range() if hasattr(model, "end_effector_height_range") else None
-        (x0, x1), (y0, y1) = model.platform_box_m()
-        x_r = getattr(getattr(model, "params", None), "x_r", None)  # the paper robot's column
-        return cls(
-            (x0, x1),
-            (y0, y1),
-            float(model.platform_top_m()),
-            float(model.nominal_reach_m()),
-            tuple(float(v) for v in band) if band is not None else (-math.inf, math.inf),
-            (float(x_r), 0.0) if x_r is not None else None,
-        )
-
-
-@dataclass(frozen=True)
-class RouteRequest:
-    """Everything a route search needs; plain data, so it can be sent to a worker process."""
-
-    platform_pose: tuple[float, float, float]  # (x, y, heading) now
-    end_effector: tuple[float, float, float]  # f(q) now
-    goal: tuple[float, float, float]
-    floor: tuple  # Disc | Rect: obstacle footprints that can touch the platform
-    floor_zone_m: tuple[float, ...]  # their safety zones as rounding radii of their cores
-    arm: tuple[ArmObstacle, ...]  # obstacles the end-effector path must pass
-    footprint: Footprint
-    settings: RouteSettings = field(default_factory=RouteSettings)
-    allow_direct: bool = True  # False after the direct motion stalled
-
-
-@dataclass(frozen=True)
-class Route:
-    """The decision of a search: ``direct`` (law (26) alone), ``route`` (follow the waypoints)
-    or ``none`` (no way found; ``reason`` says why). ``directions`` (K,): per platform pose +1
-    forward, -1 reverse, 0 turning in place."""
-
-    kind: str
-    platform_path: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # (K, 3) poses
-    end_effector_path: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # (K, 3)
-    margin_m: float = float("nan")
-    reason: str = ""
-    search_s: float = 0.0
-    directions: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
 
 
 @dataclass(frozen=True)
@@ -247,10 +228,19 @@ def direct_is_free(request: RouteRequest) -> bool:
             return False
     if request.floor:
         hard = np.array([d.radius_m for d in request.floor])
-        surface = point_items_distance(points, request.floor, horizontal=True).min(axis=0)
-        if np.any(surface <= np.array(request.floor_zone_m) - hard):  # inside a zone
+        rows, zones = cores(request.floor), np.array(request.floor_zone_m)
+        lo, hi = points[:, :2].min(axis=0), points[:, :2].max(axis=0)
+        extent = np.hypot(rows[:, 2], rows[:, 3]) + np.maximum(zones, hard)
+        near = np.nonzero(
+            np.all((rows[:, :2] > lo - extent[:, None]) & (rows[:, :2] < hi + extent[:, None]), 1)
+        )[0]
+        items = [request.floor[i] for i in near]
+        surface = point_items_distance(points, items, horizontal=True).min(axis=0) if items else np.inf
+        if np.any(surface <= zones[near] - hard[near]):  # inside a zone
             return False
     required = np.array([d.radius_m for d in request.floor]) + request.settings.footprint_margin_m
+    # the law's platform does not drive the straight line exactly: keep a share of the zones
+    required = required + DIRECT_ZONE_SHARE * np.maximum(np.array(request.floor_zone_m) - required, 0.0)
     finals = final_poses(request, required)
     if not finals:
         return False
@@ -267,6 +257,20 @@ def _search_area(request: RouteRequest) -> tuple[np.ndarray, np.ndarray]:
     centre = 0.5 * (lo + hi)
     half = np.minimum(0.5 * (hi - lo), MAX_AREA_SIDE_M / 2)
     return centre - half, centre + half
+
+
+def budget_scale(request: RouteRequest) -> float:
+    """How many times ``planning_checks`` the search at the required clearance gets: one per
+    ``ITEMS_PER_BUDGET`` floor items within ``WAY_STRIP_M`` of the straight way (module text)."""
+    if not request.floor:
+        return 1.0
+    rows = cores(request.floor)
+    a, b = np.asarray(request.platform_pose[:2], float), np.asarray(request.goal[:2], float)
+    ab = b - a
+    t = np.clip((rows[:, :2] - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0)
+    off = np.linalg.norm(rows[:, :2] - (a + t[:, None] * ab), axis=1) - np.hypot(rows[:, 2], rows[:, 3])
+    near = np.count_nonzero(off <= WAY_STRIP_M)
+    return float(np.clip(near / ITEMS_PER_BUDGET, 1.0, MAX_BUDGET_SCALE))
 
 
 def _never() -> bool:
@@ -369,6 +373,7 @@ def plan_route(request: RouteRequest, superseded=_never, options: SearchOptions 
     start_clearance = platform_clearance(request.footprint, request.platform_pose, request.floor, hard)
     # from outside every safety zone down to the required clearance (or what the start has)
     radii_of = [required + level * np.maximum(zones - required, 0.0) for level in (1.0, 0.5, 0.0)]
+    scale = budget_scale(request)
     if 0.0 < start_clearance < settings.footprint_margin_m:
         radii_of.append(hard + 0.8 * start_clearance)
     for level, radii in enumerate(radii_of):
@@ -380,7 +385,8 @@ def plan_route(request: RouteRequest, superseded=_never, options: SearchOptions 
         # there the later stages (turns in place, reversing)
         at_zone = level < 2
         share = ZONE_LEVEL_BUDGET_SHARE if at_zone else 1.0
-        budget = Budget(int(share * settings.planning_checks), settings.planning_time_s, superseded)
+        checks = share * settings.planning_checks * (1.0 if at_zone else scale)
+        budget = Budget(int(checks), settings.planning_time_s, superseded)
         found = _route_at(
             request,
             radii,
@@ -401,6 +407,7 @@ def plan_route(request: RouteRequest, superseded=_never, options: SearchOptions 
             margin_m=margin,
             search_s=time.perf_counter() - started,
             directions=heading_of,
+            clearance_m=route_clearances(request, path),
         )
     x, y, _ = request.platform_pose
     return Route(
@@ -410,72 +417,4 @@ def plan_route(request: RouteRequest, superseded=_never, options: SearchOptions 
             f"the goal, with {settings.footprint_margin_m:.2f} m clearance to floor obstacles"
         ),
         search_s=time.perf_counter() - started,
-    )
-
-
-def _zones(safety_zone_m, count: int) -> list[float]:
-    if np.ndim(safety_zone_m) == 0:
-        return [float(safety_zone_m)] * count
-    zones = [float(z) for z in safety_zone_m]
-    if len(zones) != count:
-        raise ValueError(f"safety_zone_m has {len(zones)} values for {count} obstacles")
-    return zones
-
-
-def request_for(
-    footprint: Footprint,
-    q,
-    end_effector,
-    goal,
-    obstacles,
-    safety_zone_m,
-    settings: RouteSettings,
-    allow_direct: bool = True,
-) -> RouteRequest:
-    """The route request of a robot at configuration ``q`` (x, y, heading first) among
-    ``obstacles`` (shapes or scenario obstacles: ``floor_footprint(platform_top_m)`` or
-    ``floor_rectangle(platform_top_m)``, ``reference_point``, ``characteristic_radius_m``);
-    ``safety_zone_m``: one zone radius, or one per obstacle."""
-    floor, zones, arm = [], [], []
-    top = footprint.platform_top_m
-    obstacles = list(obstacles)
-    for obstacle, zone in zip(obstacles, _zones(safety_zone_m, len(obstacles))):
-        obstacle = getattr(obstacle, "shape", obstacle)  # a scenario's obstacle -> its shape
-        z_range = tuple(float(v) for v in getattr(obstacle, "axis_z_range_m", (-math.inf, math.inf)))
-        radius = float(obstacle.characteristic_radius_m)
-        disc = obstacle.floor_footprint(top)
-        rectangle_of = getattr(obstacle, "floor_rectangle", None)
-        rectangle = rectangle_of(top) if rectangle_of is not None and disc is not None else None
-        if rectangle is not None and 4.0 * rectangle[2] * rectangle[3] < math.pi * disc[2] ** 2:
-            # the tighter footprint: a box's own rectangle, a round shape's disc (not its square)
-            floor.append(Rect(*(float(v) for v in rectangle), z_range_m=z_range))
-            zones.append(max(zone - radius, 0.0))
-            continue
-        if disc is not None:  # the platform can touch it
-            floor.append(Disc(*(float(v) for v in disc), z_range_m=z_range))
-            zones.append(max(zone, float(disc[2])))
-            continue
-        center = tuple(float(v) for v in obstacle.reference_point)
-        halves = getattr(obstacle, "half_sizes_m", None)
-        yaw = float(getattr(obstacle, "yaw_rad", 0.0))
-        arm.append(ArmObstacle(center, zone, radius, halves and tuple(float(v) for v in halves), yaw))
-        # above the platform: the arm's column rises from the platform's top through the arm's
-        # heights, so the platform keeps the column out from under it (its zone, if it can)
-        if halves is not None:
-            floor.append(Rect(center[0], center[1], float(halves[0]), float(halves[1]), yaw, z_range, True))
-            zones.append(max(zone - radius, 0.0))
-        else:
-            floor.append(Disc(center[0], center[1], radius, z_range, True))
-            zones.append(float(zone))
-    heading = math.remainder(float(q[2]), 2 * math.pi)  # OMPL's SE(2) yaw is in [-pi, pi]
-    return RouteRequest(
-        platform_pose=(float(q[0]), float(q[1]), heading),
-        end_effector=tuple(float(v) for v in end_effector),
-        goal=tuple(float(v) for v in goal),
-        floor=tuple(floor),
-        floor_zone_m=tuple(zones),
-        arm=tuple(arm),
-        footprint=footprint,
-        settings=settings,
-        allow_direct=allow_direct,
     )
