@@ -239,7 +239,7 @@ ROWS = [
     goal_row("goal +inf", (math.inf, 1.5, 1.0), reason="finite"),
     goal_row("goal 1e300", (1e300, 1.0, 1.0)),
     goal_row("goal in frame map", (1.0, 1.0, 1.0), frame="map", reason="'map'"),
-    goal_row("goal in frame base_link", (1.1, 1.0, 1.0), frame="base_link", reason="'base_link'"),
+    goal_row("goal in frame camera_link", (1.1, 1.0, 1.0), frame="camera_link", reason="'camera_link'"),
     goal_row("goal above the reach (z = 5 m)", (1.0, 1.0, 5.0)),
     goal_row("goal above the reach (z = 3 m)", (1.0, 1.0, 3.0)),
     goal_row("goal below the reach (z = 0.05 m)", (1.0, 1.0, 0.05)),
