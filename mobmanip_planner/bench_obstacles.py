@@ -108,7 +108,8 @@ def law_step_samples(n: int, steps: int = 3000, law=None) -> tuple[np.ndarray, d
 
 
 def figures(steps: int = 3000, counts=COUNTS) -> list[dict]:
-    """``law_step_p99_us_obstacles_<N>`` (and the median) for each N, printed as JSON lines."""
+    """``law_step_p99_us_obstacles_<N>`` (and the median) for each N (``bench.py`` prints them;
+    run alone, this module prints them as JSON lines)."""
     from .core import assemble
 
     law = assemble.law_of()
@@ -126,10 +127,9 @@ def figures(steps: int = 3000, counts=COUNTS) -> list[dict]:
                 **details,
             }
         )
-    for record in out:
-        print(json.dumps(record), file=sys.stdout, flush=True)
     return out
 
 
 if __name__ == "__main__":  # pragma: no cover
-    figures()
+    for record in figures():
+        print(json.dumps(record), file=sys.stdout, flush=True)
