@@ -169,24 +169,11 @@ def test_a_superseded_search_stops_at_once():
     """plan_route stops as soon as its request is superseded (the worker's shared request number)."""
     import time
 
-    from mobmanip_planner.core.planning.route_search import Disc, Footprint, RouteRequest, plan_route
-    from mobmanip_planner.core.planning.settings import RouteSettings
+    from test_route_worker import hopeless_request
 
-    box = Footprint((-0.18, 0.38), (-0.2, 0.2), 0.3, 0.585, (0.3, 2.2))
-    ring = tuple(
-        Disc(1.3 * math.cos(a), 1.3 * math.sin(a), 0.35)
-        for a in np.linspace(0, 2 * np.pi, 16, endpoint=False)
-    )
-    request = RouteRequest(
-        platform_pose=(0.0, 0.0, 0.0),
-        end_effector=(0.585, 0.0, 0.6),
-        goal=(3.0, 0.0, 1.0),
-        floor=ring,
-        floor_zone_m=(0.5,) * len(ring),
-        arm=(),
-        footprint=box,
-        settings=RouteSettings(planning_checks=10_000_000, planning_time_s=5.0),
-    )
+    from mobmanip_planner.core.planning.route_search import plan_route
+
+    request = hopeless_request()
     started = time.perf_counter()
     route = plan_route(request, superseded=lambda: time.perf_counter() - started > 0.05)
     assert route.kind == "none" and "superseded" in route.reason

@@ -25,3 +25,10 @@ def test_a_request_and_its_route_travel_to_a_worker_process_as_plain_data(law):
     route = Route("none", reason="blocked")
     assert route.platform_path.shape == (0, 3) and route.directions.dtype.kind == "i"
     assert np.isnan(route.margin_m) and pickle.loads(pickle.dumps(route)).reason == "blocked"
+
+
+def test_route_kinds_are_an_enum_that_reads_as_its_old_strings():
+    from mobmanip_planner.core.planning.route_types import RouteKind
+
+    assert [k.value for k in RouteKind] == ["direct", "route", "none"]
+    assert Route(RouteKind.ROUTE).kind == "route" and str(RouteKind.NONE) == "none"

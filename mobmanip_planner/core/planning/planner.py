@@ -38,7 +38,7 @@ from .feasibility import check_goal
 from .law_controller import LawController
 from .plan import Plan, Push, RouteFollower, actuated_rows
 from .progress import Next, ProgressWatch
-from .route_search import Footprint
+from .route_search import Footprint, RouteKind
 from .route_worker import InlineRouteWorker
 from .settings import PlannerSettings
 from .step_io import ObstacleUpdate, Status, StepInput, StepOutput, input_problem
@@ -338,14 +338,14 @@ class Planner:
         if route is None:
             return
         self.watch.restart_stall(t_s)
-        if route.kind in ("direct", "route") and self.supervision.waiting:
+        if route.kind != RouteKind.NONE and self.supervision.waiting:
             self.events.append((t_s, "a way is free again: moving on"))
             self.supervision.resume()
-        self._route_paths = (route.platform_path, route.end_effector_path) if route.kind == "route" else None
-        if route.kind == "direct":
+        self._route_paths = (route.platform_path, route.end_effector_path)  # used while one is followed
+        if route.kind == RouteKind.DIRECT:
             self.plan.wait_at(self.supervision.goal)
             self.events.append((t_s, f"direct motion is free (search {1e3 * route.search_s:.0f} ms)"))
-        elif route.kind == "route":
+        elif route.kind == RouteKind.ROUTE:
             s = self.settings.route
             directions = route.directions if len(route.directions) else None
             self.plan.follow_path(

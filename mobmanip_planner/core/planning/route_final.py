@@ -11,7 +11,7 @@ import numpy as np
 
 from dataclasses import replace
 
-from .route_types import RouteRequest
+from .route_types import RouteKind, RouteRequest
 from .route_geometry import (
     ArmObstacle,
     Disc,
@@ -264,7 +264,7 @@ def route_zone_m(route, size_m, zone_m, margin_m: float = 0.05, min_thickness_m:
     ``clearance_m`` to it, never grown; what ``ObstacleSet(obstacles, route_zone_m(...))``
     takes (the zones as is without a route or for another obstacle count)."""
     size, zone = np.asarray(size_m, dtype=float), np.asarray(zone_m, dtype=float)
-    if route.kind != "route" or len(route.clearance_m) != len(size):
+    if route.kind != RouteKind.ROUTE or len(route.clearance_m) != len(size):
         return zone
     thickness = zone - size
     shrunk = np.maximum(np.minimum(thickness, np.asarray(route.clearance_m) - margin_m), min_thickness_m)

@@ -128,7 +128,7 @@ from .route_final import (
     surface_clearance,
 )
 from .route_ompl import Budget, directions, ompl_modules, search_se2
-from .route_types import Footprint, Route, RouteRequest
+from .route_types import Footprint, Route, RouteKind, RouteRequest
 
 __all__ = [
     "APPROACH_CLEARANCE_M",
@@ -349,11 +349,11 @@ def plan_route(request: RouteRequest, superseded=_never, options: SearchOptions 
     options = options or SearchOptions()
     started = time.perf_counter()
     if request.allow_direct and direct_is_free(request):
-        return Route("direct", search_s=time.perf_counter() - started)
+        return Route(RouteKind.DIRECT, search_s=time.perf_counter() - started)
     goal_clearance = surface_clearance(request, np.array([request.goal]))
     if goal_clearance < APPROACH_CLEARANCE_M:
         return Route(
-            "none",
+            RouteKind.NONE,
             reason=(
                 f"the goal is {goal_clearance:.3f} m from an obstacle's surface, closer than the "
                 f"approach clearance {APPROACH_CLEARANCE_M:.2f} m"
@@ -379,7 +379,7 @@ def plan_route(request: RouteRequest, superseded=_never, options: SearchOptions 
     for level, radii in enumerate(radii_of):
         if superseded():
             return Route(
-                "none", reason="superseded by a newer request", search_s=time.perf_counter() - started
+                RouteKind.NONE, reason="superseded by a newer request", search_s=time.perf_counter() - started
             )
         # the zones are worth a share of the budget, the required clearance all of it, and only
         # there the later stages (turns in place, reversing)
@@ -401,7 +401,7 @@ def plan_route(request: RouteRequest, superseded=_never, options: SearchOptions 
         path, heading_of, approach_m = found
         margin = float(np.min(radii - hard)) if len(hard) else math.inf
         return Route(
-            "route",
+            RouteKind.ROUTE,
             platform_path=path,
             end_effector_path=end_effector_path(request, path, approach_m),
             margin_m=margin,
@@ -411,7 +411,7 @@ def plan_route(request: RouteRequest, superseded=_never, options: SearchOptions 
         )
     x, y, _ = request.platform_pose
     return Route(
-        "none",
+        RouteKind.NONE,
         reason=(
             f"no route for the platform's box from ({x:.2f}, {y:.2f}) m to a pose that reaches "
             f"the goal, with {settings.footprint_margin_m:.2f} m clearance to floor obstacles"

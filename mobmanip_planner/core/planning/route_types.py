@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 import numpy as np
 
@@ -55,13 +56,21 @@ class RouteRequest:
     allow_direct: bool = True  # False after the direct motion stalled
 
 
+class RouteKind(StrEnum):
+    """What a route search decided: law (26) alone, a route to follow, or no way."""
+
+    DIRECT = "direct"
+    ROUTE = "route"
+    NONE = "none"
+
+
 @dataclass(frozen=True)
 class Route:
     """The decision of a search: ``direct`` (law (26) alone), ``route`` (follow the waypoints)
     or ``none`` (no way found; ``reason`` says why). ``directions`` (K,): per platform pose +1
     forward, -1 reverse, 0 turning in place."""
 
-    kind: str
+    kind: RouteKind
     platform_path: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # (K, 3) poses
     end_effector_path: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # (K, 3)
     margin_m: float = float("nan")

@@ -15,6 +15,7 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 
 from .route_search import Route, RouteRequest, plan_route
+from .route_types import RouteKind
 
 
 #: the worker process's niceness: a search is background work, and on a machine with few cores
@@ -122,7 +123,9 @@ class ProcessRouteWorker:
             self._future = self._pool.submit(_search, request, self._latest.value)
         except (BrokenProcessPool, RuntimeError) as exc:
             self._future = Future()
-            self._future.set_result(Route("none", reason=f"the route worker is not available ({exc})"))
+            self._future.set_result(
+                Route(RouteKind.NONE, reason=f"the route worker is not available ({exc})")
+            )
 
     def poll(self) -> Route | None:
         if self._future is None or not self._future.done():
@@ -133,7 +136,7 @@ class ProcessRouteWorker:
         try:
             return future.result()
         except Exception as exc:  # noqa: BLE001 - a failed search is a decision, never a crash
-            return Route("none", reason=f"the route search failed: {type(exc).__name__}: {exc}")
+            return Route(RouteKind.NONE, reason=f"the route search failed: {type(exc).__name__}: {exc}")
 
     @property
     def busy(self) -> bool:
