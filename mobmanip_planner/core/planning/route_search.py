@@ -348,17 +348,19 @@ def plan_route(request: RouteRequest, superseded=_never, options: SearchOptions 
     request ``superseded()`` says was replaced stops at once (its answer is then never used)."""
     options = options or SearchOptions()
     started = time.perf_counter()
+
+    def no_way(reason: str) -> Route:
+        return Route(RouteKind.NONE, reason=reason, search_s=time.perf_counter() - started)
+
     if request.allow_direct and direct_is_free(request):
         return Route(RouteKind.DIRECT, search_s=time.perf_counter() - started)
     goal_clearance = surface_clearance(request, np.array([request.goal]))
     if goal_clearance < APPROACH_CLEARANCE_M:
-        return Route(
-            RouteKind.NONE,
-            reason=(
+        return no_way(
+            (
                 f"the goal is {goal_clearance:.3f} m from an obstacle's surface, closer than the "
                 f"approach clearance {APPROACH_CLEARANCE_M:.2f} m"
-            ),
-            search_s=time.perf_counter() - started,
+            )
         )
     hard = np.array([d.radius_m for d in request.floor])
     zones = np.array(request.floor_zone_m)
@@ -378,9 +380,7 @@ def plan_route(request: RouteRequest, superseded=_never, options: SearchOptions 
         radii_of.append(hard + 0.8 * start_clearance)
     for level, radii in enumerate(radii_of):
         if superseded():
-            return Route(
-                RouteKind.NONE, reason="superseded by a newer request", search_s=time.perf_counter() - started
-            )
+            return no_way("superseded by a newer request")
         # the zones are worth a share of the budget, the required clearance all of it, and only
         # there the later stages (turns in place, reversing)
         at_zone = level < 2
@@ -410,11 +410,9 @@ def plan_route(request: RouteRequest, superseded=_never, options: SearchOptions 
             clearance_m=route_clearances(request, path),
         )
     x, y, _ = request.platform_pose
-    return Route(
-        RouteKind.NONE,
-        reason=(
+    return no_way(
+        (
             f"no route for the platform's box from ({x:.2f}, {y:.2f}) m to a pose that reaches "
             f"the goal, with {settings.footprint_margin_m:.2f} m clearance to floor obstacles"
-        ),
-        search_s=time.perf_counter() - started,
+        )
     )
