@@ -19,7 +19,7 @@
     max_speed: 200.0               # m/s or rad/s: implausible above
     obstacle_range_m: 6.0
     obstacle_max_z_m: 3.0
-    max_obstacles: 48
+    max_obstacles: 256             # nearest kept; a new set is swapped in within a control period
     realtime_priority: 20          # SCHED_FIFO of the control thread where permitted; 0: ordinary
 
 /**/mobmanip_plant:

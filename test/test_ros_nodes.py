@@ -355,7 +355,7 @@ def test_a_goal_in_base_link_is_reached_at_its_world_point(robot, law):
     c, s = math.cos(heading), math.sin(heading)
     expected = np.array([x + c * local[0] - s * local[1], y + s * local[0] + c * local[1], local[2]])
     n = robot.publish_goal(local, frame="base_link")
-    values = robot.wait_status("reached", 30.0, after=n)
+    values = robot.wait_status("reached", 60.0, after=n)  # beside two busy loops once still moving at 30 s
     assert values, f"not reached: {robot.last_values()}"
     shown = np.array([float(values[f"goal_{k}"]) for k in "xyz"])
     np.testing.assert_allclose(shown, expected, atol=2e-3)  # the base pose moved < 2 mm meanwhile

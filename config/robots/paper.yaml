@@ -23,7 +23,7 @@ actuator_signs: {arm_joint3: -1.0}
 posture:
   arm_joint1: {weight: 0.01, nominal: 0.0}
 home: {arm_joint1: 0.0, arm_joint2: 0.5, arm_joint3: 0.3}
-platform: {footprint_radius_m: 0.4317, half_width_m: 0.2, top_m: 0.3}
+platform: {footprint_radius_m: 0.4317, top_m: 0.3}
 collision:
   # fitted to the URDF's collision geometry by
   # python -m mobmanip_planner.description.spheres config/robots/paper.yaml (msg_docs/robots.md)
